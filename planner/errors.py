@@ -1,0 +1,45 @@
+"""Typed planning errors with stable codes.
+
+Every failure of the core is a :class:`PlanningError` carrying a stable upper-case ``code``
+(part of the wire contract), a human ``message`` that says what is wrong and where, and a
+JSON-compatible ``detail`` mapping for machines.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+INVALID_INPUT = "INVALID_INPUT"
+"""A request field is malformed: wrong length, not finite, an option out of range."""
+INVALID_MODEL = "INVALID_MODEL"
+"""The robot model is not two S-R-S 7-DOF arms or has inconsistent limits."""
+OUT_OF_LIMITS = "OUT_OF_LIMITS"
+"""A start/goal joint, or the only feasible path, leaves the joint or hand-forearm limits."""
+UNREACHABLE = "UNREACHABLE"
+"""A Cartesian target of the strategy cannot be reached by the arm."""
+NO_COLLISION_FREE_PATH = "NO_COLLISION_FREE_PATH"
+"""The method found no motion whose links keep the safety distance."""
+
+CODES = (INVALID_INPUT, INVALID_MODEL, OUT_OF_LIMITS, UNREACHABLE, NO_COLLISION_FREE_PATH)
+
+
+class PlanningError(Exception):
+    """A planning failure: ``code`` (one of :data:`CODES`), ``message`` and ``detail``."""
+
+    def __init__(self, code: str, message: str, detail: dict[str, Any] | None = None) -> None:
+        if code not in CODES:
+            raise ValueError(f"unknown planning error code {code!r}")
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+        self.detail: dict[str, Any] = dict(detail or {})
+
+
+def invalid_model(message: str, **detail: Any) -> PlanningError:
+    """Shorthand for an :data:`INVALID_MODEL` error."""
+    return PlanningError(INVALID_MODEL, message, detail)
+
+
+def invalid_input(message: str, **detail: Any) -> PlanningError:
+    """Shorthand for an :data:`INVALID_INPUT` error."""
+    return PlanningError(INVALID_INPUT, message, detail)

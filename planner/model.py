@@ -1,0 +1,311 @@
+"""The robot model: two 7-DOF S-R-S arms described by standard Denavit-Hartenberg rows.
+
+The model document (design section 3) is the single exchange format::
+
+    {"name", "units", "safety_distance", "joint_names": [14],
+     "arms": [{"name", "base": {"xyz": [3], "rpy": [3]},
+               "dh": [[a, alpha, d, theta_offset] x 7],
+               "position_limits": [[lo, hi] x 7], "velocity_limits": [7],
+               "acceleration_limits": [7], "link_radius"} x 2]}
+
+Lengths are in ``units`` (metres for real robots), angles in rad, velocities in rad/s and
+accelerations in rad/s^2. ``dh`` is standard (distal) DH: ``T_i = Rz(theta_i) Tz(d_i) Tx(a_i)
+Rx(alpha_i)`` with ``theta_i = q_i + theta_offset_i``. ``rpy`` is fixed-axis roll-pitch-yaw as in
+URDF (``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+
+An S-R-S arm here has every ``a = 0``, ``d`` of rows 2, 4 and 6 zero (so joints 1-3 meet at the
+shoulder and joints 5-7 at the wrist), ``|alpha| = pi/2`` on rows 1-6, and positive upper-arm
+(``d_3``), forearm (``d_5``) and hand (``d_7``) lengths. Any other model is refused with an error
+naming the arm, the row and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import invalid_model
+
+JOINTS_PER_ARM = 7
+ARM_COUNT = 2
+DH_FIELDS = ("a", "alpha", "d", "theta_offset")
+
+SRS_LENGTH_TOLERANCE = 1e-9
+"""Largest |a| or |d| (model length units) still taken as zero by the S-R-S check."""
+SRS_ANGLE_TOLERANCE = 1e-9
+"""Largest deviation (rad) of |alpha| from pi/2 still accepted by the S-R-S check."""
+
+
+@dataclass(frozen=True, eq=False)
+class ArmModel:
+    """One S-R-S arm.
+
+    Attributes:
+        name: the arm's name, e.g. ``"left"``.
+        base_xyz: shape (3,), base origin in the world frame, model units.
+        base_rpy: shape (3,), fixed-axis roll, pitch, yaw of the base frame, rad.
+        dh: shape (7, 4), rows ``[a, alpha, d, theta_offset]``.
+        position_limits: shape (7, 2), ``[lo, hi]`` per joint, rad.
+        velocity_limits: shape (7,), rad/s.
+        acceleration_limits: shape (7,), rad/s^2.
+        link_radius: radius of the capsules around the links, model units.
+    """
+
+    name: str
+    base_xyz: np.ndarray
+    base_rpy: np.ndarray
+    dh: np.ndarray
+    position_limits: np.ndarray
+    velocity_limits: np.ndarray
+    acceleration_limits: np.ndarray
+    link_radius: float
+
+    @property
+    def base_rotation(self) -> np.ndarray:
+        """Shape (3, 3): rotation of the base frame in the world frame."""
+        return rpy_to_matrix(self.base_rpy)
+
+    @property
+    def shoulder_offset(self) -> float:
+        """Distance from the base origin to the shoulder along the first joint axis (d_1)."""
+        return float(self.dh[0, 2])
+
+    @property
+    def upper_arm(self) -> float:
+        """Shoulder-elbow length (d_3), model units: the paper's ``s``."""
+        return float(self.dh[2, 2])
+
+    @property
+    def forearm(self) -> float:
+        """Elbow-wrist length (d_5), model units: the paper's ``f``."""
+        return float(self.dh[4, 2])
+
+    @property
+    def hand(self) -> float:
+        """Wrist-hand-end length (d_7), model units: the paper's ``h``."""
+        return float(self.dh[6, 2])
+
+    @property
+    def shoulder(self) -> np.ndarray:
+        """Shape (3,): the shoulder point in the world frame (fixed for an S-R-S arm)."""
+        return self.base_xyz + self.base_rotation[:, 2] * self.shoulder_offset
+
+    def to_document(self) -> dict[str, Any]:
+        """The arm's part of the model document (plain lists and floats)."""
+        return {
+            "name": self.name,
+            "base": {"xyz": self.base_xyz.tolist(), "rpy": self.base_rpy.tolist()},
+            "dh": self.dh.tolist(),
+            "position_limits": self.position_limits.tolist(),
+            "velocity_limits": self.velocity_limits.tolist(),
+            "acceleration_limits": self.acceleration_limits.tolist(),
+            "link_radius": self.link_radius,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """Two S-R-S arms sharing one world frame.
+
+    Attributes:
+        name: model name.
+        units: the length unit of every length in the model (``"m"`` for real robots).
+        safety_distance: least allowed distance between the axes of links of different arms.
+        joint_names: 14 names, the first arm's 7 joints then the second's.
+        arms: the two arms.
+    """
+
+    name: str
+    units: str
+    safety_distance: float
+    joint_names: tuple[str, ...]
+    arms: tuple[ArmModel, ArmModel]
+
+    @property
+    def position_limits(self) -> np.ndarray:
+        """Shape (14, 2), rad."""
+        return np.vstack([arm.position_limits for arm in self.arms])
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Shape (14,), rad/s."""
+        return np.concatenate([arm.velocity_limits for arm in self.arms])
+
+    @property
+    def acceleration_limits(self) -> np.ndarray:
+        """Shape (14,), rad/s^2."""
+        return np.concatenate([arm.acceleration_limits for arm in self.arms])
+
+    def to_document(self) -> dict[str, Any]:
+        """The model document of design section 3."""
+        return {
+            "name": self.name,
+            "units": self.units,
+            "safety_distance": self.safety_distance,
+            "joint_names": list(self.joint_names),
+            "arms": [arm.to_document() for arm in self.arms],
+        }
+
+    @classmethod
+    def from_document(cls, document: Any) -> RobotModel:
+        """Validate a model document and build the model; raises ``INVALID_MODEL``."""
+        return _parse_model(document)
+
+
+def load_model(path: str | Path) -> RobotModel:
+    """Load a model document from a ``.json`` or ``.toml`` file."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    try:
+        document = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
+    except (ValueError, tomllib.TOMLDecodeError) as error:
+        raise invalid_model(f"{path.name}: not valid {path.suffix[1:] or 'JSON'}: {error}") from error
+    return RobotModel.from_document(document)
+
+
+def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
+    """Shape (3,) fixed-axis roll, pitch, yaw (rad) to a (3, 3) rotation ``Rz Ry Rx``."""
+    roll, pitch, yaw = (float(v) for v in rpy)
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+# --- validation -------------------------------------------------------------------------------
+
+
+def _parse_model(document: Any) -> RobotModel:
+    if not isinstance(document, dict):
+        raise invalid_model("the model document must be an object", path="$")
+    unknown = set(document) - {"name", "units", "safety_distance", "joint_names", "arms"}
+    if unknown:
+        raise invalid_model(f"unknown model field(s) {sorted(unknown)}", path="$")
+    name = _string(document, "name", "$")
+    units = _string(document, "units", "$")
+    safety = _positive(_number(document.get("safety_distance"), "$.safety_distance"),
+                       "$.safety_distance")
+    arms_doc = document.get("arms")
+    if not isinstance(arms_doc, list) or len(arms_doc) != ARM_COUNT:
+        raise invalid_model(f"$.arms must list exactly {ARM_COUNT} arms", path="$.arms")
+    arms = tuple(_parse_arm(arm, index) for index, arm in enumerate(arms_doc))
+    names = document.get("joint_names")
+    count = ARM_COUNT * JOINTS_PER_ARM
+    if (not isinstance(names, list) or len(names) != count
+            or not all(isinstance(n, str) and n for n in names)):
+        raise invalid_model(f"$.joint_names must list {count} non-empty names", path="$.joint_names")
+    if len(set(names)) != count:
+        raise invalid_model("$.joint_names must be unique", path="$.joint_names")
+    if arms[0].name == arms[1].name:
+        raise invalid_model("the two arms must have different names", path="$.arms")
+    return RobotModel(name, units, safety, tuple(names), arms)  # type: ignore[arg-type]
+
+
+def _parse_arm(document: Any, index: int) -> ArmModel:
+    where = f"$.arms[{index}]"
+    if not isinstance(document, dict):
+        raise invalid_model(f"{where} must be an object", path=where)
+    allowed = {"name", "base", "dh", "position_limits", "velocity_limits", "acceleration_limits",
+               "link_radius"}
+    unknown = set(document) - allowed
+    if unknown:
+        raise invalid_model(f"{where}: unknown field(s) {sorted(unknown)}", path=where)
+    name = _string(document, "name", where)
+    label = f"{where} ({name!r})"
+    base = document.get("base")
+    if not isinstance(base, dict) or set(base) != {"xyz", "rpy"}:
+        raise invalid_model(f"{label}.base must be {{'xyz': [3], 'rpy': [3]}}", path=f"{where}.base")
+    xyz = _array(base["xyz"], (3,), f"{label}.base.xyz")
+    rpy = _array(base["rpy"], (3,), f"{label}.base.rpy")
+    dh = _array(document.get("dh"), (JOINTS_PER_ARM, 4), f"{label}.dh")
+    _check_srs(dh, label, where)
+    limits = _array(document.get("position_limits"), (JOINTS_PER_ARM, 2),
+                    f"{label}.position_limits")
+    for row, (lo, hi) in enumerate(limits):
+        if not lo < hi:
+            raise invalid_model(
+                f"{label}.position_limits[{row}] (joint {row + 1}): lower limit {lo} is not below "
+                f"upper limit {hi}", path=f"{where}.position_limits[{row}]")
+    velocity = _array(document.get("velocity_limits"), (JOINTS_PER_ARM,),
+                      f"{label}.velocity_limits")
+    acceleration = _array(document.get("acceleration_limits"), (JOINTS_PER_ARM,),
+                          f"{label}.acceleration_limits")
+    for field, values in (("velocity_limits", velocity), ("acceleration_limits", acceleration)):
+        for row, value in enumerate(values):
+            _positive(value, f"{label}.{field}[{row}] (joint {row + 1})")
+    radius = _positive(_number(document.get("link_radius"), f"{label}.link_radius"),
+                       f"{label}.link_radius")
+    return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius)
+
+
+def _check_srs(dh: np.ndarray, label: str, where: str) -> None:
+    """Refuse DH rows that do not describe an S-R-S arm, naming row and field."""
+
+    def refuse(row: int, field: str, why: str) -> None:
+        raise invalid_model(
+            f"{label}.dh[{row}] (joint {row + 1}) {field} = {dh[row, DH_FIELDS.index(field)]!r}: "
+            f"{why} for an S-R-S arm", path=f"{where}.dh[{row}]", field=field)
+
+    for row in range(JOINTS_PER_ARM):
+        if abs(dh[row, 0]) > SRS_LENGTH_TOLERANCE:
+            refuse(row, "a", "must be 0")
+    for row in (1, 3, 5):
+        if abs(dh[row, 2]) > SRS_LENGTH_TOLERANCE:
+            refuse(row, "d", "must be 0 (joint axes must meet at the shoulder, elbow and wrist)")
+    for row in range(6):
+        if abs(abs(dh[row, 1]) - math.pi / 2) > SRS_ANGLE_TOLERANCE:
+            refuse(row, "alpha", "must be +pi/2 or -pi/2")
+    if dh[0, 2] < 0:
+        refuse(0, "d", "must not be negative")
+    for row, what in ((2, "upper arm"), (4, "forearm"), (6, "hand")):
+        if dh[row, 2] <= SRS_LENGTH_TOLERANCE:
+            refuse(row, "d", f"the {what} length must be positive")
+
+
+def _string(document: dict[str, Any], key: str, where: str) -> str:
+    value = document.get(key)
+    if not isinstance(value, str) or not value:
+        raise invalid_model(f"{where}.{key} must be a non-empty string", path=f"{where}.{key}")
+    return value
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise invalid_model(f"{where} must be a number, got {value!r}", path=where)
+    if not math.isfinite(value):
+        raise invalid_model(f"{where} must be finite, got {value!r}", path=where)
+    return float(value)
+
+
+def _positive(value: float, where: str) -> float:
+    if not value > 0:
+        raise invalid_model(f"{where} must be positive, got {value!r}", path=where)
+    return value
+
+
+def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise invalid_model(f"{where} must be numbers of shape {list(shape)}", path=where) from error
+    if array.shape != shape or any(isinstance(v, bool) for v in np.ravel(np.array(value, object))):
+        raise invalid_model(f"{where} must have shape {list(shape)}, got {list(array.shape)}",
+                            path=where)
+    bad = np.argwhere(~np.isfinite(array))
+    if bad.size:
+        index = "".join(f"[{i}]" for i in bad[0])
+        raise invalid_model(f"{where}{index} must be finite, got {array[tuple(bad[0])]}",
+                            path=where + index)
+    return array

@@ -1,0 +1,138 @@
+"""What a plan request asks for and what the planner returns.
+
+Everything in a :class:`Plan` except :class:`Timing` is a deterministic function of the model,
+the start, the goal and the options: bit-identical on the same machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+PLANNER_VERSION = "0.1.0"
+
+LINK_NAMES = ("column", "upper_arm", "forearm", "hand")
+"""The links of an arm, in order: base-shoulder, shoulder-elbow, elbow-wrist, wrist-hand end."""
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """Request options.
+
+    Attributes:
+        safety_distance: least axis-to-axis distance between the arms' links, model units;
+            ``None`` uses the model's.
+        velocity_scale: fraction in (0, 1] of every joint velocity limit.
+        acceleration_scale: fraction in (0, 1] of every joint acceleration limit.
+        sample_period: output sample period, s, in (0, 1].
+    """
+
+    safety_distance: float | None = None
+    velocity_scale: float = 1.0
+    acceleration_scale: float = 1.0
+    sample_period: float = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A time-parameterised joint trajectory of both arms.
+
+    Attributes:
+        joint_names: 14 names, the model's order.
+        time_from_start: shape (N,), s, from 0 to the duration.
+        positions: shape (N, 14), rad.
+        velocities: shape (N, 14), rad/s.
+        accelerations: shape (N, 14), rad/s^2.
+    """
+
+    joint_names: tuple[str, ...]
+    time_from_start: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        """Time of the last sample, s."""
+        return float(self.time_from_start[-1])
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """An intermediate point of one arm (where a push put its wrist).
+
+    Attributes:
+        path_parameter: the paper's conditional time t in [0, 1].
+        time: s from the start of the trajectory.
+        wrist, elbow, hand: shape (3,) points in the world frame, model units.
+    """
+
+    path_parameter: float
+    time: float
+    wrist: tuple[float, float, float]
+    elbow: tuple[float, float, float]
+    hand: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The closest approach of the two arms over the trajectory.
+
+    Attributes:
+        distance: least axis-to-axis distance between a link of each arm, model units.
+        time: s from the start where it occurs.
+        links: the link of the first and of the second arm (names from :data:`LINK_NAMES`).
+        points: the two closest points, world frame, model units.
+    """
+
+    distance: float
+    time: float
+    links: tuple[str, str]
+    points: tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Wall-clock planning time, s: the only non-deterministic part of a plan."""
+
+    total: float
+    stages: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Report:
+    """How the plan was made and what it guarantees.
+
+    Attributes:
+        clearance: the closest approach of the arms.
+        safety_distance: the distance the plan keeps, model units.
+        intermediate_points: per arm, the intermediate points of the wrist path in order.
+        pushes: number of pushes of stage 1.
+        push_distance: the wrist separation the pushes restored, model units.
+        duration: s.
+        goal_transition: per arm, whether the goal needed a joint-space transition because its
+            IK branch differs from the start's.
+        arm_angle_adjusted: per arm, whether the elbow left the strategy to respect joint limits.
+        planner_version: version of the planner.
+        timing: planning time (not deterministic).
+    """
+
+    clearance: Clearance
+    safety_distance: float
+    intermediate_points: tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]
+    pushes: int
+    push_distance: float
+    duration: float
+    goal_transition: tuple[bool, bool]
+    arm_angle_adjusted: tuple[bool, bool]
+    planner_version: str
+    timing: Timing
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A verified plan: the trajectory and its report."""
+
+    trajectory: Trajectory
+    report: Report

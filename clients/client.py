@@ -1,0 +1,251 @@
+"""The Python client SDK: :class:`PlannerClient` asks a twinarm service for plans over Zenoh.
+
+    with PlannerClient() as client:                      # loopback, namespace "twinarm"
+        result = client.plan(start, goal, velocity_scale=0.5)
+        result.positions                                 # shape (N, 14), rad
+
+Errors come back as :class:`PlannerError` carrying the service's stable ``code``; no reply
+within the timeout (Zenoh returns none at all when nobody serves the key, or when access
+control denies the query) raises :class:`ServiceUnavailable`. numpy is imported only when a
+plan is returned, and the planner never is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import msgspec
+import zenoh
+from twinarm.schemas import codes, messages
+from twinarm.schemas.codec import ENCODINGS, JSON, MSGPACK, codec, resolve_encoding
+from twinarm.service.zenoh_config import client_config
+
+if TYPE_CHECKING:
+    import numpy as np
+
+DEFAULT_NAMESPACE = "twinarm"
+DEFAULT_TIMEOUT_S = 5.0
+"""Seconds a query waits for its reply before the service is deemed unavailable."""
+
+
+class PlannerError(Exception):
+    """An error reply from the service, or a client-side failure.
+
+    Attributes:
+        code: the stable code (``twinarm.schemas.codes``).
+        message: what is wrong and where.
+        detail: machine-readable detail.
+        request_id: the request's id, if any.
+    """
+
+    def __init__(self, code: str, message: str, detail: dict[str, Any] | None = None,
+                 request_id: str | None = None) -> None:
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+        self.detail: dict[str, Any] = dict(detail or {})
+        self.request_id = request_id
+
+
+class ServiceUnavailable(PlannerError):  # noqa: N818 - the name says what happened
+    """No planning service answered within the timeout (code ``UNAVAILABLE``)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(codes.UNAVAILABLE, message)
+
+
+@dataclass(frozen=True)
+class RawReply:
+    """A reply as it came off the wire: ``ok`` (False for an error reply), bytes, MIME type."""
+
+    ok: bool
+    payload: bytes
+    encoding: str
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """A plan as numpy arrays, with its report.
+
+    Attributes:
+        id: the request's id.
+        joint_names: 14 names.
+        time_from_start: shape (N,), s.
+        positions: shape (N, 14), rad.
+        velocities: shape (N, 14), rad/s.
+        accelerations: shape (N, 14), rad/s^2.
+        report: the plan's :class:`~twinarm.schemas.messages.Report` (clearance, waypoints...).
+        reply: the decoded reply message.
+    """
+
+    id: str | None
+    joint_names: tuple[str, ...]
+    time_from_start: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    report: messages.Report = field(repr=False)
+    reply: messages.PlanReply = field(repr=False)
+
+    @property
+    def duration(self) -> float:
+        """Duration of the trajectory, s."""
+        return float(self.time_from_start[-1])
+
+    @classmethod
+    def from_reply(cls, reply: messages.PlanReply) -> PlanResult:
+        """Convert a decoded reply (lists) to arrays."""
+        import numpy as np
+
+        trajectory = reply.trajectory
+        width = len(trajectory.joint_names)
+
+        def rows(values: list[list[float]]) -> np.ndarray:
+            return np.array(values, dtype=float).reshape(len(values), width)
+
+        return cls(
+            id=reply.id,
+            joint_names=tuple(trajectory.joint_names),
+            time_from_start=np.array(trajectory.time_from_start, dtype=float),
+            positions=rows(trajectory.positions),
+            velocities=rows(trajectory.velocities),
+            accelerations=rows(trajectory.accelerations),
+            report=reply.report,
+            reply=reply,
+        )
+
+
+class PlannerClient:
+    """A client of one twinarm service namespace (a context manager).
+
+    Args:
+        config: a Zenoh configuration; ``None`` builds a client one from ``connect`` /
+            ``config_file`` (loopback, no multicast scouting, by default).
+        session: an open Zenoh session to use instead (left open at :meth:`close`).
+        connect: endpoints to connect to (default ``tcp/127.0.0.1:7447``).
+        config_file: a Zenoh configuration file (TLS, authentication, routers).
+        namespace: the service's namespace.
+        timeout: seconds to wait for a reply.
+        encoding: ``application/msgpack`` (default, faster) or ``application/json``.
+
+    Raises:
+        ServiceUnavailable: if the session cannot be opened (nothing listens at ``connect``).
+    """
+
+    def __init__(self, config: zenoh.Config | None = None, *,
+                 session: zenoh.Session | None = None, connect: Sequence[str] | None = None,
+                 config_file: str | Path | None = None, namespace: str = DEFAULT_NAMESPACE,
+                 timeout: float = DEFAULT_TIMEOUT_S, encoding: str = MSGPACK) -> None:
+        if encoding not in ENCODINGS:
+            raise ValueError(f"encoding must be one of {list(ENCODINGS)}, got {encoding!r}")
+        if not timeout > 0:
+            raise ValueError(f"timeout must be positive, got {timeout!r}")
+        self.namespace = namespace
+        self.timeout = float(timeout)
+        self.encoding = encoding
+        self._owns_session = session is None
+        if session is None:
+            try:
+                session = zenoh.open(config or client_config(config_file, connect))
+            except zenoh.ZError as error:
+                raise ServiceUnavailable(
+                    f"cannot reach a Zenoh peer for the planning service: {error}".strip()
+                ) from error
+        self._session = session
+        self._zenoh_encoding = zenoh.Encoding(encoding)
+
+    # --- the two queries ----------------------------------------------------------------------
+
+    def plan(self, start: Sequence[float], goal: Sequence[float], *, id: str | None = None,
+             safety_distance: float | None = None, velocity_scale: float | None = None,
+             acceleration_scale: float | None = None,
+             sample_period: float | None = None) -> PlanResult:
+        """Plan from ``start`` to ``goal`` (14 joint positions each, rad).
+
+        Options left ``None`` keep the service's defaults. Raises :class:`PlannerError` with
+        the service's code, or :class:`ServiceUnavailable`.
+        """
+        options = {name: float(value) for name, value in (
+            ("safety_distance", safety_distance), ("velocity_scale", velocity_scale),
+            ("acceleration_scale", acceleration_scale), ("sample_period", sample_period),
+        ) if value is not None}
+        request: dict[str, Any] = {"start": _floats(start), "goal": _floats(goal)}
+        if id is not None:
+            request["id"] = id
+        if options:
+            request["options"] = options
+        raw = self.request("plan", codec(self.encoding).encode(request))
+        return PlanResult.from_reply(_decode(raw, messages.PlanReply))
+
+    def model(self) -> messages.ModelDocument:
+        """The robot model document the service uses."""
+        return _decode(self.request("model", b""), messages.ModelDocument)
+
+    def request(self, kind: str, payload: bytes, encoding: str | None = None) -> RawReply:
+        """Send ``payload`` to ``<ns>/<kind>`` as is and return the first reply undecoded.
+
+        ``encoding`` is a MIME type (default: the client's). Raises
+        :class:`ServiceUnavailable` when no reply comes within the timeout.
+        """
+        key = f"{self.namespace}/{kind}"
+        zenoh_encoding = self._zenoh_encoding if encoding is None else zenoh.Encoding(encoding)
+        replies = self._session.get(key, payload=payload or None, encoding=zenoh_encoding,
+                                    timeout=self.timeout)
+        for reply in replies:
+            if reply.ok is not None:
+                sample = reply.ok
+                return RawReply(True, sample.payload.to_bytes(), str(sample.encoding))
+            error = reply.err
+            return RawReply(False, error.payload.to_bytes(), str(error.encoding))
+        raise ServiceUnavailable(
+            f"no reply from {key}: no twinarm service serves this namespace at the configured "
+            f"endpoints, or access control denies the query (timeout {self.timeout:g} s)")
+
+    # --- lifecycle ----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Close the session if this client opened it. Idempotent."""
+        if self._owns_session and not self._session.is_closed():
+            self._session.close()
+
+    def __enter__(self) -> PlannerClient:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+
+def _floats(values: Sequence[float]) -> list[float]:
+    """Plain floats from any sequence (lists, tuples, numpy arrays)."""
+    return [float(v) for v in values]
+
+
+def _decode(raw: RawReply, kind: type[Any]) -> Any:
+    """Decode a reply as ``kind``, or raise the :class:`PlannerError` an error reply carries."""
+    try:
+        encoding = resolve_encoding(raw.encoding, raw.payload)
+    except ValueError:
+        encoding = JSON
+    if not raw.ok:
+        raise _error(raw.payload, encoding)
+    try:
+        return codec(encoding).decode(raw.payload, kind)
+    except msgspec.DecodeError as error:  # ValidationError included
+        raise PlannerError(codes.INTERNAL, f"the service's reply does not match the contract "
+                                           f"({kind.__name__}): {error}") from error
+
+
+def _error(payload: bytes, encoding: str) -> PlannerError:
+    try:
+        error = codec(encoding).decode(payload, messages.ErrorReply)
+    except msgspec.DecodeError as failure:
+        return PlannerError(codes.INTERNAL, f"unreadable error reply from the service: "
+                                            f"{failure}; payload {payload[:200]!r}")
+    return PlannerError(error.code, error.message, error.detail, error.id)
+
+
+__all__ = ["MSGPACK", "PlanResult", "PlannerClient", "PlannerError", "RawReply",
+           "ServiceUnavailable"]

@@ -1,0 +1,41 @@
+"""The stable error codes of the contract (the ``code`` of an :class:`ErrorReply`).
+
+The planner's codes (the same words as ``twinarm.planner.errors``, repeated here so that a client
+needs no planner) and the service's own. A client adds :data:`UNAVAILABLE` for "no reply".
+"""
+
+from __future__ import annotations
+
+# --- from the planner -------------------------------------------------------------------------
+INVALID_INPUT = "INVALID_INPUT"
+"""A request field is malformed: wrong type or length, not finite, out of range, unknown."""
+INVALID_MODEL = "INVALID_MODEL"
+"""The robot model is not two S-R-S 7-DOF arms or has inconsistent limits."""
+OUT_OF_LIMITS = "OUT_OF_LIMITS"
+"""A start/goal joint, or the only feasible path, leaves the joint or hand-forearm limits."""
+UNREACHABLE = "UNREACHABLE"
+"""A Cartesian target of the strategy cannot be reached by the arm."""
+NO_COLLISION_FREE_PATH = "NO_COLLISION_FREE_PATH"
+"""The method found no motion whose links keep the safety distance."""
+
+PLANNER_CODES = (INVALID_INPUT, INVALID_MODEL, OUT_OF_LIMITS, UNREACHABLE, NO_COLLISION_FREE_PATH)
+
+# --- from the service -------------------------------------------------------------------------
+MALFORMED = "MALFORMED"
+"""The payload is empty or is not JSON / MessagePack at all."""
+UNSUPPORTED_ENCODING = "UNSUPPORTED_ENCODING"
+"""The query declared an encoding other than JSON or MessagePack."""
+PAYLOAD_TOO_LARGE = "PAYLOAD_TOO_LARGE"
+"""The payload is larger than the service's limit."""
+BUSY = "BUSY"
+"""Too many queries are waiting for a worker; retry later."""
+INTERNAL = "INTERNAL"
+"""An unexpected failure inside the service (a bug): the message says what."""
+
+SERVICE_CODES = (MALFORMED, UNSUPPORTED_ENCODING, PAYLOAD_TOO_LARGE, BUSY, INTERNAL)
+
+# --- from the client --------------------------------------------------------------------------
+UNAVAILABLE = "UNAVAILABLE"
+"""No reply within the timeout: nobody serves the key, or access control denied the query."""
+
+CODES = (*PLANNER_CODES, *SERVICE_CODES, UNAVAILABLE)

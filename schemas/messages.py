@@ -1,0 +1,258 @@
+"""The messages of the wire contract (design section 3) as msgspec Structs.
+
+Every float is bounded with ``Meta(ge=..., le=...)``: NaN fails any bound and infinities fail
+these ones, so a decoded message holds finite numbers only, in JSON and in MessagePack alike
+(msgspec's MessagePack decoder would otherwise accept NaN and inf). Every Struct refuses unknown
+fields. Struct constructors do not validate: build messages from untrusted values with
+``msgspec.convert`` or by decoding.
+
+Units: joint positions rad, velocities rad/s, accelerations rad/s^2, times s, lengths in the
+model's ``units``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+import msgspec
+from msgspec import Meta
+
+SCHEMA_VERSION = 1
+"""Version of this contract; a request may name it, every reply and error carries it."""
+
+JOINT_COUNT = 14
+"""Joints of both arms: the first arm's 7, then the second's."""
+ARM_JOINTS = 7
+ARM_COUNT = 2
+
+JOINT_POSITION_BOUND = 100.0
+"""Largest |joint position| (rad) the contract admits; the model's limits are checked later."""
+FLOAT_BOUND = 1e12
+"""Largest |value| of any other float on the wire; only there to refuse NaN and infinities."""
+DISTANCE_BOUND = 1e6
+"""Largest length (model units) admitted in a request option."""
+TEXT_LIMIT = 256
+"""Longest request id or name, characters."""
+
+Real = Annotated[float, Meta(ge=-FLOAT_BOUND, le=FLOAT_BOUND)]
+JointPosition = Annotated[float, Meta(ge=-JOINT_POSITION_BOUND, le=JOINT_POSITION_BOUND)]
+Fraction = Annotated[float, Meta(gt=0.0, le=1.0)]
+Positive = Annotated[float, Meta(gt=0.0, le=FLOAT_BOUND)]
+Distance = Annotated[float, Meta(ge=0.0, le=DISTANCE_BOUND)]
+Text = Annotated[str, Meta(max_length=TEXT_LIMIT)]
+Name = Annotated[str, Meta(min_length=1, max_length=TEXT_LIMIT)]
+Vector3 = Annotated[list[Real], Meta(min_length=3, max_length=3)]
+Joints = Annotated[list[JointPosition], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
+JointRow = Annotated[list[Real], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
+JointNames = Annotated[list[Name], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
+Version = Annotated[int, Meta(ge=1, le=SCHEMA_VERSION)]
+
+
+class _Message(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """Common settings: unknown fields refused, fields passed by name."""
+
+
+# --- request ----------------------------------------------------------------------------------
+
+
+class PlanOptions(_Message, omit_defaults=True):
+    """Options of a plan request; an absent option keeps the planner's default.
+
+    Attributes:
+        safety_distance: least axis-to-axis distance between the arms' links, model units;
+            absent: the model's.
+        velocity_scale: fraction in (0, 1] of every joint velocity limit.
+        acceleration_scale: fraction in (0, 1] of every joint acceleration limit.
+        sample_period: output sample period, s, in (0, 1].
+    """
+
+    safety_distance: Distance | None = None
+    velocity_scale: Fraction | None = None
+    acceleration_scale: Fraction | None = None
+    sample_period: Fraction | None = None
+
+
+class PlanRequest(_Message, omit_defaults=True, kw_only=True):
+    """A query on ``<ns>/plan``.
+
+    Attributes:
+        id: optional caller's id, echoed in the reply or error.
+        start: 14 joint positions, rad, in the model's ``joint_names`` order.
+        goal: 14 joint positions, rad, same order.
+        options: optional :class:`PlanOptions`.
+        schema_version: the contract version the caller speaks (default: this one).
+    """
+
+    id: Text | None = None
+    start: Joints
+    goal: Joints
+    options: PlanOptions | None = None
+    schema_version: Version = SCHEMA_VERSION
+
+
+# --- reply ------------------------------------------------------------------------------------
+
+
+class Trajectory(_Message):
+    """The time-parameterised joint trajectory of both arms, N samples.
+
+    Attributes:
+        joint_names: 14 names, the model's order.
+        time_from_start: shape (N,), s.
+        positions: shape (N, 14), rad.
+        velocities: shape (N, 14), rad/s.
+        accelerations: shape (N, 14), rad/s^2.
+    """
+
+    joint_names: JointNames
+    time_from_start: list[Real]
+    positions: list[JointRow]
+    velocities: list[JointRow]
+    accelerations: list[JointRow]
+
+
+class Waypoint(_Message):
+    """An intermediate point of one arm's wrist path.
+
+    Attributes:
+        path_parameter: the paper's conditional time t in [0, 1].
+        time: s from the start.
+        wrist, elbow, hand: points in the world frame, model units.
+    """
+
+    path_parameter: Real
+    time: Real
+    wrist: Vector3
+    elbow: Vector3
+    hand: Vector3
+
+
+class Clearance(_Message):
+    """The closest approach of the two arms.
+
+    Attributes:
+        distance: least axis-to-axis distance between a link of each arm, model units.
+        time: s from the start where it occurs.
+        links: the link of the first and of the second arm.
+        points: the two closest points, world frame, model units.
+    """
+
+    distance: Real
+    time: Real
+    links: Annotated[list[Name], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
+    points: Annotated[list[Vector3], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
+
+
+class Timing(_Message):
+    """Wall-clock planning time, s: the only non-deterministic part of a reply."""
+
+    total: Real
+    stages: dict[Name, Real] = {}
+
+
+class Report(_Message):
+    """How the plan was made and what it guarantees (see the planner's ``Report``)."""
+
+    clearance: Clearance
+    safety_distance: Real
+    intermediate_points: Annotated[
+        list[list[Waypoint]], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)
+    ]
+    pushes: Annotated[int, Meta(ge=0)]
+    push_distance: Real
+    duration: Real
+    goal_transition: Annotated[list[bool], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
+    arm_angle_adjusted: Annotated[list[bool], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
+    planner_version: Name
+    timing: Timing
+
+
+class PlanReply(_Message, kw_only=True):
+    """The reply to a plan request.
+
+    Attributes:
+        schema_version: the contract version of this reply.
+        id: the request's id (``None`` if it had none).
+        trajectory: the :class:`Trajectory`.
+        report: the :class:`Report`.
+    """
+
+    schema_version: Version = SCHEMA_VERSION
+    id: Text | None = None
+    trajectory: Trajectory
+    report: Report
+
+
+class ErrorReply(_Message, kw_only=True):
+    """A Zenoh error reply.
+
+    Attributes:
+        schema_version: the contract version of this error.
+        id: the request's id when it could be read, else ``None``.
+        code: a stable upper-case word (see the README's contract section).
+        message: what is wrong and where (which field, which joint).
+        detail: machine-readable detail (JSON-compatible values).
+    """
+
+    schema_version: Version = SCHEMA_VERSION
+    id: Text | None = None
+    code: Annotated[str, Meta(pattern="^[A-Z][A-Z_]*$")]
+    message: str
+    detail: dict[str, Any] = {}
+
+
+# --- model document ---------------------------------------------------------------------------
+
+
+class Base(_Message):
+    """Pose of an arm's base: ``xyz`` (model units) and fixed-axis ``rpy`` (rad), as in URDF."""
+
+    xyz: Vector3
+    rpy: Vector3
+
+
+DhRow = Annotated[list[Real], Meta(min_length=4, max_length=4)]
+Limits = Annotated[list[Real], Meta(min_length=2, max_length=2)]
+
+
+class Arm(_Message):
+    """One S-R-S arm of the model document.
+
+    Attributes:
+        name: the arm's name.
+        base: the base pose.
+        dh: 7 standard DH rows ``[a, alpha, d, theta_offset]``.
+        position_limits: 7 ``[lo, hi]`` pairs, rad.
+        velocity_limits: 7 values, rad/s.
+        acceleration_limits: 7 values, rad/s^2.
+        link_radius: model units.
+    """
+
+    name: Name
+    base: Base
+    dh: Annotated[list[DhRow], Meta(min_length=ARM_JOINTS, max_length=ARM_JOINTS)]
+    position_limits: Annotated[list[Limits], Meta(min_length=ARM_JOINTS, max_length=ARM_JOINTS)]
+    velocity_limits: Annotated[list[Positive], Meta(min_length=ARM_JOINTS, max_length=ARM_JOINTS)]
+    acceleration_limits: Annotated[
+        list[Positive], Meta(min_length=ARM_JOINTS, max_length=ARM_JOINTS)
+    ]
+    link_radius: Positive
+
+
+class ModelDocument(_Message):
+    """The robot model document (design section 3), also what ``<ns>/model`` returns."""
+
+    name: Name
+    units: Name
+    safety_distance: Positive
+    joint_names: JointNames
+    arms: Annotated[list[Arm], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
+
+
+MESSAGES: dict[str, type[msgspec.Struct]] = {
+    "plan_request": PlanRequest,
+    "plan_reply": PlanReply,
+    "error_reply": ErrorReply,
+    "model": ModelDocument,
+}
+"""Each message of the contract by the stem of its JSON Schema file."""

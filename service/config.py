@@ -1,0 +1,143 @@
+"""The service's settings: defaults, a TOML configuration file, and command-line overrides.
+
+A configuration file holds the same settings as the ``twinarm serve`` flags, with underscores::
+
+    model = "paper"                       # a preset name or a .json/.toml model file
+    namespace = "robots/r1/twinarm"
+    zenoh_config = "zenoh.json5"          # TLS, authentication, access control, routers
+    listen = ["tcp/127.0.0.1:7447"]
+    connect = []
+    log_dir = "twinarm-logs"
+    log = true
+    rotate_mb = 64
+    workers = 4
+
+Relative paths in a file are taken from the file's folder. Unknown keys are refused.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Annotated, Any
+
+import msgspec
+from msgspec import Meta
+
+DEFAULT_NAMESPACE = "twinarm"
+DEFAULT_LOG_DIR = Path("twinarm-logs")
+DEFAULT_WORKERS = 4
+DEFAULT_MAX_PENDING = 256
+"""Queries that may wait for a worker before new ones get a ``BUSY`` error."""
+DEFAULT_ROTATE_MB = 64.0
+DEFAULT_MAX_PAYLOAD = 64 * 1024
+"""Largest accepted request payload, bytes (a plan request is ~0.5 KB in JSON)."""
+
+_CHUNK = re.compile(r"^[A-Za-z0-9_\-.]+$")
+
+
+class ConfigError(ValueError):
+    """A setting is invalid: the message names it."""
+
+
+@dataclass(frozen=True)
+class ServiceConfig:
+    """Everything ``twinarm serve`` needs.
+
+    Attributes:
+        model: preset name (see ``twinarm.planner.PRESETS``) or path of a model file.
+        namespace: key-expression prefix of the queryables, e.g. ``robots/r1/twinarm``.
+        zenoh_config: a Zenoh configuration file, or ``None``.
+        listen: endpoints to listen on; ``None``: the Zenoh file's, else loopback.
+        connect: endpoints to connect to.
+        multicast_scouting: turn Zenoh multicast scouting on (off by default).
+        log: write the MCAP log.
+        log_dir: the log's folder.
+        rotate_mb: size (MiB) past which the log starts a new file.
+        workers: worker threads answering queries.
+        max_pending: queries waiting for a worker beyond which new ones get ``BUSY``.
+        max_payload: largest request payload, bytes.
+    """
+
+    model: str = "default"
+    namespace: str = DEFAULT_NAMESPACE
+    zenoh_config: Path | None = None
+    listen: tuple[str, ...] | None = None
+    connect: tuple[str, ...] = ()
+    multicast_scouting: bool = False
+    log: bool = True
+    log_dir: Path = DEFAULT_LOG_DIR
+    rotate_mb: float = DEFAULT_ROTATE_MB
+    workers: int = DEFAULT_WORKERS
+    max_pending: int = DEFAULT_MAX_PENDING
+    max_payload: int = DEFAULT_MAX_PAYLOAD
+
+    def validated(self) -> ServiceConfig:
+        """This configuration, or a :class:`ConfigError` naming the bad setting."""
+        check_namespace(self.namespace)
+        for name in ("workers", "max_pending", "max_payload"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if not self.rotate_mb > 0:
+            raise ConfigError(f"rotate_mb must be positive, got {self.rotate_mb}")
+        return self
+
+    @property
+    def rotate_bytes(self) -> int:
+        """The rotation size in bytes."""
+        return int(self.rotate_mb * 1024 * 1024)
+
+
+class _File(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """The settings a configuration file may hold (all optional)."""
+
+    model: str | None = None
+    namespace: str | None = None
+    zenoh_config: str | None = None
+    listen: list[str] | None = None
+    connect: list[str] | None = None
+    multicast_scouting: bool | None = None
+    log: bool | None = None
+    log_dir: str | None = None
+    rotate_mb: Annotated[float, Meta(gt=0, le=1e6)] | None = None
+    workers: Annotated[int, Meta(ge=1, le=256)] | None = None
+    max_pending: Annotated[int, Meta(ge=1)] | None = None
+    max_payload: Annotated[int, Meta(ge=1)] | None = None
+
+
+def load_config_file(path: str | Path, base: ServiceConfig | None = None) -> ServiceConfig:
+    """``base`` (default: the defaults) updated with the settings of TOML file ``path``."""
+    path = Path(path)
+    try:
+        settings = msgspec.toml.decode(path.read_bytes(), type=_File)
+    except OSError as error:
+        raise ConfigError(f"cannot read configuration file {str(path)!r}: {error}") from error
+    except msgspec.ValidationError as error:
+        raise ConfigError(f"{path.name}: {error}") from error
+    except msgspec.DecodeError as error:
+        raise ConfigError(f"{path.name}: not valid TOML: {error}") from error
+    folder = path.parent
+    updates: dict[str, Any] = {}
+    for name in _File.__struct_fields__:
+        value = getattr(settings, name)
+        if value is None:
+            continue
+        if name in ("zenoh_config", "log_dir"):
+            value = folder / value
+        elif name == "model" and (folder / value).suffix.lower() in (".json", ".toml"):
+            value = str(folder / value)
+        elif name in ("listen", "connect"):
+            value = tuple(value)
+        updates[name] = value
+    return replace(base or ServiceConfig(), **updates)
+
+
+def check_namespace(namespace: str) -> str:
+    """``namespace`` if it is a plain key expression (no wildcards), else :class:`ConfigError`."""
+    chunks = namespace.split("/")
+    if not namespace or not all(_CHUNK.match(chunk) for chunk in chunks):
+        raise ConfigError(
+            f"namespace {namespace!r} must be '/'-separated chunks of letters, digits, "
+            "'_', '-' or '.', without wildcards, e.g. 'robots/r1/twinarm'")
+    return namespace

@@ -1,0 +1,73 @@
+"""Conversion between the planner's types and the contract's messages (the only bridge).
+
+numpy arrays become lists here (msgspec cannot encode numpy values); nothing is computed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from twinarm.planner.result import Plan, PlanOptions, Waypoint
+from twinarm.schemas import messages
+
+
+def plan_options(options: messages.PlanOptions | None) -> PlanOptions:
+    """The planner's options from a request's; an absent option keeps the planner's default."""
+    if options is None:
+        return PlanOptions()
+    given: dict[str, Any] = {
+        name: getattr(options, name)
+        for name in options.__struct_fields__
+        if getattr(options, name) is not None
+    }
+    return PlanOptions(**given)
+
+
+def plan_reply(plan: Plan, request_id: str | None) -> messages.PlanReply:
+    """The reply message of a plan (shapes as in :class:`twinarm.schemas.messages.Trajectory`)."""
+    trajectory = plan.trajectory
+    report = plan.report
+    return messages.PlanReply(
+        id=request_id,
+        trajectory=messages.Trajectory(
+            joint_names=list(trajectory.joint_names),
+            time_from_start=trajectory.time_from_start.tolist(),
+            positions=trajectory.positions.tolist(),
+            velocities=trajectory.velocities.tolist(),
+            accelerations=trajectory.accelerations.tolist(),
+        ),
+        report=messages.Report(
+            clearance=messages.Clearance(
+                distance=float(report.clearance.distance),
+                time=float(report.clearance.time),
+                links=list(report.clearance.links),
+                points=[_vector(point) for point in report.clearance.points],
+            ),
+            safety_distance=float(report.safety_distance),
+            intermediate_points=[[_waypoint(w) for w in arm] for arm in report.intermediate_points],
+            pushes=int(report.pushes),
+            push_distance=float(report.push_distance),
+            duration=float(report.duration),
+            goal_transition=[bool(flag) for flag in report.goal_transition],
+            arm_angle_adjusted=[bool(flag) for flag in report.arm_angle_adjusted],
+            planner_version=str(report.planner_version),
+            timing=messages.Timing(
+                total=float(report.timing.total),
+                stages={str(k): float(v) for k, v in report.timing.stages.items()},
+            ),
+        ),
+    )
+
+
+def _vector(values: Any) -> list[float]:
+    return [float(v) for v in values]
+
+
+def _waypoint(waypoint: Waypoint) -> messages.Waypoint:
+    return messages.Waypoint(
+        path_parameter=float(waypoint.path_parameter),
+        time=float(waypoint.time),
+        wrist=_vector(waypoint.wrist),
+        elbow=_vector(waypoint.elbow),
+        hand=_vector(waypoint.hand),
+    )

@@ -255,7 +255,8 @@ def _check_srs(dh: np.ndarray, label: str, where: str) -> None:
 
     def refuse(row: int, field: str, why: str) -> None:
         raise invalid_model(
-            f"{label}.dh[{row}] (joint {row + 1}) {field} = {dh[row, DH_FIELDS.index(field)]!r}: "
+            f"{label}.dh[{row}] (joint {row + 1}) {field} = "
+            f"{float(dh[row, DH_FIELDS.index(field)])!r}: "
             f"{why} for an S-R-S arm", path=f"{where}.dh[{row}]", field=field)
 
     for row in range(JOINTS_PER_ARM):
@@ -291,7 +292,7 @@ def _number(value: Any, where: str) -> float:
 
 def _positive(value: float, where: str) -> float:
     if not value > 0:
-        raise invalid_model(f"{where} must be positive, got {value!r}", path=where)
+        raise invalid_model(f"{where} must be positive, got {float(value)!r}", path=where)
     return value
 
 

@@ -301,9 +301,18 @@ def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise invalid_model(f"{where} must be numbers of shape {list(shape)}", path=where) from error
-    if array.shape != shape or any(isinstance(v, bool) for v in np.ravel(np.array(value, object))):
+    if array.shape != shape:
         raise invalid_model(f"{where} must have shape {list(shape)}, got {list(array.shape)}",
                             path=where)
+    elements = np.array(value, dtype=object)
+    for position in np.ndindex(shape):
+        element = elements[position]
+        # np.array(..., dtype=float) also converts booleans and numeric strings: refuse them.
+        if isinstance(element, bool | np.bool_) or not isinstance(
+                element, int | float | np.integer | np.floating):
+            index = "".join(f"[{i}]" for i in position)
+            raise invalid_model(f"{where}{index} must be a number, got {element!r}",
+                                path=where + index)
     bad = np.argwhere(~np.isfinite(array))
     if bad.size:
         index = "".join(f"[{i}]" for i in bad[0])

@@ -227,26 +227,27 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
     base = document.get("base")
     if not isinstance(base, dict) or set(base) != {"xyz", "rpy"}:
         raise invalid_model(f"{label}.base must be {{'xyz': [3], 'rpy': [3]}}", path=f"{where}.base")
-    xyz = _array(base["xyz"], (3,), f"{label}.base.xyz")
-    rpy = _array(base["rpy"], (3,), f"{label}.base.rpy")
-    dh = _array(document.get("dh"), (JOINTS_PER_ARM, 4), f"{label}.dh")
+    xyz = _array(base["xyz"], (3,), f"{label}.base.xyz", f"{where}.base.xyz")
+    rpy = _array(base["rpy"], (3,), f"{label}.base.rpy", f"{where}.base.rpy")
+    dh = _array(document.get("dh"), (JOINTS_PER_ARM, 4), f"{label}.dh", f"{where}.dh")
     _check_srs(dh, label, where)
     limits = _array(document.get("position_limits"), (JOINTS_PER_ARM, 2),
-                    f"{label}.position_limits")
+                    f"{label}.position_limits", f"{where}.position_limits")
     for row, (lo, hi) in enumerate(limits):
         if not lo < hi:
             raise invalid_model(
                 f"{label}.position_limits[{row}] (joint {row + 1}): lower limit {lo} is not below "
                 f"upper limit {hi}", path=f"{where}.position_limits[{row}]")
     velocity = _array(document.get("velocity_limits"), (JOINTS_PER_ARM,),
-                      f"{label}.velocity_limits")
+                      f"{label}.velocity_limits", f"{where}.velocity_limits")
     acceleration = _array(document.get("acceleration_limits"), (JOINTS_PER_ARM,),
-                          f"{label}.acceleration_limits")
+                          f"{label}.acceleration_limits", f"{where}.acceleration_limits")
     for field, values in (("velocity_limits", velocity), ("acceleration_limits", acceleration)):
         for row, value in enumerate(values):
-            _positive(value, f"{label}.{field}[{row}] (joint {row + 1})")
-    radius = _positive(_number(document.get("link_radius"), f"{label}.link_radius"),
-                       f"{label}.link_radius")
+            _positive(value, f"{label}.{field}[{row}] (joint {row + 1})", f"{where}.{field}[{row}]")
+    radius = _positive(_number(document.get("link_radius"), f"{label}.link_radius",
+                               f"{where}.link_radius"),
+                       f"{label}.link_radius", f"{where}.link_radius")
     return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius)
 
 
@@ -282,28 +283,35 @@ def _string(document: dict[str, Any], key: str, where: str) -> str:
     return value
 
 
-def _number(value: Any, where: str) -> float:
+def _number(value: Any, where: str, path: str | None = None) -> float:
+    """``where`` names the value in the message; ``path`` (default ``where``) is the JSON path."""
+    path = where if path is None else path
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise invalid_model(f"{where} must be a number, got {value!r}", path=where)
+        raise invalid_model(f"{where} must be a number, got {value!r}", path=path)
     if not math.isfinite(value):
-        raise invalid_model(f"{where} must be finite, got {value!r}", path=where)
+        raise invalid_model(f"{where} must be finite, got {value!r}", path=path)
     return float(value)
 
 
-def _positive(value: float, where: str) -> float:
+def _positive(value: float, where: str, path: str | None = None) -> float:
+    """``where`` names the value in the message; ``path`` (default ``where``) is the JSON path."""
     if not value > 0:
-        raise invalid_model(f"{where} must be positive, got {float(value)!r}", path=where)
+        raise invalid_model(f"{where} must be positive, got {float(value)!r}",
+                            path=where if path is None else path)
     return value
 
 
-def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
+def _array(value: Any, shape: tuple[int, ...], where: str, path: str | None = None
+           ) -> np.ndarray:
+    """``where`` names the value in the message; ``path`` (default ``where``) is the JSON path."""
+    path = where if path is None else path
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise invalid_model(f"{where} must be numbers of shape {list(shape)}", path=where) from error
+        raise invalid_model(f"{where} must be numbers of shape {list(shape)}", path=path) from error
     if array.shape != shape:
         raise invalid_model(f"{where} must have shape {list(shape)}, got {list(array.shape)}",
-                            path=where)
+                            path=path)
     elements = np.array(value, dtype=object)
     for position in np.ndindex(shape):
         element = elements[position]
@@ -312,10 +320,10 @@ def _array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
                 element, int | float | np.integer | np.floating):
             index = "".join(f"[{i}]" for i in position)
             raise invalid_model(f"{where}{index} must be a number, got {element!r}",
-                                path=where + index)
+                                path=path + index)
     bad = np.argwhere(~np.isfinite(array))
     if bad.size:
         index = "".join(f"[{i}]" for i in bad[0])
         raise invalid_model(f"{where}{index} must be finite, got {array[tuple(bad[0])]}",
-                            path=where + index)
+                            path=path + index)
     return array

@@ -41,13 +41,14 @@ def _srs_dh(d_bs: float, d_se: float, d_ew: float, d_wf: float) -> list[list[flo
 def _arm(name: str, xyz: list[float], rpy: list[float], dh: list[list[float]],
          limits_deg: list[float], velocity: list[float], acceleration: list[float],
          radius: float) -> dict[str, Any]:
+    # Copies: both arms of a document are built from the same lists, and must not share them.
     return {
         "name": name,
-        "base": {"xyz": xyz, "rpy": rpy},
-        "dh": dh,
+        "base": {"xyz": list(xyz), "rpy": list(rpy)},
+        "dh": [list(row) for row in dh],
         "position_limits": [[-v, v] for v in _deg(limits_deg)],
-        "velocity_limits": velocity,
-        "acceleration_limits": acceleration,
+        "velocity_limits": list(velocity),
+        "acceleration_limits": list(acceleration),
         "link_radius": radius,
     }
 

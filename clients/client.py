@@ -151,9 +151,9 @@ class PlannerClient:
             try:
                 session = zenoh.open(config or client_config(config_file, connect))
             except zenoh.ZError as error:
+                reason = str(error).split(" at /", 1)[0].strip()  # drop Zenoh's source location
                 raise ServiceUnavailable(
-                    f"cannot reach a Zenoh peer for the planning service: {error}".strip()
-                ) from error
+                    f"cannot reach a Zenoh peer for the planning service: {reason}") from error
         self._session = session
         self._zenoh_encoding = zenoh.Encoding(encoding)
 
@@ -178,11 +178,11 @@ class PlannerClient:
         if options:
             request["options"] = options
         raw = self.request("plan", codec(self.encoding).encode(request))
-        return PlanResult.from_reply(_decode(raw, messages.PlanReply))
+        return PlanResult.from_reply(decode_reply(raw, messages.PlanReply))
 
     def model(self) -> messages.ModelDocument:
         """The robot model document the service uses."""
-        return _decode(self.request("model", b""), messages.ModelDocument)
+        return decode_reply(self.request("model", b""), messages.ModelDocument)
 
     def request(self, kind: str, payload: bytes, encoding: str | None = None) -> RawReply:
         """Send ``payload`` to ``<ns>/<kind>`` as is and return the first reply undecoded.
@@ -223,7 +223,7 @@ def _floats(values: Sequence[float]) -> list[float]:
     return [float(v) for v in values]
 
 
-def _decode(raw: RawReply, kind: type[Any]) -> Any:
+def decode_reply(raw: RawReply, kind: type[Any]) -> Any:
     """Decode a reply as ``kind``, or raise the :class:`PlannerError` an error reply carries."""
     try:
         encoding = resolve_encoding(raw.encoding, raw.payload)

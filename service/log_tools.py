@@ -8,6 +8,7 @@ so that a file a crash cut short still gives back every whole record before the 
 from __future__ import annotations
 
 import datetime as dt
+import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,10 +17,10 @@ from typing import Any
 from mcap import records
 from mcap.exceptions import McapError
 from mcap.stream_reader import StreamReader
-from mcap.writer import CompressionType, IndexType, Writer
-from twinarm.schemas.codec import codec
+from mcap.writer import CompressionType, Writer
+from twinarm.schemas.codec import JSON, codec
 
-from .recorder import KINDS, METADATA_NAME, MODEL_ATTACHMENT, PROFILE, WIRE_ENCODINGS
+from .recorder import INDEX_TYPES, KINDS, METADATA_NAME, MODEL_ATTACHMENT, PROFILE, WIRE_ENCODINGS
 
 
 @dataclass
@@ -86,7 +87,7 @@ def read_log(path: str | Path) -> LogContents:
         try:
             for record in StreamReader(stream, validate_crcs=True).records:
                 _take(contents, record)
-        except (McapError, ValueError, EOFError, OSError) as error:
+        except (McapError, ValueError, EOFError, OSError, struct.error) as error:
             contents.error = f"{type(error).__name__}: {error}".rstrip(": ")
     if contents.error is None and not contents.complete:
         contents.error = "no footer"
@@ -200,7 +201,7 @@ def _model_name(contents: LogContents) -> str | None:
     if document is None:
         return None
     try:
-        return codec(WIRE_ENCODINGS["json"]).decode_untyped(document).get("name")
+        return codec(JSON).decode_untyped(document).get("name")
     except (ValueError, AttributeError):
         return None
 
@@ -231,7 +232,7 @@ def recover(source: str | Path, target: str | Path) -> Recovery:
     contents = read_log(source)
     with open(target, "xb") as stream:
         writer = Writer(stream, compression=CompressionType.NONE,
-                        index_types=IndexType.CHUNK | IndexType.MESSAGE)
+                        index_types=INDEX_TYPES)
         writer.start(profile=contents.profile or PROFILE, library=contents.library)
         for name, metadata in contents.metadata.items():
             writer.add_metadata(name, metadata)

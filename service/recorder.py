@@ -45,6 +45,9 @@ SCHEMAS = {  # (kind, role) -> (schema name, schema file stem); requests of mode
     ("model", "error"): ("twinarm.ErrorReply", "error_reply"),
 }
 
+INDEX_TYPES = IndexType.ALL
+"""Chunk, message, attachment and metadata indexes: an indexed reader finds everything."""
+
 DEFAULT_ROTATE_BYTES = 64 * 1024 * 1024
 """Size, bytes, past which the recorder starts a new file."""
 
@@ -91,6 +94,7 @@ class RunInfo:
         namespace: the Zenoh namespace served.
         model_document: the model document served, as JSON bytes.
         model_name: the model's name.
+        max_payload: the service's payload limit, bytes (so that a replay refuses the same).
     """
 
     service_version: str
@@ -98,6 +102,7 @@ class RunInfo:
     namespace: str
     model_document: bytes
     model_name: str
+    max_payload: int
 
 
 class Recorder:
@@ -163,7 +168,7 @@ class Recorder:
         path = self.folder / f"twinarm-{self.run_id}-{len(self.paths) + 1:04d}.mcap"
         stream = open(path, "xb")  # noqa: SIM115 - closed by _finish
         writer = Writer(stream, compression=CompressionType.NONE,
-                        index_types=IndexType.CHUNK | IndexType.MESSAGE)
+                        index_types=INDEX_TYPES)
         writer.start(profile=PROFILE, library=f"twinarm-service/{self.run.service_version}")
         writer.add_metadata(METADATA_NAME, self._metadata(len(self.paths) + 1))
         now = time.time_ns()
@@ -180,6 +185,7 @@ class Recorder:
             "schema_version": str(SCHEMA_VERSION),
             "namespace": self.run.namespace,
             "model_name": self.run.model_name,
+            "max_payload": str(self.run.max_payload),
             "run_id": self.run_id,
             "file_index": str(index),
         }
@@ -220,7 +226,7 @@ class Recorder:
 
 
 def run_info(model_document: dict[str, Any], namespace: str, service_version: str,
-             planner_version: str) -> RunInfo:
+             planner_version: str, max_payload: int) -> RunInfo:
     """A :class:`RunInfo` for ``model_document`` (a plain model document mapping)."""
     import msgspec
 
@@ -230,4 +236,5 @@ def run_info(model_document: dict[str, Any], namespace: str, service_version: st
         namespace=namespace,
         model_document=msgspec.json.encode(model_document),
         model_name=str(model_document.get("name", "")),
+        max_payload=max_payload,
     )

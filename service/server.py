@@ -32,7 +32,7 @@ from twinarm.schemas.codec import JSON, MSGPACK
 
 from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
-from .handler import Handler, Outcome, error_outcome
+from .handler import Handler, Outcome, PlanFunction, error_outcome
 from .recorder import Exchange, Recorder, run_info
 from .zenoh_config import DEFAULT_ENDPOINT, service_config
 
@@ -63,13 +63,15 @@ class PlanningService:
         model: the model to serve; ``None`` loads ``config.model``.
         session: an open Zenoh session to serve on (kept open at stop); ``None`` opens one
             from the configuration.
+        planner: the planning function; ``None`` uses ``twinarm.planner.plan``.
     """
 
     def __init__(self, config: ServiceConfig, model: RobotModel | None = None,
-                 session: zenoh.Session | None = None) -> None:
+                 session: zenoh.Session | None = None,
+                 planner: PlanFunction | None = None) -> None:
         self.config = config.validated()
         self.model = model if model is not None else load_service_model(config.model)
-        self.handler = Handler(self.model, max_payload=config.max_payload)
+        self.handler = Handler(self.model, max_payload=config.max_payload, planner=planner)
         self.plan_key = f"{config.namespace}/plan"
         self.model_key = f"{config.namespace}/model"
         self._given_session = session
@@ -87,7 +89,7 @@ class PlanningService:
         """Open the log and the session, declare the queryables and the token."""
         if self.config.log:
             info = run_info(self.model.to_document(), self.config.namespace, SERVICE_VERSION,
-                            PLANNER_VERSION)
+                            PLANNER_VERSION, self.config.max_payload)
             self._recorder = Recorder(self.config.log_dir, info, self.config.rotate_bytes)
         try:
             self._session = self._given_session or zenoh.open(service_config(

@@ -1,0 +1,363 @@
+"""The ``twinarm`` command line: serve, plan, model, replay, log info|recover.
+
+Exit status: 0 success; 1 the service refused the plan, or a replay differs; 2 bad usage or an
+unreadable file; 3 the service is unavailable. ``serve`` and local ``replay`` import the service
+and the planner when they run; the other commands need only the client.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+import msgspec
+from twinarm.schemas import messages
+from twinarm.schemas.codec import JSON, MSGPACK, codec
+
+from .client import (
+    DEFAULT_NAMESPACE,
+    DEFAULT_TIMEOUT_S,
+    PlannerClient,
+    PlannerError,
+    ServiceUnavailable,
+    decode_reply,
+)
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_USAGE = 2
+EXIT_UNAVAILABLE = 3
+
+ENCODING_NAMES = {"json": JSON, "msgpack": MSGPACK}
+
+
+class UsageError(Exception):
+    """A command-line input is wrong; the message says which."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "run", None):
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return int(args.run(args))
+    except UsageError as error:
+        print(f"twinarm {args.command}: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except ServiceUnavailable as error:
+        print(f"twinarm {args.command}: service unavailable: {error.message}", file=sys.stderr)
+        return EXIT_UNAVAILABLE
+    except PlannerError as error:
+        print(f"twinarm {args.command}: error {error.code}: {error.message}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # output piped into a command that stopped reading (e.g. head)
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silences the flush at exit
+        return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="twinarm", description="Dual-arm motion planning served over Zenoh, logged to MCAP.")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND")
+    _serve_parser(commands)
+    _plan_parser(commands)
+    _model_parser(commands)
+    _replay_parser(commands)
+    _log_parser(commands)
+    return parser
+
+
+# --- shared options ---------------------------------------------------------------------------
+
+
+def _connection_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("connection")
+    group.add_argument("--connect", "-e", metavar="ENDPOINT", action="append",
+                       help="Zenoh endpoint of the service (repeatable; default "
+                            "tcp/127.0.0.1:7447)")
+    group.add_argument("--zenoh-config", metavar="FILE", type=Path,
+                       help="Zenoh configuration file (TLS, authentication, routers)")
+    group.add_argument("--namespace", "-n", default=DEFAULT_NAMESPACE,
+                       help=f"the service's namespace (default {DEFAULT_NAMESPACE})")
+    group.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
+                       help=f"seconds to wait for a reply (default {DEFAULT_TIMEOUT_S:g})")
+
+
+def _client(args: argparse.Namespace, encoding: str = JSON) -> PlannerClient:
+    return PlannerClient(connect=args.connect, config_file=args.zenoh_config,
+                         namespace=args.namespace, timeout=args.timeout, encoding=encoding)
+
+
+def _print_json(value: Any, out: TextIO | None = None) -> None:
+    text = json.dumps(value, indent=2) if not isinstance(value, bytes) else value.decode()
+    print(text, file=out or sys.stdout)
+
+
+# --- serve ------------------------------------------------------------------------------------
+
+
+def _serve_parser(commands: Any) -> None:
+    p = commands.add_parser("serve", help="run the planning service",
+                            description="Serve <ns>/plan and <ns>/model over Zenoh until "
+                                        "SIGINT or SIGTERM. Defaults: the embedded default "
+                                        "model, loopback only, no multicast scouting, log in "
+                                        "./twinarm-logs. Flags override the --config file.")
+    p.add_argument("--config", "-c", metavar="FILE", type=Path,
+                   help="TOML file with the same settings as these flags")
+    p.add_argument("--model", "-m", help="model preset (default, paper, dual-iiwa14) or a "
+                                         ".json/.toml model file")
+    p.add_argument("--namespace", "-n", help="key-expression prefix (default twinarm)")
+    p.add_argument("--zenoh-config", metavar="FILE", type=Path,
+                   help="Zenoh configuration file (TLS, authentication, access control, "
+                        "routers)")
+    p.add_argument("--listen", "-l", metavar="ENDPOINT", action="append",
+                   help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447)")
+    p.add_argument("--connect", "-e", metavar="ENDPOINT", action="append",
+                   help="endpoint to connect to (repeatable)")
+    p.add_argument("--multicast-scouting", action="store_true", default=None,
+                   help="turn Zenoh multicast scouting on (off by default)")
+    p.add_argument("--log-dir", metavar="DIR", type=Path, help="log folder")
+    p.add_argument("--no-log", dest="log", action="store_false", default=None,
+                   help="write no MCAP log")
+    p.add_argument("--rotate-mb", type=float, metavar="MIB",
+                   help="start a new log file past this size (default 64)")
+    p.add_argument("--workers", type=int, help="worker threads (default 4)")
+    p.add_argument("--verbose", "-v", action="store_true", help="log every refused query")
+    p.set_defaults(run=_run_serve)
+
+
+def _run_serve(args: argparse.Namespace) -> int:
+    import logging
+    from dataclasses import replace
+
+    from twinarm.planner import PlanningError
+    from twinarm.service.config import ConfigError, ServiceConfig, load_config_file
+    from twinarm.service.server import serve
+
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.ERROR,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        config = load_config_file(args.config) if args.config else ServiceConfig()
+        flags = {"model": args.model, "namespace": args.namespace,
+                 "zenoh_config": args.zenoh_config, "log_dir": args.log_dir, "log": args.log,
+                 "rotate_mb": args.rotate_mb, "workers": args.workers,
+                 "multicast_scouting": args.multicast_scouting,
+                 "listen": tuple(args.listen) if args.listen else None,
+                 "connect": tuple(args.connect) if args.connect else None}
+        config = replace(config, **{k: v for k, v in flags.items() if v is not None})
+        return serve(config.validated())
+    except (ConfigError, PlanningError, FileNotFoundError) as error:
+        raise UsageError(str(error)) from error
+
+
+# --- plan -------------------------------------------------------------------------------------
+
+
+def _plan_parser(commands: Any) -> None:
+    p = commands.add_parser("plan", help="ask the service for a plan",
+                            description="Send a plan request (from a JSON file, or from "
+                                        "--start/--goal) and print the reply.")
+    p.add_argument("--request", "-r", metavar="FILE",
+                   help="JSON PlanRequest file ('-' for standard input)")
+    p.add_argument("--start", type=float, nargs=14, metavar="Q", help="14 start joints, rad")
+    p.add_argument("--goal", type=float, nargs=14, metavar="Q", help="14 goal joints, rad")
+    p.add_argument("--id", help="request id, echoed in the reply")
+    for name, what in (("safety-distance", "least link distance, model units"),
+                       ("velocity-scale", "fraction (0, 1] of the velocity limits"),
+                       ("acceleration-scale", "fraction (0, 1] of the acceleration limits"),
+                       ("sample-period", "output sample period, s")):
+        p.add_argument(f"--{name}", type=float, help=what)
+    p.add_argument("--encoding", choices=sorted(ENCODING_NAMES), default="json",
+                   help="wire encoding (default json)")
+    p.add_argument("--json", action="store_true", help="print the reply as JSON")
+    _connection_options(p)
+    p.set_defaults(run=_run_plan)
+
+
+def _plan_request(args: argparse.Namespace) -> dict[str, Any]:
+    if args.request:
+        text = sys.stdin.read() if args.request == "-" else _read_text(args.request)
+        try:
+            request = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise UsageError(f"{args.request}: not valid JSON: {error}") from error
+        if not isinstance(request, dict):
+            raise UsageError(f"{args.request}: a plan request must be a JSON object")
+    elif args.start is not None and args.goal is not None:
+        request = {"start": args.start, "goal": args.goal}
+    else:
+        raise UsageError("give --request FILE, or both --start and --goal (14 values each)")
+    if args.id is not None:
+        request["id"] = args.id
+    options = {name: getattr(args, name) for name in
+               ("safety_distance", "velocity_scale", "acceleration_scale", "sample_period")
+               if getattr(args, name) is not None}
+    if options:
+        request["options"] = {**request.get("options", {}), **options}
+    return request
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    request = _plan_request(args)
+    encoding = ENCODING_NAMES[args.encoding]
+    with _client(args, encoding) as client:
+        raw = client.request("plan", codec(encoding).encode(request))
+    reply = decode_reply(raw, messages.PlanReply)  # raises PlannerError for an error reply
+    if args.json:
+        _print_json(msgspec.json.encode(reply))
+    else:
+        print(format_plan(reply))
+    return EXIT_OK
+
+
+def format_plan(reply: messages.PlanReply) -> str:
+    """A readable summary of a plan reply."""
+    trajectory, report = reply.trajectory, reply.report
+    clearance = report.clearance
+    points = ", ".join(str(len(arm)) for arm in report.intermediate_points)
+    lines = [
+        f"plan{f' {reply.id!r}' if reply.id else ''}: {len(trajectory.time_from_start)} "
+        f"samples over {report.duration:.3f} s, {len(trajectory.joint_names)} joints",
+        f"clearance {clearance.distance:.4g} (safety distance {report.safety_distance:.4g}) "
+        f"at t = {clearance.time:.3f} s, links {clearance.links[0]} / {clearance.links[1]}",
+        f"intermediate points per arm: {points}; pushes {report.pushes}",
+        f"goal transition {report.goal_transition}, arm angle adjusted "
+        f"{report.arm_angle_adjusted}",
+        f"planner {report.planner_version}, planned in {report.timing.total * 1e3:.3f} ms",
+    ]
+    return "\n".join(lines)
+
+
+# --- model ------------------------------------------------------------------------------------
+
+
+def _model_parser(commands: Any) -> None:
+    p = commands.add_parser("model", help="print the model the service uses")
+    p.add_argument("--json", action="store_true", help="print the model document as JSON")
+    _connection_options(p)
+    p.set_defaults(run=_run_model)
+
+
+def _run_model(args: argparse.Namespace) -> int:
+    with _client(args) as client:
+        document = client.model()
+    if args.json:
+        _print_json(msgspec.json.encode(document))
+        return EXIT_OK
+    print(f"model {document.name!r} (units {document.units}), safety distance "
+          f"{document.safety_distance:g}")
+    for index, arm in enumerate(document.arms):
+        names = document.joint_names[7 * index: 7 * index + 7]
+        print(f"arm {arm.name!r}: base xyz {arm.base.xyz}, rpy {arm.base.rpy}, "
+              f"link radius {arm.link_radius:g}")
+        for name, (lo, hi), v in zip(names, arm.position_limits, arm.velocity_limits,
+                                     strict=True):
+            print(f"    {name:<16} [{lo:+.3f}, {hi:+.3f}] rad, {v:.3f} rad/s")
+    return EXIT_OK
+
+
+# --- replay -----------------------------------------------------------------------------------
+
+
+def _replay_parser(commands: Any) -> None:
+    p = commands.add_parser("replay", help="re-plan the requests of a log and compare",
+                            description="Re-plan every logged request (locally, or --remote "
+                                        "through the running service) and compare with the "
+                                        "logged replies, bit for bit or within --tolerance; "
+                                        "report.timing is excluded. Exits 1 on any difference.")
+    p.add_argument("logs", nargs="+", metavar="LOG.mcap", type=Path)
+    p.add_argument("--remote", action="store_true", help="replay through the service")
+    p.add_argument("--tolerance", type=float, default=0.0,
+                   help="largest absolute difference accepted (default 0: bit for bit)")
+    p.add_argument("--verbose", "-v", action="store_true", help="list every case")
+    _connection_options(p)
+    p.set_defaults(run=_run_replay)
+
+
+def _run_replay(args: argparse.Namespace) -> int:
+    from .replay import replay
+
+    if args.tolerance < 0:
+        raise UsageError(f"--tolerance must not be negative, got {args.tolerance}")
+    for path in args.logs:
+        _require_file(path)
+    client = _client(args) if args.remote else None
+    status = EXIT_OK
+    try:
+        for report in replay(args.logs, client=client, tolerance=args.tolerance):
+            print(report.summary(args.verbose))
+            status = status if report.ok else EXIT_FAILED
+    except ValueError as error:
+        raise UsageError(str(error)) from error
+    finally:
+        if client is not None:
+            client.close()
+    return status
+
+
+# --- log --------------------------------------------------------------------------------------
+
+
+def _log_parser(commands: Any) -> None:
+    p = commands.add_parser("log", help="inspect or repair service logs")
+    sub = p.add_subparsers(dest="log_command", metavar="ACTION", required=True)
+    info = sub.add_parser("info", help="summarise logs")
+    info.add_argument("logs", nargs="+", metavar="FILE", type=Path)
+    info.add_argument("--json", action="store_true", help="print the summaries as JSON")
+    info.set_defaults(run=_run_log_info)
+    fix = sub.add_parser("recover", help="rewrite a cut-short log into a complete one")
+    fix.add_argument("broken", metavar="BROKEN.mcap", type=Path)
+    fix.add_argument("fixed", metavar="FIXED.mcap", type=Path)
+    fix.set_defaults(run=_run_log_recover)
+
+
+def _run_log_info(args: argparse.Namespace) -> int:
+    from twinarm.service.log_tools import format_summary, read_log, summarize
+
+    summaries = []
+    for path in args.logs:
+        _require_file(path)
+        summaries.append(summarize(read_log(path)))
+    if args.json:
+        _print_json(summaries if len(summaries) > 1 else summaries[0])
+    else:
+        print("\n\n".join(format_summary(summary) for summary in summaries))
+    return EXIT_OK
+
+
+def _run_log_recover(args: argparse.Namespace) -> int:
+    from twinarm.service.log_tools import recover
+
+    _require_file(args.broken)
+    if args.fixed.exists():
+        raise UsageError(f"{args.fixed} exists; give a new file name")
+    result = recover(args.broken, args.fixed)
+    state = "was complete" if result.source_complete else f"was cut short ({result.source_error})"
+    print(f"wrote {args.fixed}: {result.messages} messages recovered; {args.broken.name} {state}")
+    return EXIT_OK
+
+
+def _require_file(path: Path) -> None:
+    if not path.is_file():
+        raise UsageError(f"{path}: no such file")
+
+
+def _read_text(name: str) -> str:
+    path = Path(name)
+    _require_file(path)
+    return path.read_text(encoding="utf-8")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,309 @@
+"""Replay a service log: send every logged request again and compare with the logged answer.
+
+Locally (:func:`replay_local`) each request goes through the same ``Handler`` code the service
+ran, on the model document stored in the log; remotely (:func:`replay_remote`) it goes as the
+same bytes through a running service. Replies are compared value by value after decoding:
+exactly (bit for bit, sign of zero included) by default, or within an absolute ``tolerance``.
+``report.timing`` (wall-clock planning time) is the only non-deterministic part of a reply and
+is left out of every comparison. Errors are compared by code, message and detail. ``BUSY``
+errors depend on load, not on the request, and are skipped.
+
+The planner and the service are imported only by :func:`replay_local`.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import msgspec
+from twinarm.schemas import codes
+from twinarm.schemas.codec import JSON, codec, resolve_encoding
+
+if TYPE_CHECKING:
+    from twinarm.service.handler import Handler
+    from twinarm.service.log_tools import LoggedExchange
+
+    from .client import PlannerClient
+
+EXCLUDED_PATHS = frozenset({"$.report.timing"})
+"""Parts of a reply left out of comparisons: wall-clock planning time."""
+SKIPPED_CODES = frozenset({codes.BUSY})
+"""Logged error codes that depend on load rather than on the request: not replayed."""
+SHOWN_DIFFERENCES = 5
+"""Differences listed per case in a summary."""
+
+
+@dataclass(frozen=True)
+class Difference:
+    """One value that differs: JSON-path-like ``path``, the ``logged`` and ``replayed`` value."""
+
+    path: str
+    logged: Any
+    replayed: Any
+
+    def __str__(self) -> str:
+        return f"{self.path}: logged {self.logged!r}, replayed {self.replayed!r}"
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """The outcome of replaying one logged query.
+
+    Attributes:
+        kind: ``"plan"`` or ``"model"``.
+        sequence: the query's number in the logged run.
+        request_id: the request's id, if any.
+        differences: what differs (empty: equal).
+        max_abs_difference: the largest |logged - replayed| over numbers, 0 if none.
+    """
+
+    kind: str
+    sequence: int
+    request_id: str | None
+    differences: tuple[Difference, ...]
+    max_abs_difference: float
+
+    @property
+    def ok(self) -> bool:
+        """True if the replay matched."""
+        return not self.differences
+
+    @property
+    def name(self) -> str:
+        """A short name: ``plan-0003`` or ``plan-0003-<id>``."""
+        base = f"{self.kind}-{self.sequence:04d}"
+        return f"{base}-{self.request_id}" if self.request_id else base
+
+    def describe(self) -> str:
+        """One line, plus one per shown difference."""
+        if self.ok:
+            return f"{self.name}: equal"
+        lines = [f"{self.name}: {len(self.differences)} difference(s), max |diff| "
+                 f"{self.max_abs_difference:.3g}"]
+        lines += [f"    {d}" for d in self.differences[:SHOWN_DIFFERENCES]]
+        if len(self.differences) > SHOWN_DIFFERENCES:
+            lines.append(f"    ... and {len(self.differences) - SHOWN_DIFFERENCES} more")
+        return "\n".join(lines)
+
+
+@dataclass
+class ReplayReport:
+    """All cases of one log file, and how many logged queries were skipped (and why)."""
+
+    path: Path
+    cases: list[CaseResult] = field(default_factory=list)
+    skipped: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """True if every case matched."""
+        return all(case.ok for case in self.cases)
+
+    def summary(self, verbose: bool = False) -> str:
+        """Readable lines: the differing cases (all cases if ``verbose``) and the totals."""
+        lines = [case.describe() for case in self.cases if verbose or not case.ok]
+        failed = sum(not case.ok for case in self.cases)
+        skipped = ", ".join(f"{n} {why}" for why, n in sorted(self.skipped.items()))
+        lines.append(f"{self.path.name}: {len(self.cases)} replayed, {failed} differ"
+                     + (f", skipped {skipped}" if skipped else "")
+                     + " (report.timing excluded)")
+        return "\n".join(lines)
+
+
+# --- comparison -------------------------------------------------------------------------------
+
+
+def compare(logged: bytes, logged_encoding: str, replayed: bytes, replayed_encoding: str,
+            tolerance: float = 0.0) -> tuple[list[Difference], float]:
+    """Compare two encoded answers; returns the differences and the largest |difference|.
+
+    Both are decoded without a schema; :data:`EXCLUDED_PATHS` are ignored. With
+    ``tolerance == 0`` floats must be bit-identical; otherwise they may differ by at most
+    ``tolerance`` (absolute).
+    """
+    differences: list[Difference] = []
+    if logged_encoding != replayed_encoding:
+        differences.append(Difference("encoding", logged_encoding, replayed_encoding))
+    try:
+        left = codec(_wire(logged_encoding, logged)).decode_untyped(logged)
+        right = codec(_wire(replayed_encoding, replayed)).decode_untyped(replayed)
+    except (msgspec.DecodeError, ValueError) as error:
+        return [*differences, Difference("$", f"undecodable: {error}", None)], math.inf
+    largest = _walk("$", left, right, tolerance, differences)
+    return differences, largest
+
+
+def _wire(encoding: str, payload: bytes) -> str:
+    try:
+        return resolve_encoding(encoding, payload)
+    except ValueError:
+        return JSON
+
+
+def _walk(path: str, left: Any, right: Any, tolerance: float, out: list[Difference]) -> float:
+    if path in EXCLUDED_PATHS:
+        return 0.0
+    if isinstance(left, dict) and isinstance(right, dict):
+        largest = 0.0
+        for key in sorted(set(left) | set(right), key=str):
+            sub = f"{path}.{key}"
+            if key not in left or key not in right:
+                if sub not in EXCLUDED_PATHS:
+                    out.append(Difference(sub, left.get(key, "<absent>"),
+                                          right.get(key, "<absent>")))
+                continue
+            largest = max(largest, _walk(sub, left[key], right[key], tolerance, out))
+        return largest
+    if isinstance(left, list) and isinstance(right, list):
+        if len(left) != len(right):
+            out.append(Difference(f"{path} (length)", len(left), len(right)))
+            return math.inf
+        return max((_walk(f"{path}[{i}]", a, b, tolerance, out)
+                    for i, (a, b) in enumerate(zip(left, right, strict=True))), default=0.0)
+    if _is_number(left) and _is_number(right):
+        return _compare_numbers(path, left, right, tolerance, out)
+    if type(left) is not type(right) or left != right:
+        out.append(Difference(path, left, right))
+    return 0.0
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _compare_numbers(path: str, left: float, right: float, tolerance: float,
+                     out: list[Difference]) -> float:
+    gap = abs(float(left) - float(right))
+    if tolerance > 0:
+        equal = gap <= tolerance
+    else:
+        equal = struct.pack("<d", float(left)) == struct.pack("<d", float(right))
+    if not equal:
+        out.append(Difference(path, left, right))
+    return gap
+
+
+# --- replay -----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ReplayCase:
+    """One logged query to replay: the exchange and what the log says about its run."""
+
+    exchange: LoggedExchange
+    model_document: bytes
+    max_payload: int
+    path: Path
+
+    @property
+    def name(self) -> str:
+        """``plan-0003`` or ``plan-0003-<id>``."""
+        return CaseResult(self.exchange.kind, self.exchange.sequence, self.request_id, (),
+                          0.0).name
+
+    @property
+    def request_id(self) -> str | None:
+        """The logged request's id, if it can be read."""
+        return _request_id(self.exchange)
+
+
+def load_cases(path: str | Path) -> tuple[list[ReplayCase], dict[str, int]]:
+    """The replayable queries of a log file, and the counts of those skipped, by reason."""
+    from twinarm.service.log_tools import error_code, exchanges, read_log
+
+    contents = read_log(path)
+    document = contents.model_document
+    if document is None:
+        raise ValueError(f"{Path(path).name}: the log holds no model document "
+                         "(model.json attachment); it cannot be replayed")
+    max_payload = int(contents.run.get("max_payload", 0)) or _default_max_payload()
+    cases, skipped = [], {}
+    for exchange in exchanges(contents):
+        reason = None
+        if exchange.reply is None:
+            reason = "unanswered"
+        elif error_code(exchange) in SKIPPED_CODES:
+            reason = str(error_code(exchange))
+        if reason:
+            skipped[reason] = skipped.get(reason, 0) + 1
+            continue
+        cases.append(ReplayCase(exchange, document, max_payload, Path(path)))
+    return cases, skipped
+
+
+def replay_case_local(case: ReplayCase, tolerance: float = 0.0) -> CaseResult:
+    """Replay one case through the service's handler in this process."""
+    handler = _handler(case.model_document, case.max_payload)
+    exchange = case.exchange
+    if exchange.kind == "plan":
+        outcome = handler.plan(exchange.request, exchange.request_encoding)
+    else:
+        outcome = handler.model_document(exchange.request_encoding)
+    return _result(case, outcome.ok, outcome.payload, outcome.encoding, tolerance)
+
+
+def replay_case_remote(case: ReplayCase, client: PlannerClient,
+                       tolerance: float = 0.0) -> CaseResult:
+    """Replay one case through a running service (the same request bytes and encoding)."""
+    exchange = case.exchange
+    raw = client.request(exchange.kind, exchange.request, exchange.request_encoding)
+    encoding = _wire(raw.encoding, raw.payload)
+    return _result(case, raw.ok, raw.payload, encoding, tolerance)
+
+
+def replay(paths: Iterable[str | Path], *, client: PlannerClient | None = None,
+           tolerance: float = 0.0) -> Iterator[ReplayReport]:
+    """Replay each log file, locally or (with ``client``) remotely; one report per file."""
+    for path in paths:
+        cases, skipped = load_cases(path)
+        report = ReplayReport(Path(path), skipped=skipped)
+        for case in cases:
+            if client is None:
+                report.cases.append(replay_case_local(case, tolerance))
+            else:
+                report.cases.append(replay_case_remote(case, client, tolerance))
+        yield report
+
+
+def _result(case: ReplayCase, ok: bool, payload: bytes, encoding: str,
+            tolerance: float) -> CaseResult:
+    exchange = case.exchange
+    assert exchange.reply is not None and exchange.reply_encoding is not None
+    differences, largest = compare(exchange.reply, exchange.reply_encoding, payload, encoding,
+                                   tolerance)
+    if ok != exchange.ok:
+        differences.insert(0, Difference("outcome", "reply" if exchange.ok else "error",
+                                         "reply" if ok else "error"))
+    return CaseResult(exchange.kind, exchange.sequence, case.request_id, tuple(differences),
+                      largest if differences else 0.0)
+
+
+def _request_id(exchange: LoggedExchange) -> str | None:
+    try:
+        value = codec(_wire(exchange.request_encoding, exchange.request)).decode_untyped(
+            exchange.request)
+    except (msgspec.DecodeError, ValueError):
+        return None
+    found = value.get("id") if isinstance(value, dict) else None
+    return found if isinstance(found, str) else None
+
+
+@cache
+def _handler(model_document: bytes, max_payload: int) -> Handler:
+    from twinarm.planner import RobotModel
+    from twinarm.service.handler import Handler
+
+    document = msgspec.json.decode(model_document)
+    return Handler(RobotModel.from_document(document), max_payload=max_payload)
+
+
+def _default_max_payload() -> int:
+    from twinarm.service.config import DEFAULT_MAX_PAYLOAD
+
+    return DEFAULT_MAX_PAYLOAD

@@ -1,0 +1,97 @@
+"""Reading cut-short logs, recovering them into complete indexed files, and summarising them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from twinarm.planner import preset
+from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.service.log_tools import exchanges, format_summary, read_log, recover, summarize
+from twinarm.service.recorder import Exchange, Recorder, run_info
+
+
+def error_payload(code: str, encoding: str) -> bytes:
+    return encode({"schema_version": 1, "id": None, "code": code, "message": "m",
+                   "detail": {}}, encoding)
+
+
+@pytest.fixture
+def log(tmp_path: Path) -> Path:
+    info = run_info(preset().to_document(), "twinarm", "1.2.3", "0.1.0", 65536)
+    with Recorder(tmp_path / "logs", info) as recorder:
+        for sequence in range(1, 7):
+            ok = sequence % 3 != 0
+            encoding = JSON if sequence % 2 else MSGPACK
+            reply = b"ok" if ok else error_payload("INVALID_INPUT", encoding)
+            recorder.record(Exchange("plan", sequence, b"{}", encoding, sequence, reply,
+                                     encoding, ok, sequence + 1))
+        recorder.record(Exchange("model", 7, b"", JSON, 7, b"{}", JSON, True, 8))
+    return recorder.path
+
+
+def test_info_summarises_a_log(log: Path) -> None:
+    summary = summarize(read_log(log))
+    assert summary["complete"] is True
+    assert summary["queries"] == {"plan": {"total": 6, "errors": 2, "replies": 4},
+                                  "model": {"total": 1, "replies": 1}}
+    assert summary["error_codes"] == {"INVALID_INPUT": 2}
+    assert summary["request_encodings"] == {JSON: 4, MSGPACK: 3}
+    assert summary["model"] == "dual-iiwa14"
+    text = format_summary(summary)
+    assert "plan      6 queries (errors 2, replies 4)" in text
+    assert "errors    INVALID_INPUT 2" in text
+    assert "twinarm 1.2.3, schema 1, planner 0.1.0, namespace 'twinarm', model 'dual-iiwa14'" \
+        in text
+
+
+def cut(path: Path, size: int, target: Path) -> Path:
+    """``target`` holding the first ``size`` bytes of ``path``."""
+    target.write_bytes(path.read_bytes()[:size])
+    return target
+
+
+def test_a_cut_short_log_gives_back_every_whole_record(log: Path, tmp_path: Path) -> None:
+    whole = exchanges(read_log(log))
+    data = log.read_bytes()
+    counts = set()
+    for size in range(0, len(data) - 1, 173):  # cuts everywhere: header, records, summary
+        target = tmp_path / "cut.mcap"
+        target.write_bytes(data[:size])
+        contents = read_log(target)
+        assert not contents.complete and contents.error
+        got = exchanges(contents)
+        assert got[:-1] == whole[:max(len(got) - 1, 0)]
+        if got and got[-1].reply is not None:
+            assert got[-1] == whole[len(got) - 1]
+        counts.add(len(got))
+    assert counts == set(range(len(whole) + 1))
+
+
+def test_recover_rewrites_a_cut_short_log_into_an_indexed_one(log: Path, tmp_path: Path) -> None:
+    broken = cut(log, int(log.stat().st_size * 0.8), tmp_path / "broken.mcap")
+    streamed = read_log(broken)
+    fixed = tmp_path / "fixed.mcap"
+    result = recover(broken, fixed)
+    assert (result.messages, result.source_complete) == (len(streamed.messages), False)
+    with open(fixed, "rb") as stream:
+        reader = make_reader(stream)
+        indexed = [(c.topic, m.sequence, m.data, m.log_time, m.publish_time)
+                   for _, c, m in reader.iter_messages(log_time_order=False)]
+        summary = reader.get_summary()
+    assert indexed == [(c.topic, m.sequence, m.data, m.log_time, m.publish_time)
+                       for c, m in streamed.messages]
+    assert summary.statistics.message_count == len(streamed.messages)
+    again = read_log(fixed)
+    assert again.complete and again.run == streamed.run
+    assert again.model_document == streamed.model_document
+    assert exchanges(again) == exchanges(streamed)
+
+
+def test_recover_refuses_to_overwrite(log: Path, tmp_path: Path) -> None:
+    target = tmp_path / "exists.mcap"
+    target.write_bytes(b"keep")
+    with pytest.raises(FileExistsError):
+        recover(log, target)
+    assert target.read_bytes() == b"keep"

@@ -1,0 +1,252 @@
+"""The Zenoh service end to end: real sessions on loopback, in-process and as `twinarm serve`."""
+
+from __future__ import annotations
+
+import json
+import signal
+import threading
+import time
+from pathlib import Path
+
+import msgspec
+import pytest
+import zenoh
+from twinarm.clients import PlannerClient, PlannerError
+from twinarm.planner import PlanningError, preset
+from twinarm.planner.errors import NO_COLLISION_FREE_PATH
+from twinarm.schemas import messages
+from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.service.log_tools import error_code, exchanges, read_log
+
+ZEROS = [0.0] * 14
+SLOW_PLAN_S = 0.8
+
+
+def slow_planner(*_args: object) -> None:
+    """Stands in for a plan that takes long (the real one takes about a millisecond)."""
+    time.sleep(SLOW_PLAN_S)
+    raise PlanningError(NO_COLLISION_FREE_PATH, "took long and found nothing")
+
+
+def zenoh_session(endpoint: str) -> zenoh.Session:
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    return zenoh.open(config)
+
+
+def plan_error(client: PlannerClient, errors: list[PlannerError]) -> None:
+    """Ask for a plan that is expected to fail; append the error."""
+    try:
+        client.plan(ZEROS, ZEROS)
+    except PlannerError as error:
+        errors.append(error)
+
+
+BAD_QUERIES = [  # payload, declared encoding, code, message
+    (b"", JSON, "MALFORMED",
+     "empty payload: a plan query carries a PlanRequest in JSON or MessagePack"),
+    (b"\x00\x01binary", "application/octet-stream", "MALFORMED",
+     "payload is not valid JSON: JSON is malformed: invalid character (byte 0)"),
+    (b"\x93\x01\x02", MSGPACK, "INVALID_INPUT",
+     "invalid plan request: Expected `object`, got `array`"),
+    (encode({"start": ZEROS, "goal": "home"}, JSON), JSON, "INVALID_INPUT",
+     "invalid plan request: Expected `array`, got `str` - at `$.goal`"),
+    (encode({"start": ZEROS[:7], "goal": ZEROS}, MSGPACK), MSGPACK, "INVALID_INPUT",
+     "invalid plan request: Expected `array` of length >= 14 - at `$.start`"),
+    (encode({"start": [*ZEROS[:13], float("nan")], "goal": ZEROS}, MSGPACK), MSGPACK,
+     "INVALID_INPUT", "invalid plan request: Expected `float` >= -100.0 - at `$.start[13]`"),
+    (b'{"start": [0,0,0,0,0,0,0,0,0,0,0,0,0,NaN], "goal": []}', JSON, "MALFORMED",
+     "payload is not valid JSON: JSON is malformed: invalid character (byte 37)"),
+    (encode({"start": ZEROS, "goal": ZEROS, "speed": 2}, JSON), JSON, "INVALID_INPUT",
+     "invalid plan request: Object contains unknown field `speed`"),
+    (b"{" + b" " * 70_000 + b"}", JSON, "PAYLOAD_TOO_LARGE",
+     "payload of 70002 bytes exceeds the limit of 65536 bytes"),
+    (b"{}", "application/cbor", "UNSUPPORTED_ENCODING",
+     "unsupported encoding 'application/cbor': send application/json or application/msgpack"),
+]
+
+
+def test_every_bad_query_gets_its_error_is_logged_and_the_service_keeps_serving(
+        start_service, client_factory) -> None:
+    service = start_service()
+    client = client_factory()
+    for payload, declared, code, message in BAD_QUERIES:
+        raw = client.request("plan", payload, declared)
+        assert not raw.ok
+        encoding = MSGPACK if declared == MSGPACK else JSON
+        assert raw.encoding == encoding
+        error = decode(raw.payload, messages.ErrorReply, encoding)
+        assert (error.code, error.message) == (code, message)
+        assert client.model().name == "dual-iiwa14"  # still serving
+    service.stop()
+    logged = [e for e in exchanges(read_log(service.log_paths[0])) if e.kind == "plan"]
+    assert [(e.request, error_code(e)) for e in logged] == [
+        (payload, code) for payload, _, code, _ in BAD_QUERIES]
+
+
+def test_model_query_returns_the_served_model(start_service, client_factory) -> None:
+    start_service(model="paper")
+    document = client_factory().model()
+    assert msgspec.to_builtins(document) == preset("paper").to_document()
+
+
+def test_a_query_without_encoding_like_z_get_is_answered_in_json(start_service,
+                                                                 endpoint) -> None:
+    start_service()
+    with zenoh_session(endpoint) as session:
+        replies = list(session.get("twinarm/plan", payload='{"id": "z", "start": [1]}',
+                                   timeout=5.0))
+    assert len(replies) == 1 and replies[0].err is not None
+    assert str(replies[0].err.encoding) == JSON
+    assert json.loads(replies[0].err.payload.to_string()) == {
+        "schema_version": 1, "id": "z", "code": "INVALID_INPUT",
+        "message": "invalid plan request: Expected `array` of length >= 14 - at `$.start`",
+        "detail": {"path": "$.start"}}
+
+
+def test_the_namespace_and_liveliness_token(start_service, endpoint) -> None:
+    service = start_service(namespace="robots/r1/twinarm")
+    with zenoh_session(endpoint) as session:
+        tokens = [str(r.ok.key_expr) for r in
+                  session.liveliness().get("robots/r1/twinarm/instances/*", timeout=5.0)]
+        assert tokens == [service.token_key]
+        assert list(session.get("twinarm/model", timeout=1.0)) == []
+        assert len(list(session.get("robots/r1/twinarm/model", timeout=5.0))) == 1
+
+
+def test_a_slow_plan_does_not_block_other_queries(start_service, client_factory) -> None:
+    start_service(planner=slow_planner, workers=2)
+    slow_client, fast_client = client_factory(), client_factory()
+    outcome: list[PlannerError] = []
+    thread = threading.Thread(target=plan_error, args=(slow_client, outcome))
+    thread.start()
+    time.sleep(0.1)
+    began = time.monotonic()
+    fast_client.model()
+    took = time.monotonic() - began
+    thread.join(timeout=10)
+    assert took < SLOW_PLAN_S / 2
+    assert [e.code for e in outcome] == [NO_COLLISION_FREE_PATH]
+
+
+def test_a_full_queue_answers_busy(start_service, client_factory) -> None:
+    start_service(planner=slow_planner, workers=1, max_pending=1)
+    first, second = client_factory(), client_factory()
+    thread = threading.Thread(target=plan_error, args=(first, []))
+    thread.start()
+    time.sleep(0.2)
+    with pytest.raises(PlannerError) as error:
+        second.model()
+    thread.join(timeout=10)
+    assert (error.value.code, error.value.message) == (
+        "BUSY", "more than 1 queries are waiting; retry later")
+
+
+def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service,
+                                                            client_factory) -> None:
+    service = start_service(planner=slow_planner)
+    client = client_factory()
+    errors: list[PlannerError] = []
+    thread = threading.Thread(target=plan_error, args=(client, errors))
+    thread.start()
+    time.sleep(0.2)
+    service.stop()  # waits for the worker
+    thread.join(timeout=10)
+    assert [e.code for e in errors] == [NO_COLLISION_FREE_PATH]
+    contents = read_log(service.log_paths[0])
+    assert contents.complete
+    assert [error_code(e) for e in exchanges(contents)] == [NO_COLLISION_FREE_PATH]
+
+
+def test_no_log_writes_no_file(start_service, client_factory, tmp_path: Path) -> None:
+    service = start_service(log=False, log_dir=tmp_path / "none")
+    client_factory().model()
+    assert service.log_paths == [] and not (tmp_path / "none").exists()
+
+
+# --- `twinarm serve` in a subprocess ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(service_process, endpoint,
+                                                                tmp_path: Path, sig) -> None:
+    service = service_process("--listen", endpoint, "--log-dir", str(tmp_path / "logs"))
+    assert f"listening on {endpoint}" in service.ready_line
+    with PlannerClient(connect=[endpoint], timeout=5) as client:
+        client.model()
+    status, took, _ = service.stop(sig)
+    assert status == 0 and took < 2.0
+    (path,) = (tmp_path / "logs").glob("*.mcap")
+    contents = read_log(path)
+    assert contents.complete
+    assert [e.kind for e in exchanges(contents)] == ["model"]
+
+
+def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
+        service_process, tmp_path: Path) -> None:
+    from twinarm.service.zenoh_config import DEFAULT_ENDPOINT
+
+    try:
+        service = service_process()
+    except AssertionError as error:
+        if "Address already in use" in str(error):
+            pytest.skip(f"{DEFAULT_ENDPOINT} is taken on this machine")
+        raise
+    assert "serving model 'dual-iiwa14'" in service.ready_line
+    assert f"listening on {DEFAULT_ENDPOINT}" in service.ready_line
+    with PlannerClient(timeout=5) as client:
+        assert client.model().name == "dual-iiwa14"
+    status, _, _ = service.stop()
+    assert status == 0
+    assert len(list((tmp_path / "twinarm-logs").glob("*.mcap"))) == 1
+
+
+def test_serve_reads_a_config_file_and_flags_override_it(service_process, endpoint,
+                                                          tmp_path: Path) -> None:
+    config = tmp_path / "twinarm.toml"
+    config.write_text(f'model = "paper"\nnamespace = "lab/twinarm"\nlisten = ["{endpoint}"]\n'
+                      'log_dir = "from-file"\nworkers = 2\n')
+    service = service_process("--config", str(config), "--namespace", "lab/b")
+    assert "serving model 'paper' on lab/b/plan" in service.ready_line
+    with PlannerClient(connect=[endpoint], namespace="lab/b", timeout=5) as client:
+        assert client.model().name == "paper"
+    assert service.stop()[0] == 0
+    assert len(list((tmp_path / "from-file").glob("*.mcap"))) == 1
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--model", "nonesuch"], "twinarm serve: model 'nonesuch' is neither a preset "
+                              "(default, paper, dual-iiwa14) nor an existing .json/.toml "
+                              "model file"),
+    (["--namespace", "a/*/b"], "twinarm serve: namespace 'a/*/b' must be '/'-separated chunks "
+                               "of letters, digits, '_', '-' or '.', without wildcards, e.g. "
+                               "'robots/r1/twinarm'"),
+    (["--workers", "0"], "twinarm serve: workers must be at least 1, got 0"),
+])
+def test_serve_refuses_bad_settings_with_exit_2(args, message, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=30)
+    assert (done.returncode, done.stderr.strip()) == (2, message)
+
+
+def test_after_sigkill_every_answered_query_is_in_the_log(service_process, endpoint,
+                                                          tmp_path: Path) -> None:
+    service = service_process("--listen", endpoint, "--log-dir", str(tmp_path / "logs"))
+    answered = 0
+    with PlannerClient(connect=[endpoint], timeout=5, encoding=JSON) as client:
+        for index in range(40):
+            raw = client.request("plan", encode({"id": f"k{index}", "start": [1]}, JSON))
+            answered += not raw.ok
+    service.process.kill()
+    service.process.communicate(timeout=5)
+    (path,) = (tmp_path / "logs").glob("*.mcap")
+    contents = read_log(path)
+    assert not contents.complete
+    logged = [json.loads(e.reply)["id"] for e in exchanges(contents) if e.reply is not None]
+    assert answered == 40
+    assert logged == [f"k{index}" for index in range(40)]

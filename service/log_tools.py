@@ -230,9 +230,14 @@ def recover(source: str | Path, target: str | Path) -> Recovery:
     are kept; ids are renumbered as the new writer assigns them. Refuses to overwrite.
     """
     contents = read_log(source)
+    write_log(contents, target)
+    return Recovery(len(contents.messages), contents.complete, contents.error)
+
+
+def write_log(contents: LogContents, target: str | Path) -> None:
+    """Write ``contents`` as a complete, indexed MCAP file ``target`` (which must not exist)."""
     with open(target, "xb") as stream:
-        writer = Writer(stream, compression=CompressionType.NONE,
-                        index_types=INDEX_TYPES)
+        writer = Writer(stream, compression=CompressionType.NONE, index_types=INDEX_TYPES)
         writer.start(profile=contents.profile or PROFILE, library=contents.library)
         for name, metadata in contents.metadata.items():
             writer.add_metadata(name, metadata)
@@ -249,4 +254,3 @@ def recover(source: str | Path, target: str | Path) -> Recovery:
             writer.add_message(channel_ids[channel.id], message.log_time, bytes(message.data),
                                message.publish_time, message.sequence)
         writer.finish()
-    return Recovery(len(contents.messages), contents.complete, contents.error)

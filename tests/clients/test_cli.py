@@ -1,0 +1,135 @@
+"""The ``twinarm`` command line, run in-process against real services and real log files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from twinarm.clients.cli import main
+from twinarm.planner import PlanningError
+from twinarm.planner.errors import UNREACHABLE
+from twinarm.schemas.codec import JSON, encode
+
+ZEROS = ["0"] * 14
+
+
+def unreachable_planner(*_args: object) -> None:
+    raise PlanningError(UNREACHABLE, "left wrist target (1.9, 0.4, 0.3) is 0.6 m beyond reach")
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+@pytest.fixture
+def log_file(start_service, client_factory) -> Path:
+    service = start_service()
+    client = client_factory(encoding=JSON)
+    client.request("plan", encode({"start": [0.0]}, JSON))
+    client.model()
+    service.stop()
+    return service.log_paths[0]
+
+
+def test_no_command_prints_help_and_exits_2(capsys) -> None:
+    status, _, err = run(capsys)
+    assert status == 2 and "usage: twinarm" in err
+
+
+def test_plan_needs_a_request(capsys) -> None:
+    assert run(capsys, "plan") == (
+        2, "", "twinarm plan: give --request FILE, or both --start and --goal (14 values each)\n")
+
+
+def test_plan_reports_the_services_error_and_exits_1(capsys, start_service, endpoint) -> None:
+    start_service(planner=unreachable_planner)
+    status, out, err = run(capsys, "plan", "-e", endpoint, "--start", *ZEROS, "--goal", *ZEROS)
+    assert (status, out, err) == (
+        1, "", "twinarm plan: error UNREACHABLE: left wrist target (1.9, 0.4, 0.3) is 0.6 m "
+               "beyond reach\n")
+
+
+def test_plan_from_a_request_file_with_a_bad_field(capsys, start_service, endpoint,
+                                                   tmp_path: Path) -> None:
+    start_service()
+    request = tmp_path / "request.json"
+    request.write_text(json.dumps({"start": [0.0] * 14, "goal": [0.0] * 14,
+                                   "options": {"velocity_scale": 2}}))
+    status, _, err = run(capsys, "plan", "-e", endpoint, "--request", str(request),
+                         "--encoding", "msgpack")
+    assert (status, err) == (1, "twinarm plan: error INVALID_INPUT: invalid plan request: "
+                                "Expected `float` <= 1.0 - at `$.options.velocity_scale`\n")
+
+
+def test_plan_prints_a_summary_or_json(capsys, start_service, endpoint, planner) -> None:
+    from sample_requests import SAMPLE_GOAL, SAMPLE_START
+
+    start_service()
+    args = ["plan", "-e", endpoint, "--start", *map(str, SAMPLE_START),
+            "--goal", *map(str, SAMPLE_GOAL), "--id", "cli"]
+    status, out, _ = run(capsys, *args)
+    assert status == 0 and out.startswith("plan 'cli': ")
+    status, out, _ = run(capsys, *args, "--json")
+    reply = json.loads(out)
+    assert status == 0 and reply["id"] == "cli" and len(reply["trajectory"]["positions"][0]) == 14
+
+
+def test_model_prints_the_served_model(capsys, start_service, endpoint) -> None:
+    start_service(model="paper")
+    status, out, _ = run(capsys, "model", "-e", endpoint)
+    assert status == 0
+    assert out.splitlines()[0] == "model 'paper' (units paper), safety distance 10"
+    status, out, _ = run(capsys, "model", "-e", endpoint, "--json")
+    assert json.loads(out)["name"] == "paper"
+
+
+def test_model_without_a_service_exits_3(capsys, endpoint) -> None:
+    status, _, err = run(capsys, "model", "-e", endpoint)
+    assert status == 3
+    assert err.startswith("twinarm model: service unavailable: cannot reach a Zenoh peer")
+
+
+def test_log_info(capsys, log_file: Path) -> None:
+    status, out, _ = run(capsys, "log", "info", str(log_file))
+    assert status == 0
+    assert "plan      1 queries (errors 1)" in out and "model     1 queries (replies 1)" in out
+    status, out, _ = run(capsys, "log", "info", "--json", str(log_file))
+    summary = json.loads(out)
+    assert (summary["complete"], summary["error_codes"]) == (True, {"INVALID_INPUT": 1})
+
+
+def test_log_recover(capsys, log_file: Path, tmp_path: Path) -> None:
+    broken = tmp_path / "broken.mcap"
+    data = log_file.read_bytes()
+    broken.write_bytes(data[: len(data) // 2])
+    fixed = tmp_path / "fixed.mcap"
+    status, out, _ = run(capsys, "log", "recover", str(broken), str(fixed))
+    assert status == 0
+    assert out.startswith(f"wrote {fixed}: ") and "broken.mcap was cut short" in out
+    with open(fixed, "rb") as stream:
+        make_reader(stream).get_summary()
+    assert run(capsys, "log", "recover", str(broken), str(fixed)) == (
+        2, "", f"twinarm log: {fixed} exists; give a new file name\n")
+    assert run(capsys, "log", "info", str(tmp_path / "none.mcap")) == (
+        2, "", f"twinarm log: {tmp_path / 'none.mcap'}: no such file\n")
+
+
+def test_replay_exits_0_when_equal_and_1_on_a_difference(capsys, log_file: Path,
+                                                         tmp_path: Path) -> None:
+    from test_replay import tampered_copy
+
+    status, out, _ = run(capsys, "replay", str(log_file))
+    assert status == 0
+    assert out.strip().endswith("2 replayed, 0 differ (report.timing excluded)")
+    changed = tampered_copy(log_file, tmp_path / "tampered.mcap")
+    status, out, _ = run(capsys, "replay", str(changed), "--tolerance", "1e-9")
+    assert status == 1 and "plan-0001: 1 difference(s)" in out
+
+
+def test_replay_remote_without_a_service_exits_3(capsys, log_file: Path, endpoint) -> None:
+    status, _, err = run(capsys, "replay", "--remote", "-e", endpoint, str(log_file))
+    assert status == 3 and "service unavailable" in err

@@ -1,0 +1,114 @@
+"""The client SDK against a real service on loopback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import msgspec
+import numpy as np
+import pytest
+import zenoh
+from twinarm.clients import PlannerClient, PlannerError, ServiceUnavailable
+from twinarm.planner import PlanningError, preset
+from twinarm.planner.errors import OUT_OF_LIMITS
+from twinarm.schemas import messages
+
+ZEROS = [0.0] * 14
+
+
+def refusing_planner(model, start, goal, options) -> None:
+    raise PlanningError(OUT_OF_LIMITS, f"goal: {model.joint_names[3]} = {goal[3]} rad is below "
+                                       "its lower limit", {"field": "goal", "joint": 3})
+
+
+def test_nothing_listening_raises_service_unavailable_at_once(endpoint) -> None:
+    with pytest.raises(ServiceUnavailable) as error:
+        PlannerClient(connect=[endpoint], timeout=5)
+    assert error.value.code == "UNAVAILABLE"
+    assert error.value.message.startswith(
+        "cannot reach a Zenoh peer for the planning service: Unable to connect to any of")
+    assert " at /" not in error.value.message
+
+
+def test_no_service_on_the_namespace_raises_service_unavailable(start_service,
+                                                                client_factory) -> None:
+    start_service()
+    client = client_factory(namespace="elsewhere", timeout=2)
+    with pytest.raises(ServiceUnavailable) as error:
+        client.model()
+    assert str(error.value) == (
+        "UNAVAILABLE: no reply from elsewhere/model: no twinarm service serves this namespace "
+        "at the configured endpoints, or access control denies the query (timeout 2 s)")
+
+
+def test_an_error_reply_raises_with_the_services_code(start_service, client_factory) -> None:
+    start_service(planner=refusing_planner)
+    with pytest.raises(PlannerError) as error:
+        client_factory().plan(ZEROS, [-9.0] * 14, id="g1", velocity_scale=0.5)
+    assert (error.value.code, error.value.message, error.value.detail, error.value.request_id) \
+        == ("OUT_OF_LIMITS", "goal: left_joint_4 = -9.0 rad is below its lower limit",
+            {"field": "goal", "joint": 3}, "g1")
+
+
+def test_a_bad_request_is_refused_by_the_service_naming_the_field(start_service,
+                                                                  client_factory) -> None:
+    start_service()
+    with pytest.raises(PlannerError) as error:
+        client_factory().plan(ZEROS, ZEROS[:12])
+    assert str(error.value) == ("INVALID_INPUT: invalid plan request: Expected `array` of "
+                                "length >= 14 - at `$.goal`")
+
+
+@pytest.mark.parametrize("encoding", ["application/json", "application/msgpack"])
+def test_model_returns_the_document(start_service, client_factory, encoding) -> None:
+    start_service()
+    document = client_factory(encoding=encoding).model()
+    assert isinstance(document, messages.ModelDocument)
+    assert msgspec.to_builtins(document) == preset().to_document()
+
+
+def test_a_client_on_an_open_session_leaves_it_open(start_service, endpoint) -> None:
+    start_service()
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(config) as session:
+        with PlannerClient(session=session, timeout=5) as client:
+            assert client.model().name == "dual-iiwa14"
+        assert not session.is_closed()
+
+
+def test_bad_client_settings_are_refused() -> None:
+    with pytest.raises(ValueError, match="encoding must be one of"):
+        PlannerClient(encoding="text/csv")
+    with pytest.raises(ValueError, match="timeout must be positive, got 0"):
+        PlannerClient(timeout=0)
+
+
+def test_importing_the_client_imports_neither_numpy_nor_the_planner() -> None:
+    code = ("import sys, twinarm.clients, twinarm.clients.cli; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'mcap') "
+            "or m.startswith('twinarm.planner')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert (done.returncode, done.stdout.strip()) == (0, "[]"), done.stderr
+
+
+def test_plan_returns_numpy_arrays_equal_to_the_local_plan(start_service, client_factory,
+                                                           planner) -> None:
+    from sample_requests import SAMPLE_GOAL, SAMPLE_START
+
+    start_service()
+    result = client_factory().plan(SAMPLE_START, SAMPLE_GOAL, id="e2e", sample_period=0.02)
+    from twinarm.planner.result import PlanOptions
+
+    local = planner(preset(), SAMPLE_START, SAMPLE_GOAL, PlanOptions(sample_period=0.02))
+    assert result.id == "e2e"
+    assert result.positions.shape == (len(result.time_from_start), 14)
+    for name in ("time_from_start", "positions", "velocities", "accelerations"):
+        assert np.array_equal(getattr(result, name), getattr(local.trajectory, name)), name
+    assert result.report.clearance.distance == local.report.clearance.distance
+    assert result.duration == pytest.approx(local.trajectory.duration)

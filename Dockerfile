@@ -1,0 +1,34 @@
+# The twinarm planning service.
+#   docker build -t twinarm .
+#   docker run --rm -p 7447:7447 -v twinarm-logs:/var/lib/twinarm/logs twinarm
+# The steps are the README's: `python -m pip install .`, then `twinarm serve`.
+FROM python:3.11-slim
+
+ENV PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1
+
+RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin twinarm \
+ && install -d -o twinarm -g twinarm /var/lib/twinarm/logs
+
+WORKDIR /opt/twinarm
+COPY pyproject.toml README.md ./
+COPY planner planner
+COPY schemas schemas
+COPY service service
+COPY clients clients
+RUN python -m pip install .
+
+USER twinarm
+VOLUME /var/lib/twinarm/logs
+EXPOSE 7447/tcp
+
+# The client asks the service for its model over loopback: exit 0 when it answers, 3 when not.
+HEALTHCHECK --interval=30s --timeout=5s --start-period=10s --retries=3 \
+    CMD ["twinarm", "model", "--timeout", "2"]
+
+# Inside the container the service listens on the container's own interfaces so that
+# `-p 7447:7447` reaches it; publish the port on the host's loopback (-p 127.0.0.1:7447:7447)
+# or put a Zenoh config with TLS and access control in front (--zenoh-config).
+CMD ["twinarm", "serve", "--listen", "tcp/0.0.0.0:7447", "--log-dir", "/var/lib/twinarm/logs"]

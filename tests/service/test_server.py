@@ -250,3 +250,71 @@ def test_after_sigkill_every_answered_query_is_in_the_log(service_process, endpo
     logged = [json.loads(e.reply)["id"] for e in exchanges(contents) if e.reply is not None]
     assert answered == 40
     assert logged == [f"k{index}" for index in range(40)]
+
+
+# --- with the real planner ------------------------------------------------------------------
+
+
+def sample_request(**fields: object) -> dict[str, object]:
+    from sample_requests import SAMPLE_GOAL, SAMPLE_START
+
+    return {"start": SAMPLE_START, "goal": SAMPLE_GOAL, **fields}
+
+
+@pytest.mark.parametrize("encoding", [JSON, MSGPACK])
+def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(start_service,
+                                                                   client_factory, planner,
+                                                                   encoding) -> None:
+    from twinarm.clients.replay import compare
+    from twinarm.service.handler import Handler
+
+    start_service()
+    client = client_factory()
+    data = encode(sample_request(id="e"), encoding)
+    first = client.request("plan", data, encoding)
+    second = client.request("plan", data, encoding)
+    assert first.ok and first.encoding == encoding
+    reply = decode(first.payload, messages.PlanReply, encoding)
+    assert reply.id == "e" and len(reply.trajectory.positions[0]) == 14
+    local = Handler(preset()).plan(data, encoding)
+    assert compare(first.payload, encoding, second.payload, encoding) == ([], 0.0)
+    assert compare(first.payload, encoding, local.payload, local.encoding) == ([], 0.0)
+
+
+def test_out_of_limit_joints_are_refused_naming_the_joint(start_service, client_factory,
+                                                          planner) -> None:
+    start_service()
+    request = sample_request()
+    request["goal"] = list(request["goal"])
+    request["goal"][8] = 3.0  # right_joint_2, limit +-120 deg
+    with pytest.raises(PlannerError) as error:
+        client_factory().plan(request["start"], request["goal"])
+    assert error.value.code == "OUT_OF_LIMITS"
+    assert "right_joint_2" in error.value.message
+
+
+def test_concurrent_clients_all_get_their_plans(start_service, client_factory,
+                                                planner) -> None:
+    service = start_service(workers=4)
+    clients = [client_factory() for _ in range(4)]
+    request = sample_request()
+    failures: list[BaseException] = []
+    ids: list[str | None] = []
+
+    def ask(client: PlannerClient, name: str) -> None:
+        try:
+            for index in range(10):
+                ids.append(client.plan(request["start"], request["goal"],
+                                       id=f"{name}-{index}").id)
+        except BaseException as error:
+            failures.append(error)
+
+    threads = [threading.Thread(target=ask, args=(c, f"c{i}")) for i, c in enumerate(clients)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=60)
+    assert failures == []
+    assert sorted(ids) == sorted(f"c{i}-{k}" for i in range(4) for k in range(10))
+    service.stop()
+    assert len(exchanges(read_log(service.log_paths[0]))) == 40

@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE.parent.parent))  # tests/, for sample_requests
 
 from sample_requests import SAMPLE_GOAL, SAMPLE_START  # noqa: E402
 from twinarm.clients import PlannerClient  # noqa: E402

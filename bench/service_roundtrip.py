@@ -27,8 +27,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-START = [0.0, 0.5, 0.0, -1.2, 0.0, 0.6, 0.0, 0.0, 0.5, 0.0, -1.2, 0.0, 0.6, 0.0]
-GOAL = [0.3, 0.7, 0.0, -1.0, 0.0, 0.5, 0.0, -0.3, 0.7, 0.0, -1.0, 0.0, 0.5, 0.0]
+START = [0.0, 0.4, 0.0, -1.6, 0.0, 1.0, 0.0, 0.0, 0.4, 0.0, -1.6, 0.0, 1.0, 0.0]
+GOAL = [0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0, -0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0]
 """A plannable motion of the default model (dual-iiwa14), rad."""
 WARMUP = 50
 """Queries sent before timing starts."""

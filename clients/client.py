@@ -78,7 +78,6 @@ class PlanResult:
         velocities: shape (N, 14), rad/s.
         accelerations: shape (N, 14), rad/s^2.
         report: the plan's :class:`~twinarm.schemas.messages.Report` (clearance, waypoints...).
-        reply: the decoded reply message.
     """
 
     id: str | None
@@ -88,7 +87,6 @@ class PlanResult:
     velocities: np.ndarray
     accelerations: np.ndarray
     report: messages.Report = field(repr=False)
-    reply: messages.PlanReply = field(repr=False)
 
     @property
     def duration(self) -> float:
@@ -114,8 +112,50 @@ class PlanResult:
             velocities=rows(trajectory.velocities),
             accelerations=rows(trajectory.accelerations),
             report=reply.report,
-            reply=reply,
         )
+
+    @classmethod
+    def from_msgpack(cls, payload: bytes) -> PlanResult | None:
+        """Read a MessagePack reply whose arrays are plain float64 rows straight into numpy;
+        ``None`` if it is laid out otherwise or breaks the contract (decode it generically)."""
+        import numpy as np
+        from twinarm.schemas.arrays import decode_msgpack_floats
+
+        try:
+            reply = msgspec.msgpack.decode(payload, type=_RawPlanReply)
+        except msgspec.DecodeError:
+            return None
+        trajectory = reply.trajectory
+        width = len(trajectory.joint_names)
+        arrays = [decode_msgpack_floats(bytes(trajectory.time_from_start))] + [
+            decode_msgpack_floats(bytes(raw), width) for raw in
+            (trajectory.positions, trajectory.velocities, trajectory.accelerations)]
+        for array in arrays:
+            if array is None or not (np.abs(array) <= messages.FLOAT_BOUND).all():
+                return None  # NaN fails the comparison too
+        times, positions, velocities, accelerations = arrays
+        return cls(id=reply.id, joint_names=tuple(trajectory.joint_names),
+                   time_from_start=times, positions=positions, velocities=velocities,
+                   accelerations=accelerations, report=reply.report)
+
+
+class _RawTrajectory(msgspec.Struct, forbid_unknown_fields=True):
+    """A trajectory whose arrays are left encoded (see :meth:`PlanResult.from_msgpack`)."""
+
+    joint_names: messages.JointNames
+    time_from_start: msgspec.Raw
+    positions: msgspec.Raw
+    velocities: msgspec.Raw
+    accelerations: msgspec.Raw
+
+
+class _RawPlanReply(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """A plan reply with a :class:`_RawTrajectory`."""
+
+    schema_version: messages.Version = messages.SCHEMA_VERSION
+    id: messages.Text | None = None
+    trajectory: _RawTrajectory
+    report: messages.Report
 
 
 class PlannerClient:
@@ -178,6 +218,10 @@ class PlannerClient:
         if options:
             request["options"] = options
         raw = self.request("plan", codec(self.encoding).encode(request))
+        if raw.ok and raw.encoding == MSGPACK:
+            fast = PlanResult.from_msgpack(raw.payload)
+            if fast is not None:
+                return fast
         return PlanResult.from_reply(decode_reply(raw, messages.PlanReply))
 
     def model(self) -> messages.ModelDocument:

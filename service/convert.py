@@ -7,8 +7,12 @@ from __future__ import annotations
 
 from typing import Any
 
+import msgspec
+import numpy as np
 from twinarm.planner.result import Plan, PlanOptions, Waypoint
 from twinarm.schemas import messages
+from twinarm.schemas.arrays import encode_msgpack_floats
+from twinarm.schemas.codec import JSON, MSGPACK
 
 
 def plan_options(options: messages.PlanOptions | None) -> PlanOptions:
@@ -23,18 +27,24 @@ def plan_options(options: messages.PlanOptions | None) -> PlanOptions:
     return PlanOptions(**given)
 
 
-def plan_reply(plan: Plan, request_id: str | None) -> messages.PlanReply:
-    """The reply message of a plan (shapes as in :class:`twinarm.schemas.messages.Trajectory`)."""
+def plan_reply(plan: Plan, request_id: str | None, encoding: str = JSON) -> messages.PlanReply:
+    """The reply message of a plan (shapes as in :class:`twinarm.schemas.messages.Trajectory`).
+
+    For :data:`MSGPACK` the trajectory's arrays are put in pre-encoded (``msgspec.Raw``, the
+    same bytes msgspec would write from lists, 10x faster): such a reply encodes only to
+    MessagePack.
+    """
     trajectory = plan.trajectory
     report = plan.report
+    values = _raw_msgpack if encoding == MSGPACK else _lists
     return messages.PlanReply(
         id=request_id,
         trajectory=messages.Trajectory(
             joint_names=list(trajectory.joint_names),
-            time_from_start=trajectory.time_from_start.tolist(),
-            positions=trajectory.positions.tolist(),
-            velocities=trajectory.velocities.tolist(),
-            accelerations=trajectory.accelerations.tolist(),
+            time_from_start=values(trajectory.time_from_start),
+            positions=values(trajectory.positions),
+            velocities=values(trajectory.velocities),
+            accelerations=values(trajectory.accelerations),
         ),
         report=messages.Report(
             clearance=messages.Clearance(
@@ -57,6 +67,14 @@ def plan_reply(plan: Plan, request_id: str | None) -> messages.PlanReply:
             ),
         ),
     )
+
+
+def _lists(values: np.ndarray) -> Any:
+    return values.tolist()
+
+
+def _raw_msgpack(values: np.ndarray) -> Any:
+    return msgspec.Raw(encode_msgpack_floats(values))
 
 
 def _vector(values: Any) -> list[float]:

@@ -98,7 +98,7 @@ class Handler:
         try:
             plan = self.planner()(self.model, request.start, request.goal,
                                   plan_options(request.options))
-            reply = codec(encoding).encode(plan_reply(plan, request.id))
+            reply = codec(encoding).encode(plan_reply(plan, request.id, encoding))
         except PlanningError as error:
             return error_outcome(encoding, request.id, error.code, error.message, error.detail)
         except Exception as error:  # a bug: report it, keep serving

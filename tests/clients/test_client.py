@@ -97,12 +97,14 @@ def test_importing_the_client_imports_neither_numpy_nor_the_planner() -> None:
     assert (done.returncode, done.stdout.strip()) == (0, "[]"), done.stderr
 
 
+@pytest.mark.parametrize("encoding", ["application/json", "application/msgpack"])
 def test_plan_returns_numpy_arrays_equal_to_the_local_plan(start_service, client_factory,
-                                                           planner) -> None:
+                                                           planner, encoding) -> None:
     from sample_requests import SAMPLE_GOAL, SAMPLE_START
 
     start_service()
-    result = client_factory().plan(SAMPLE_START, SAMPLE_GOAL, id="e2e", sample_period=0.02)
+    client = client_factory(encoding=encoding)
+    result = client.plan(SAMPLE_START, SAMPLE_GOAL, id="e2e", sample_period=0.02)
     from twinarm.planner.result import PlanOptions
 
     local = planner(preset(), SAMPLE_START, SAMPLE_GOAL, PlanOptions(sample_period=0.02))

@@ -126,3 +126,17 @@ def test_model_document_in_the_asked_encoding(handler: Handler, declared, encodi
     assert outcome.ok and outcome.encoding == encoding
     document = decode(outcome.payload, messages.ModelDocument, encoding)
     assert msgspec.to_builtins(document) == preset().to_document()
+
+
+def test_a_messagepack_reply_is_the_generic_encoding_of_the_json_one(planner) -> None:
+    from sample_requests import SAMPLE_GOAL, SAMPLE_START
+    from twinarm.planner.result import PlanOptions
+
+    plan = planner(preset(), SAMPLE_START, SAMPLE_GOAL, PlanOptions())
+    handler = Handler(preset(), planner=lambda *_args: plan)
+    asked = request(start=SAMPLE_START, goal=SAMPLE_GOAL, id="same")
+    as_json = handler.plan(encode(asked, JSON), JSON)
+    as_msgpack = handler.plan(encode(asked, MSGPACK), MSGPACK)
+    assert as_json.ok and as_msgpack.ok
+    reply = decode(as_json.payload, messages.PlanReply, JSON)
+    assert as_msgpack.payload == msgspec.msgpack.encode(reply)

@@ -26,14 +26,17 @@ from twinarm.schemas.codec import JSON, MSGPACK, encode  # noqa: E402
 from twinarm.service.config import ServiceConfig  # noqa: E402
 from twinarm.service.server import PlanningService  # noqa: E402
 
+COARSE = {"sample_period": 0.1}
+"""Samples every 0.1 s keep the log small (a default 0.01 s plan is ~200 KB of JSON)."""
+
 REQUESTS: list[tuple[str, dict]] = [
-    (JSON, {"id": "json-default", "start": SAMPLE_START, "goal": SAMPLE_GOAL}),
-    (MSGPACK, {"id": "msgpack-default", "start": SAMPLE_START, "goal": SAMPLE_GOAL}),
+    (JSON, {"id": "json", "start": SAMPLE_START, "goal": SAMPLE_GOAL, "options": COARSE}),
+    (MSGPACK, {"id": "msgpack", "start": SAMPLE_START, "goal": SAMPLE_GOAL, "options": COARSE}),
     (JSON, {"id": "slow", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
             "options": {"velocity_scale": 0.5, "acceleration_scale": 0.25,
-                        "sample_period": 0.02}}),
+                        "sample_period": 0.2}}),
     (MSGPACK, {"id": "back", "start": SAMPLE_GOAL, "goal": SAMPLE_START,
-               "options": {"safety_distance": 0.2}}),
+               "options": {"safety_distance": 0.2, **COARSE}}),
     (JSON, {"id": "short-start", "start": SAMPLE_START[:7], "goal": SAMPLE_GOAL}),
     (MSGPACK, {"id": "nan", "start": [math.nan] * 14, "goal": SAMPLE_GOAL}),
     (JSON, {"id": "out-of-limits", "start": SAMPLE_START, "goal": [3.1] * 14}),

@@ -196,9 +196,15 @@ class PlanningService:
         if self._recorder is not None:
             request_encoding = outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING \
                 else (declared or "")
-            self._recorder.record(Exchange(kind, sequence, payload, request_encoding, received,
-                                           outcome.payload, outcome.encoding, outcome.ok,
-                                           time.time_ns()))
+            try:
+                self._recorder.record(Exchange(kind, sequence, payload, request_encoding,
+                                               received, outcome.payload, outcome.encoding,
+                                               outcome.ok, time.time_ns()))
+            except (OSError, RuntimeError, ValueError) as error:  # e.g. a full disk
+                LOG.exception("query %d could not be logged", sequence)
+                outcome = error_outcome(outcome.encoding, outcome.request_id, codes.INTERNAL,
+                                        f"the log could not be written, so the answer is "
+                                        f"withheld: {type(error).__name__}: {error}", {})
         encoding = _ENCODINGS[outcome.encoding]
         if outcome.ok:
             key = self.plan_key if kind == "plan" else self.model_key

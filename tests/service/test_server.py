@@ -160,6 +160,17 @@ def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service,
     assert [error_code(e) for e in exchanges(contents)] == [NO_COLLISION_FREE_PATH]
 
 
+def test_an_answer_that_cannot_be_logged_is_withheld_with_internal(start_service,
+                                                                   client_factory) -> None:
+    service = start_service()
+    service._recorder.close()  # as if the disk had gone away
+    with pytest.raises(PlannerError) as error:
+        client_factory().model()
+    assert (error.value.code, error.value.message) == (
+        "INTERNAL", "the log could not be written, so the answer is withheld: RuntimeError: "
+                    "the recorder is closed")
+
+
 def test_no_log_writes_no_file(start_service, client_factory, tmp_path: Path) -> None:
     service = start_service(log=False, log_dir=tmp_path / "none")
     client_factory().model()

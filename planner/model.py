@@ -165,7 +165,9 @@ def load_model(path: str | Path) -> RobotModel:
     try:
         document = tomllib.loads(text) if path.suffix.lower() == ".toml" else json.loads(text)
     except (ValueError, tomllib.TOMLDecodeError) as error:
-        raise invalid_model(f"{path.name}: not valid {path.suffix[1:] or 'JSON'}: {error}") from error
+        raise invalid_model(
+            f"{path.name}: not valid {path.suffix[1:] or 'JSON'}: {error}"
+        ) from error
     return RobotModel.from_document(document)
 
 
@@ -195,17 +197,23 @@ def _parse_model(document: Any) -> RobotModel:
         raise invalid_model(f"unknown model field(s) {sorted(unknown)}", path="$")
     name = _string(document, "name", "$")
     units = _string(document, "units", "$")
-    safety = _positive(_number(document.get("safety_distance"), "$.safety_distance"),
-                       "$.safety_distance")
+    safety = _positive(
+        _number(document.get("safety_distance"), "$.safety_distance"), "$.safety_distance"
+    )
     arms_doc = document.get("arms")
     if not isinstance(arms_doc, list) or len(arms_doc) != ARM_COUNT:
         raise invalid_model(f"$.arms must list exactly {ARM_COUNT} arms", path="$.arms")
     arms = tuple(_parse_arm(arm, index) for index, arm in enumerate(arms_doc))
     names = document.get("joint_names")
     count = ARM_COUNT * JOINTS_PER_ARM
-    if (not isinstance(names, list) or len(names) != count
-            or not all(isinstance(n, str) and n for n in names)):
-        raise invalid_model(f"$.joint_names must list {count} non-empty names", path="$.joint_names")
+    if (
+        not isinstance(names, list)
+        or len(names) != count
+        or not all(isinstance(n, str) and n for n in names)
+    ):
+        raise invalid_model(
+            f"$.joint_names must list {count} non-empty names", path="$.joint_names"
+        )
     if len(set(names)) != count:
         raise invalid_model("$.joint_names must be unique", path="$.joint_names")
     if arms[0].name == arms[1].name:
@@ -217,8 +225,15 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
     where = f"$.arms[{index}]"
     if not isinstance(document, dict):
         raise invalid_model(f"{where} must be an object", path=where)
-    allowed = {"name", "base", "dh", "position_limits", "velocity_limits", "acceleration_limits",
-               "link_radius"}
+    allowed = {
+        "name",
+        "base",
+        "dh",
+        "position_limits",
+        "velocity_limits",
+        "acceleration_limits",
+        "link_radius",
+    }
     unknown = set(document) - allowed
     if unknown:
         raise invalid_model(f"{where}: unknown field(s) {sorted(unknown)}", path=where)
@@ -226,28 +241,46 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
     label = f"{where} ({name!r})"
     base = document.get("base")
     if not isinstance(base, dict) or set(base) != {"xyz", "rpy"}:
-        raise invalid_model(f"{label}.base must be {{'xyz': [3], 'rpy': [3]}}", path=f"{where}.base")
+        raise invalid_model(
+            f"{label}.base must be {{'xyz': [3], 'rpy': [3]}}", path=f"{where}.base"
+        )
     xyz = _array(base["xyz"], (3,), f"{label}.base.xyz", f"{where}.base.xyz")
     rpy = _array(base["rpy"], (3,), f"{label}.base.rpy", f"{where}.base.rpy")
     dh = _array(document.get("dh"), (JOINTS_PER_ARM, 4), f"{label}.dh", f"{where}.dh")
     _check_srs(dh, label, where)
-    limits = _array(document.get("position_limits"), (JOINTS_PER_ARM, 2),
-                    f"{label}.position_limits", f"{where}.position_limits")
+    limits = _array(
+        document.get("position_limits"),
+        (JOINTS_PER_ARM, 2),
+        f"{label}.position_limits",
+        f"{where}.position_limits",
+    )
     for row, (lo, hi) in enumerate(limits):
         if not lo < hi:
             raise invalid_model(
                 f"{label}.position_limits[{row}] (joint {row + 1}): lower limit {lo} is not below "
-                f"upper limit {hi}", path=f"{where}.position_limits[{row}]")
-    velocity = _array(document.get("velocity_limits"), (JOINTS_PER_ARM,),
-                      f"{label}.velocity_limits", f"{where}.velocity_limits")
-    acceleration = _array(document.get("acceleration_limits"), (JOINTS_PER_ARM,),
-                          f"{label}.acceleration_limits", f"{where}.acceleration_limits")
+                f"upper limit {hi}",
+                path=f"{where}.position_limits[{row}]",
+            )
+    velocity = _array(
+        document.get("velocity_limits"),
+        (JOINTS_PER_ARM,),
+        f"{label}.velocity_limits",
+        f"{where}.velocity_limits",
+    )
+    acceleration = _array(
+        document.get("acceleration_limits"),
+        (JOINTS_PER_ARM,),
+        f"{label}.acceleration_limits",
+        f"{where}.acceleration_limits",
+    )
     for field, values in (("velocity_limits", velocity), ("acceleration_limits", acceleration)):
         for row, value in enumerate(values):
             _positive(value, f"{label}.{field}[{row}] (joint {row + 1})", f"{where}.{field}[{row}]")
-    radius = _positive(_number(document.get("link_radius"), f"{label}.link_radius",
-                               f"{where}.link_radius"),
-                       f"{label}.link_radius", f"{where}.link_radius")
+    radius = _positive(
+        _number(document.get("link_radius"), f"{label}.link_radius", f"{where}.link_radius"),
+        f"{label}.link_radius",
+        f"{where}.link_radius",
+    )
     return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius)
 
 
@@ -258,7 +291,10 @@ def _check_srs(dh: np.ndarray, label: str, where: str) -> None:
         raise invalid_model(
             f"{label}.dh[{row}] (joint {row + 1}) {field} = "
             f"{float(dh[row, DH_FIELDS.index(field)])!r}: "
-            f"{why} for an S-R-S arm", path=f"{where}.dh[{row}]", field=field)
+            f"{why} for an S-R-S arm",
+            path=f"{where}.dh[{row}]",
+            field=field,
+        )
 
     for row in range(JOINTS_PER_ARM):
         if abs(dh[row, 0]) > SRS_LENGTH_TOLERANCE:
@@ -296,13 +332,13 @@ def _number(value: Any, where: str, path: str | None = None) -> float:
 def _positive(value: float, where: str, path: str | None = None) -> float:
     """``where`` names the value in the message; ``path`` (default ``where``) is the JSON path."""
     if not value > 0:
-        raise invalid_model(f"{where} must be positive, got {float(value)!r}",
-                            path=where if path is None else path)
+        raise invalid_model(
+            f"{where} must be positive, got {float(value)!r}", path=where if path is None else path
+        )
     return value
 
 
-def _array(value: Any, shape: tuple[int, ...], where: str, path: str | None = None
-           ) -> np.ndarray:
+def _array(value: Any, shape: tuple[int, ...], where: str, path: str | None = None) -> np.ndarray:
     """``where`` names the value in the message; ``path`` (default ``where``) is the JSON path."""
     path = where if path is None else path
     try:
@@ -310,20 +346,24 @@ def _array(value: Any, shape: tuple[int, ...], where: str, path: str | None = No
     except (TypeError, ValueError) as error:
         raise invalid_model(f"{where} must be numbers of shape {list(shape)}", path=path) from error
     if array.shape != shape:
-        raise invalid_model(f"{where} must have shape {list(shape)}, got {list(array.shape)}",
-                            path=path)
+        raise invalid_model(
+            f"{where} must have shape {list(shape)}, got {list(array.shape)}", path=path
+        )
     elements = np.array(value, dtype=object)
     for position in np.ndindex(shape):
         element = elements[position]
         # np.array(..., dtype=float) also converts booleans and numeric strings: refuse them.
         if isinstance(element, bool | np.bool_) or not isinstance(
-                element, int | float | np.integer | np.floating):
+            element, int | float | np.integer | np.floating
+        ):
             index = "".join(f"[{i}]" for i in position)
-            raise invalid_model(f"{where}{index} must be a number, got {element!r}",
-                                path=path + index)
+            raise invalid_model(
+                f"{where}{index} must be a number, got {element!r}", path=path + index
+            )
     bad = np.argwhere(~np.isfinite(array))
     if bad.size:
         index = "".join(f"[{i}]" for i in bad[0])
-        raise invalid_model(f"{where}{index} must be finite, got {array[tuple(bad[0])]}",
-                            path=path + index)
+        raise invalid_model(
+            f"{where}{index} must be finite, got {array[tuple(bad[0])]}", path=path + index
+        )
     return array

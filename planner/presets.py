@@ -38,9 +38,16 @@ def _srs_dh(d_bs: float, d_se: float, d_ew: float, d_wf: float) -> list[list[flo
     return [[0.0, alpha, d, 0.0] for alpha, d in zip(alphas, lengths, strict=True)]
 
 
-def _arm(name: str, xyz: list[float], rpy: list[float], dh: list[list[float]],
-         limits_deg: list[float], velocity: list[float], acceleration: list[float],
-         radius: float) -> dict[str, Any]:
+def _arm(
+    name: str,
+    xyz: list[float],
+    rpy: list[float],
+    dh: list[list[float]],
+    limits_deg: list[float],
+    velocity: list[float],
+    acceleration: list[float],
+    radius: float,
+) -> dict[str, Any]:
     # Copies: both arms of a document are built from the same lists, and must not share them.
     return {
         "name": name,
@@ -69,10 +76,26 @@ def paper_document() -> dict[str, Any]:
         "safety_distance": 10.0,
         "joint_names": _joint_names(("first", "second")),
         "arms": [
-            _arm("first", [0.0, 0.0, 0.0], [0.0, -HALF_PI, 0.0], dh, limits, velocity,
-                 acceleration, 5.0),
-            _arm("second", [100.0, 0.0, 0.0], [0.0, HALF_PI, 0.0], dh, limits, velocity,
-                 acceleration, 5.0),
+            _arm(
+                "first",
+                [0.0, 0.0, 0.0],
+                [0.0, -HALF_PI, 0.0],
+                dh,
+                limits,
+                velocity,
+                acceleration,
+                5.0,
+            ),
+            _arm(
+                "second",
+                [100.0, 0.0, 0.0],
+                [0.0, HALF_PI, 0.0],
+                dh,
+                limits,
+                velocity,
+                acceleration,
+                5.0,
+            ),
         ],
     }
 
@@ -89,10 +112,19 @@ def dual_iiwa14_document() -> dict[str, Any]:
         "safety_distance": 0.14,
         "joint_names": _joint_names(("left", "right")),
         "arms": [
-            _arm("left", [0.0, 0.35, 0.0], [0.0, 0.0, 0.0], dh, limits, velocity, acceleration,
-                 0.06),
-            _arm("right", [0.0, -0.35, 0.0], [0.0, 0.0, 0.0], dh, limits, velocity, acceleration,
-                 0.06),
+            _arm(
+                "left", [0.0, 0.35, 0.0], [0.0, 0.0, 0.0], dh, limits, velocity, acceleration, 0.06
+            ),
+            _arm(
+                "right",
+                [0.0, -0.35, 0.0],
+                [0.0, 0.0, 0.0],
+                dh,
+                limits,
+                velocity,
+                acceleration,
+                0.06,
+            ),
         ],
     }
 
@@ -106,6 +138,7 @@ def preset(name: str = "default") -> RobotModel:
     """The embedded model called ``name`` (one of :data:`PRESETS`)."""
     key = DEFAULT_PRESET if name == "default" else name
     if key not in _DOCUMENTS:
-        raise invalid_model(f"unknown model preset {name!r}; choose one of {list(PRESETS)}",
-                            path="preset")
+        raise invalid_model(
+            f"unknown model preset {name!r}; choose one of {list(PRESETS)}", path="preset"
+        )
     return RobotModel.from_document(_DOCUMENTS[key]())

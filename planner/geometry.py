@@ -1,0 +1,51 @@
+"""Small vector helpers shared by the stages, vectorised over leading dimensions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+ZERO_LENGTH = 1e-12
+"""Norm (model units, or unitless for directions) below which a vector is taken as zero."""
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis: shape (..., 3) -> (...)."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis."""
+    return np.einsum("...i,...i->...", u, v)
+
+
+def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    """``v / |v|``; where ``|v|`` is below :data:`ZERO_LENGTH` the ``fallback`` (default 0)."""
+    length = norm(v)[..., None]
+    safe = np.where(length > ZERO_LENGTH, length, 1.0)
+    result = v / safe
+    if fallback is None:
+        return np.where(length > ZERO_LENGTH, result, 0.0)
+    return np.where(length > ZERO_LENGTH, result, fallback)
+
+
+def perpendicular_part(v: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Component of ``v`` perpendicular to the unit vector ``axis``."""
+    return v - dot(v, axis)[..., None] * axis
+
+
+def rotate(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues rotation of ``v`` about the unit ``axis`` by ``angle`` (rad)."""
+    c = np.cos(angle)[..., None]
+    s = np.sin(angle)[..., None]
+    return v * c + np.cross(axis, v) * s + axis * dot(axis, v)[..., None] * (1.0 - c)
+
+
+def signed_angle(u: np.ndarray, v: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Angle (rad, in (-pi, pi]) that turns ``u`` onto ``v`` about ``axis`` (right-handed)."""
+    return np.arctan2(dot(np.cross(u, v), axis), dot(u, v))
+
+
+def any_perpendicular(v: np.ndarray) -> np.ndarray:
+    """A unit vector perpendicular to the (non-zero) 3-vector ``v``."""
+    trial = np.array([1.0, 0.0, 0.0]) if abs(v[0]) < 0.9 * norm(v) else np.array([0.0, 1.0, 0.0])
+    return unit(np.cross(v, trial))

@@ -1,0 +1,85 @@
+"""Forward kinematics of an S-R-S arm, vectorised over configurations.
+
+Conventions (see :mod:`twinarm.planner.model`): standard DH, ``T_i = Rz(theta_i) Tz(d_i)
+Tx(a_i) Rx(alpha_i)``, ``theta_i = q_i + theta_offset_i``; world = base pose * T_1 ... T_7.
+The characteristic points of an arm are the base origin, the shoulder (frame 2), the elbow
+(frame 4), the wrist (frame 6) and the hand end (frame 7).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .model import ArmModel
+
+BASE, SHOULDER, ELBOW, WRIST, HAND = range(5)
+POINT_FRAMES = (0, 2, 4, 6, 7)
+"""Frame index of each characteristic point (0 is the base)."""
+
+
+def dh_transforms(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    """Per-joint DH transforms.
+
+    Args:
+        q: shape (N, 7), rad.
+
+    Returns:
+        shape (N, 7, 4, 4): ``T_i`` of each joint.
+    """
+    a, alpha, d, offset = arm.dh.T
+    theta = q + offset
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    n = q.shape[0]
+    T = np.zeros((n, 7, 4, 4))
+    T[..., 0, 0] = ct
+    T[..., 0, 1] = -st * ca
+    T[..., 0, 2] = st * sa
+    T[..., 0, 3] = a * ct
+    T[..., 1, 0] = st
+    T[..., 1, 1] = ct * ca
+    T[..., 1, 2] = -ct * sa
+    T[..., 1, 3] = a * st
+    T[..., 2, 1] = sa
+    T[..., 2, 2] = ca
+    T[..., 2, 3] = d
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def base_transform(arm: ArmModel) -> np.ndarray:
+    """Shape (4, 4): the base frame in the world frame."""
+    T = np.eye(4)
+    T[:3, :3] = arm.base_rotation
+    T[:3, 3] = arm.base_xyz
+    return T
+
+
+def frames(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    """World transforms of frames 0 (base) to 7 (hand end).
+
+    Args:
+        q: shape (N, 7), rad.
+
+    Returns:
+        shape (N, 8, 4, 4).
+    """
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    T = dh_transforms(arm, q)
+    out = np.empty((q.shape[0], 8, 4, 4))
+    out[:, 0] = base_transform(arm)
+    for i in range(7):
+        out[:, i + 1] = out[:, i] @ T[:, i]
+    return out
+
+
+def points(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    """Base, shoulder, elbow, wrist and hand-end points.
+
+    Args:
+        q: shape (N, 7), rad.
+
+    Returns:
+        shape (N, 5, 3), world frame, model units.
+    """
+    return frames(arm, q)[:, POINT_FRAMES][..., :3, 3]

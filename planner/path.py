@@ -1,0 +1,229 @@
+"""The geometric path of both arms: the three stages plus the transitions to start and goal.
+
+``q(t)`` for the paper's conditional time ``t`` in [0, 1]:
+
+* wrists on the polygon of stage 1;
+* elbows at the strategy's point of their circle (stage 2), turned about the shoulder-wrist
+  axis by an arm-angle offset that fades out from the start's own offset at ``t = 0`` to zero at
+  the first intermediate point, and in from zero at the last intermediate point to the goal's
+  offset at ``t = 1`` (with no push, both windows meet at ``t = 1/2``);
+* hands along the strategy's direction (stage 3), with the start's and the goal's bend from the
+  forearm and azimuth about it faded out and in over the same windows; the bend never drops
+  below the strategy's 90 deg hand-forearm angle because it is a convex mix of two angles
+  that respect it;
+* joint 7 (the roll of the hand, which moves no link) linear from start to goal;
+* joints by closed-form IK in the start's branches; when the goal lies in another branch (or
+  a joint turns a full revolution), the remaining joint difference is added with the same fade
+  over the goal window: a joint-space transition, reported as such.
+
+Fades use the C2 quintic smoothstep, so ``q(t)`` is smooth inside each stage-1 segment.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .elbows import Circle, elbow_circles, strategy_directions
+from .geometry import dot, perpendicular_part, rotate, signed_angle, unit
+from .hands import side_of, strategy_hand
+from .inverse_kinematics import branches_of, solve, unwrap_towards
+from .kinematics import ELBOW, HAND, WRIST, points
+from .model import RobotModel
+from .wrists import WristPath, closest_approach
+
+HALF_PI = np.pi / 2
+REFERENCE_SAMPLES = 64
+"""Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
+CORRECTION_THRESHOLD = 1e-9
+"""Joint difference (rad) at the goal below which no joint-space transition is needed."""
+
+
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """C2 quintic ramp from 0 (x <= 0) to 1 (x >= 1)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
+
+
+class ArmPath:
+    """Both arms' geometric path ``q(t)``; see the module docstring.
+
+    Args:
+        model: the robot.
+        start, goal: shape (14,), rad.
+        wrists: stage 1's wrist polygon.
+    """
+
+    def __init__(
+        self, model: RobotModel, start: np.ndarray, goal: np.ndarray, wrists: WristPath
+    ) -> None:
+        self.model = model
+        self.arms = model.arms
+        self.start = start
+        self.goal = goal
+        self.wrists = wrists
+        interior = wrists.times[1:-1]
+        self.window = (float(interior[0]), float(interior[-1])) if interior.size else (0.5, 0.5)
+        self.branches = [
+            branches_of(arm, start[7 * i : 7 * i + 7]) for i, arm in enumerate(self.arms)
+        ]
+        self.sides = self._hand_sides()
+        self.arm_angle_offset = np.zeros(2)
+        self.arm_angle_bump = (0.0, 0.0, 0.0)
+        ends = np.array([0.0, 1.0])
+        self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
+        self.correction = np.zeros(14)
+        self._reference_t = np.concatenate(
+            [
+                np.linspace(a, b, REFERENCE_SAMPLES, endpoint=False)
+                for a, b in zip(wrists.times[:-1], wrists.times[1:], strict=True)
+            ]
+            + [[1.0]]
+        )
+        self._reference_q = unwrap_towards(self._raw_joints(self._reference_t), start)
+        correction = goal - self._reference_q[-1]
+        correction[np.abs(correction) < CORRECTION_THRESHOLD] = 0.0
+        self.correction = correction
+
+    @property
+    def goal_transition(self) -> tuple[bool, bool]:
+        """Per arm: whether the goal needs the joint-space transition."""
+        return bool(np.any(self.correction[:7])), bool(np.any(self.correction[7:]))
+
+    def fades(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Weights (N,) of the start's and the goal's offsets at conditional times t (N,)."""
+        first, last = self.window
+        start = 1.0 - smoothstep(t / first)
+        goal = smoothstep((t - last) / (1.0 - last))
+        return start, goal
+
+    def _end_offsets(self, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arm-angle offsets, hand bends and hand azimuths (each (2 ends, 2 arms), rad)."""
+        actual = np.stack([self._points(self.start), self._points(self.goal)])  # (2, 2, 5, 3)
+        wrists = actual[:, :, WRIST]
+        circles = elbow_circles(self.arms, wrists)
+        directions = strategy_directions(self.arms, circles)
+        elbow_offsets = np.empty((2, 2))
+        for i, ((centre, _, axis), u) in enumerate(zip(circles, directions, strict=True)):
+            own = unit(perpendicular_part(actual[:, i, ELBOW] - centre, axis), fallback=u)
+            elbow_offsets[:, i] = signed_angle(u, own, axis)
+        elbows = actual[:, :, ELBOW]
+        bends = np.empty((2, 2))
+        azimuths = np.empty((2, 2))
+        for i in range(2):
+            strategy = self._strategy_hand(i, elbows, wrists)
+            forearm = unit(wrists[:, i] - elbows[:, i])
+            hand = unit(actual[:, i, HAND] - wrists[:, i])
+            bends[:, i] = np.arccos(np.clip(dot(hand, forearm), -1.0, 1.0))
+            own = unit(perpendicular_part(hand, forearm), fallback=strategy)
+            azimuths[:, i] = signed_angle(strategy, own, forearm)
+        return elbow_offsets, bends, azimuths
+
+    def _hand_sides(self) -> tuple[float, float]:
+        """Eq. 23's side for each hand, taken where the wrists come closest (stage 1's first
+        push, or the closest approach of the unpushed lines) and kept for the whole motion."""
+        times, wrists = self.wrists.times, self.wrists.points
+        if times.size > 2:
+            instant = float(times[1])
+        else:
+            instant, _ = closest_approach(wrists[0, 0], wrists[1, 0], wrists[0, 1], wrists[1, 1])
+        w = self.wrists.at(np.array([instant]))
+        circles = elbow_circles(self.arms, w)
+        directions = strategy_directions(self.arms, circles)
+        e = np.stack(
+            [c + r[:, None] * u for (c, r, _), u in zip(circles, directions, strict=True)], axis=1
+        )
+        return tuple(
+            float(side_of(w[:, i], self.arms[1 - i].shoulder, e[:, 1 - i], w[:, 1 - i])[0])
+            for i in range(2)
+        )  # type: ignore[return-value]
+
+    def _points(self, q: np.ndarray) -> np.ndarray:
+        """Characteristic points (2 arms, 5, 3) of one 14-joint configuration."""
+        return np.stack(
+            [points(arm, q[None, 7 * i : 7 * i + 7])[0] for i, arm in enumerate(self.arms)]
+        )
+
+    def _strategy_hand(self, i: int, elbows: np.ndarray, wrists: np.ndarray) -> np.ndarray:
+        j = 1 - i
+        return strategy_hand(
+            elbows[:, i],
+            wrists[:, i],
+            self.arms[j].shoulder,
+            elbows[:, j],
+            wrists[:, j],
+            self.sides[i],
+        )
+
+    def bump(self, t: np.ndarray) -> np.ndarray:
+        """Weight (N,) of the joint-limit arm-angle offset at t: 1 on [lo, hi], fading by ramp."""
+        lo, hi, ramp = self.arm_angle_bump
+        if ramp <= 0.0:
+            return np.zeros_like(t)
+        return smoothstep((t - (lo - ramp)) / ramp) * smoothstep(((hi + ramp) - t) / ramp)
+
+    def geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t."""
+        wrists = self.wrists.at(t)
+        fade_start, fade_goal = self.fades(t)
+        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
+        directions = strategy_directions(self.arms, circles)
+        bump = self.bump(t)
+        elbows = np.empty_like(wrists)
+        for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
+            offset = (
+                fade_start * self._elbow_offsets[0, i]
+                + fade_goal * self._elbow_offsets[1, i]
+                + bump * self.arm_angle_offset[i]
+            )
+            elbows[:, i] = centre + radius[:, None] * rotate(u, axis, offset)
+        hands = np.empty_like(wrists)
+        for i in range(2):
+            strategy = self._strategy_hand(i, elbows, wrists)
+            forearm = unit(wrists[:, i] - elbows[:, i])
+            azimuth = fade_start * self._azimuths[0, i] + fade_goal * self._azimuths[1, i]
+            bend = (
+                HALF_PI
+                + fade_start * (self._bends[0, i] - HALF_PI)
+                + fade_goal * (self._bends[1, i] - HALF_PI)
+            )
+            away = rotate(strategy, forearm, azimuth)
+            hands[:, i] = np.cos(bend)[:, None] * forearm + np.sin(bend)[:, None] * away
+        return wrists, elbows, hands
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Joint values (N, 14) rad and the geometry (wrists, elbows, hands) at times t (N,).
+
+        Joint angles are made continuous by taking, for each sample, the value nearest to the
+        reference path's at the nearest reference sample: the result does not depend on how
+        ``t`` is sampled.
+        """
+        wrists, elbows, hands = self.geometry(t)
+        raw = self._ik(t, wrists, elbows, hands)
+        nearest = np.abs(t[:, None] - self._reference_t[None, :]).argmin(axis=1)
+        reference = self._reference_q[nearest]
+        q = reference + np.angle(np.exp(1j * (raw - reference)))
+        if np.any(self.correction):
+            q += self.fades(t)[1][:, None] * self.correction
+        return q, wrists, elbows, hands
+
+    def _raw_joints(self, t: np.ndarray) -> np.ndarray:
+        """Joint values (N, 14) by IK, first joints of each pair in (-pi, pi]."""
+        return self._ik(t, *self.geometry(t))
+
+    def _ik(
+        self, t: np.ndarray, wrists: np.ndarray, elbows: np.ndarray, hands: np.ndarray
+    ) -> np.ndarray:
+        q = np.empty((t.shape[0], 14))
+        for i, arm in enumerate(self.arms):
+            own = slice(7 * i, 7 * i + 7)
+            joint7 = self.start[7 * i + 6] + (self.goal[7 * i + 6] - self.start[7 * i + 6]) * t
+            q[:, own] = solve(
+                arm,
+                elbows[:, i],
+                wrists[:, i],
+                hands[:, i],
+                joint7,
+                self.branches[i],
+                self.start[own],
+            )
+        return q

@@ -1,0 +1,209 @@
+"""Independent check of a sampled plan before it is returned.
+
+Checks, at every sample: joint position, velocity and acceleration limits and the
+hand-forearm angle; and the distance between the axes of every link of one arm and every link
+of the other (16 pairs, base columns included), at every sample *and between samples*. Between
+two samples the controller moves on the straight joint-space line; on it, no point of an arm
+moves farther than ``B = sum_j |dq_j| * reach_j`` (``reach_j``: the chain length beyond joint j),
+and a distance between two segments changes by at most the sum of their points' motions. So an
+interval whose end distances ``d0, d1`` satisfy ``(d0 + d1 - B1 - B2) / 2 >= safety`` is safe;
+other intervals are cut into :data:`SUBDIVISIONS` pieces and checked again, down to
+:data:`MAX_SUBDIVISION_DEPTH` levels, after which an uncertified interval fails the check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .distance import segment_distance
+from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, PlanningError
+from .geometry import dot, norm
+from .kinematics import ELBOW, HAND, WRIST, points
+from .model import RobotModel
+from .result import LINK_NAMES
+
+SUBDIVISIONS = 8
+"""Pieces each uncertified sample interval is cut into."""
+MAX_SUBDIVISION_DEPTH = 4
+"""Levels of subdivision before an uncertified interval counts as a collision."""
+LIMIT_TOLERANCE = 1e-9
+"""Relative slack on velocity and acceleration limits (rounding of the time law)."""
+POSITION_TOLERANCE = 1e-12
+"""Slack (rad) on position limits."""
+HAND_ANGLE_TOLERANCE = 1e-9
+"""Least cos of the hand-forearm direction angle, negated: dot(forearm, hand) >= -this."""
+
+
+@dataclass(frozen=True)
+class ClosestApproach:
+    """Least link distance found: distance, sample position (fractional index), links, points."""
+
+    distance: float
+    index: float
+    links: tuple[int, int]
+    points: tuple[np.ndarray, np.ndarray]
+
+
+def arm_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Characteristic points (N, 2, 5, 3) of configurations q (N, 14)."""
+    return np.stack(
+        [points(arm, q[:, 7 * i : 7 * i + 7]) for i, arm in enumerate(model.arms)], axis=1
+    )
+
+
+def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distances (N, 4, 4) between link i of arm 1 and link j of arm 2, with the s, t params."""
+    a0, a1 = p[:, 0, :-1][:, :, None], p[:, 0, 1:][:, :, None]
+    b0, b1 = p[:, 1, :-1][:, None, :], p[:, 1, 1:][:, None, :]
+    return segment_distance(a0, a1, b0, b1)
+
+
+def _reach(model: RobotModel) -> np.ndarray:
+    """Shape (14,): chain length (model units) beyond each joint's frame origin."""
+    reach = []
+    for arm in model.arms:
+        d = np.abs(arm.dh[:, 2])
+        reach.extend(float(d[j:].sum()) for j in range(7))
+    return np.array(reach)
+
+
+def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> ClosestApproach:
+    """Least inter-arm link distance over the joint path through samples q (N, 14).
+
+    Raises:
+        PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
+            at a sample, or between samples where the subdivision cannot certify it.
+    """
+    reach = _reach(model)
+    best: ClosestApproach | None = None
+    index = np.arange(q.shape[0], dtype=float)
+    for depth in range(MAX_SUBDIVISION_DEPTH + 1):
+        p = arm_points(model, q)
+        distances, s, t = link_distances(p)
+        flat = distances.reshape(len(q), -1)
+        nearest = flat.min(axis=1)
+        k = int(nearest.argmin())
+        if best is None or nearest[k] < best.distance:
+            i, j = divmod(int(flat[k].argmin()), 4)
+            pa = p[k, 0, i] + s[k, i, j] * (p[k, 0, i + 1] - p[k, 0, i])
+            pb = p[k, 1, j] + t[k, i, j] * (p[k, 1, j + 1] - p[k, 1, j])
+            best = ClosestApproach(float(nearest[k]), float(index[k]), (i, j), (pa, pb))
+        if best.distance < safety:
+            raise _collision(model, best, safety)
+        if q.shape[0] < 2:
+            return best
+        motion = np.abs(np.diff(q, axis=0)) * reach
+        bound = motion[:, :7].sum(axis=1) + motion[:, 7:].sum(axis=1)
+        uncertain = np.flatnonzero((nearest[:-1] + nearest[1:] - bound) / 2 < safety)
+        if uncertain.size == 0:
+            return best
+        if depth == MAX_SUBDIVISION_DEPTH:
+            worst = int(uncertain[0])
+            raise _collision(
+                model,
+                ClosestApproach(
+                    float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
+                    float(index[worst]),
+                    best.links,
+                    best.points,
+                ),
+                safety,
+                certified=False,
+            )
+        fractions = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
+        q0, q1 = q[uncertain], q[uncertain + 1]
+        q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, 14)
+        i0, i1 = index[uncertain], index[uncertain + 1]
+        index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _collision(
+    model: RobotModel, approach: ClosestApproach, safety: float, certified: bool = True
+) -> PlanningError:
+    arm1, arm2 = (arm.name for arm in model.arms)
+    link1, link2 = (LINK_NAMES[i] for i in approach.links)
+    what = "are" if certified else "cannot be shown to stay"
+    return PlanningError(
+        NO_COLLISION_FREE_PATH,
+        f"links {arm1}.{link1} and {arm2}.{link2} {what} {approach.distance:.6g} apart near "
+        f"sample {approach.index:.3f}, below the safety distance {safety:.6g}",
+        {
+            "links": [f"{arm1}.{link1}", f"{arm2}.{link2}"],
+            "distance": approach.distance,
+            "sample": approach.index,
+            "safety_distance": safety,
+        },
+    )
+
+
+def check_limits(
+    model: RobotModel,
+    time: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+) -> None:
+    """Raise ``OUT_OF_LIMITS`` naming the joint and time of the first limit violation."""
+    limits = model.position_limits
+    checks = (
+        (
+            "position",
+            q,
+            limits[:, 0] - POSITION_TOLERANCE,
+            limits[:, 1] + POSITION_TOLERANCE,
+            "rad",
+        ),
+        (
+            "velocity",
+            v,
+            -velocity_limits * (1 + LIMIT_TOLERANCE),
+            velocity_limits * (1 + LIMIT_TOLERANCE),
+            "rad/s",
+        ),
+        (
+            "acceleration",
+            a,
+            -acceleration_limits * (1 + LIMIT_TOLERANCE),
+            acceleration_limits * (1 + LIMIT_TOLERANCE),
+            "rad/s^2",
+        ),
+    )
+    for quantity, values, lo, hi, unit in checks:
+        bad = np.argwhere((values < lo) | (values > hi))
+        if bad.size:
+            k, j = (int(x) for x in bad[0])
+            name = model.joint_names[j]
+            raise PlanningError(
+                OUT_OF_LIMITS,
+                f"joint {name}: {quantity} {values[k, j]:.6g} {unit} at t = {time[k]:.3f} s is "
+                f"outside [{lo[j]:.6g}, {hi[j]:.6g}]",
+                {
+                    "joint": name,
+                    "quantity": quantity,
+                    "time": float(time[k]),
+                    "value": float(values[k, j]),
+                },
+            )
+
+
+def check_hands(model: RobotModel, time: np.ndarray, p: np.ndarray) -> None:
+    """Raise ``OUT_OF_LIMITS`` where a hand-forearm angle drops below 90 deg; p (N, 2, 5, 3)."""
+    for i, arm in enumerate(model.arms):
+        forearm = p[:, i, WRIST] - p[:, i, ELBOW]
+        hand = p[:, i, HAND] - p[:, i, WRIST]
+        cosine = dot(forearm, hand) / (norm(forearm) * norm(hand))
+        bad = np.flatnonzero(cosine < -HAND_ANGLE_TOLERANCE)
+        if bad.size:
+            k = int(bad[0])
+            angle = np.degrees(np.pi - np.arccos(np.clip(cosine[k], -1, 1)))
+            raise PlanningError(
+                OUT_OF_LIMITS,
+                f"arm {arm.name!r}: hand-forearm angle {angle:.3f} deg at t = {time[k]:.3f} s "
+                f"is below 90 deg",
+                {"arm": arm.name, "time": float(time[k]), "angle": angle},
+            )

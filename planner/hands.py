@@ -4,7 +4,8 @@ The hand of each arm points along the normal of the *other* arm's shoulder-elbow
 the normal chosen on the side of the own wrist (eq. 21-23), projected onto the plane
 perpendicular to the own forearm (eq. 24-25). Eq. 23 picks the side at each instant, so the
 hand would flip by 180 deg whenever the wrist crosses the other arm's plane; the side is
-therefore chosen once, at the instant that matters (the wrists' closest approach), and kept. The hand is then at 90 deg to the forearm, the
+therefore chosen once, at the instant that matters (the wrists' closest approach), and kept.
+The hand is then at 90 deg to the forearm, the
 least the paper allows. Where the projection vanishes (normal along the forearm) or the other
 arm's plane is undefined (stretched arm), the hand points away from the other arm's wrist,
 perpendicular to the forearm.

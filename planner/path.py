@@ -9,8 +9,8 @@
   offset at ``t = 1`` (with no push, both windows meet at ``t = 1/2``);
 * hands along the strategy's direction (stage 3), with the start's and the goal's bend from the
   forearm and azimuth about it faded out and in over the same windows; the bend never drops
-  below the strategy's 90 deg hand-forearm angle because it is a convex mix of two angles
-  that respect it;
+  below the 90 deg hand-forearm angle because it is a convex mix of angles that respect it
+  (the strategy's is kept :data:`HAND_BEND` 1 deg inside the limit);
 * joint 7 (the roll of the hand, which moves no link) linear from start to goal;
 * joints by closed-form IK in the start's branches; when the goal lies in another branch (or
   a joint turns a full revolution), the remaining joint difference is added with the same fade
@@ -32,6 +32,10 @@ from .model import RobotModel
 from .wrists import WristPath, closest_approach
 
 HALF_PI = np.pi / 2
+HAND_BEND = HALF_PI - np.radians(1.0)
+"""Bend (rad) of the hand from the forearm direction that the path gives the strategy's hand:
+the paper's 90 deg is the limit itself, so the path keeps 1 deg inside it (hand-forearm angle
+91 deg), and interpolation cannot cross it."""
 REFERENCE_SAMPLES = 64
 """Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
 CORRECTION_THRESHOLD = 1e-9

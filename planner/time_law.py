@@ -68,6 +68,41 @@ def _derivatives(path: PathFunction, t: np.ndarray, h: float) -> tuple[np.ndarra
     return at, (after - before) / (2.0 * h), (after - 2.0 * at + before) / h**2
 
 
+@dataclass(frozen=True)
+class JointSpline:
+    """C2 quintic Hermite interpolant of q(t) through knots with their q, q' and q''.
+
+    ``coefficients`` has shape (K - 1, 6, 14): power-basis coefficients in ``u = (t - t_i) / h``.
+    """
+
+    knots: np.ndarray
+    coefficients: np.ndarray
+
+    @classmethod
+    def through(cls, knots: np.ndarray, q: np.ndarray, d1: np.ndarray,
+                d2: np.ndarray) -> JointSpline:
+        """Interpolate values q, first and second derivatives d1, d2 (each (K, 14)) at knots."""
+        h = np.diff(knots)[:, None]
+        p0, p1 = q[:-1], q[1:]
+        v0, v1 = d1[:-1] * h, d1[1:] * h
+        a0, a1 = d2[:-1] * h**2, d2[1:] * h**2
+        c3 = 10 * (p1 - p0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
+        c4 = -15 * (p1 - p0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
+        c5 = 6 * (p1 - p0) - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
+        return cls(knots, np.stack([p0, v0, a0 / 2, c3, c4, c5], axis=1))
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, dq/dt and d2q/dt2 (each (N, 14)) at t (N,)."""
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
+        h = (self.knots[k + 1] - self.knots[k])[:, None]
+        u = ((t - self.knots[k]) / h[:, 0])[:, None]
+        c = self.coefficients[k]
+        q = c[:, 0] + u * (c[:, 1] + u * (c[:, 2] + u * (c[:, 3] + u * (c[:, 4] + u * c[:, 5]))))
+        dq = c[:, 1] + u * (2 * c[:, 2] + u * (3 * c[:, 3] + u * (4 * c[:, 4] + u * 5 * c[:, 5])))
+        ddq = 2 * c[:, 2] + u * (6 * c[:, 3] + u * (12 * c[:, 4] + u * 20 * c[:, 5]))
+        return q, dq / h, ddq / h**2
+
+
 def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Fritsch-Carlson monotone cubic slopes (K,) for knots x, values y (K,)."""
     h = np.diff(x)
@@ -265,6 +300,7 @@ def parameterise(
 class _Segment:
     start: float
     end: float
+    spline: JointSpline
     slowness: Slowness
     profile: Profile
     scale: float
@@ -273,35 +309,40 @@ class _Segment:
     def duration(self) -> float:
         return self.profile.duration * self.scale
 
+    def scaled(self, factor: float) -> _Segment:
+        return _Segment(self.start, self.end, self.spline, self.slowness, self.profile,
+                        self.scale * factor)
 
-def _segment(
-    path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.ndarray, period: float
-) -> _Segment:
+
+def _segment(path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.ndarray,
+             period: float) -> _Segment:
+    """Plan one rest-to-rest segment of the path between conditional times a and b."""
     h = DIFFERENCE_STEP * (b - a)
-    knots = np.linspace(a + h, b - h, KNOTS_PER_SEGMENT)
-    _, d1, d2 = _derivatives(path, knots, h)
+    knots = np.linspace(a, b, KNOTS_PER_SEGMENT)
+    inner = np.clip(knots, a + h, b - h)
+    q, d1, d2 = _derivatives(path, inner, h)
+    q[0], q[-1] = path(np.array([a, b]))
+    spline = JointSpline.through(knots, q, d1, d2)
     values = np.maximum(np.abs(d1) / vmax, np.sqrt(np.abs(d2) / amax)).max(axis=1)
-    peak = float(values.max()) if values.size else 0.0
+    peak = float(values.max())
     values = np.maximum(values, MIN_SLOWNESS_SHARE * max(peak, 1e-12))
-    knots[0], knots[-1] = a, b
     slowness = Slowness.from_knots(knots, values)
     profile = Profile.fastest(slowness.total, float(np.min(amax / vmax)))
-    segment = _Segment(a, b, slowness, profile, 1.0)
-    if profile.duration == 0.0:
-        return segment
+    segment = _Segment(a, b, spline, slowness, profile, 1.0)
+    if profile.duration == 0.0 or peak == 0.0:
+        return _Segment(a, b, spline, slowness, Profile(0.0, 0.0, 1.0, 0.0, 0.0, 0.0), 1.0)
     for _ in range(MAX_SCALINGS):
         tau = np.arange(0.0, segment.duration, period / 2)
-        _, v, acc, _ = _sample(path, segment, tau)
+        _, v, acc, _ = _sample(segment, tau)
         ratio = max(float(np.max(np.abs(v) / vmax)), float(np.sqrt(np.max(np.abs(acc) / amax))))
         if ratio <= 1.0:
             break
-        segment = _Segment(a, b, slowness, profile, segment.scale * ratio * SCALE_MARGIN)
+        segment = segment.scaled(ratio * SCALE_MARGIN)
     return segment
 
 
-def _sample(
-    path: PathFunction, segment: _Segment, tau: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _sample(segment: _Segment,
+            tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """q, q_dot, q_ddot (N, 14) and t (N,) at segment-local times tau (N,) s."""
     k = segment.scale
     sigma, rate, accel = segment.profile.at(tau / k)
@@ -310,12 +351,7 @@ def _sample(
     _, S, dS = segment.slowness.value(t)
     t_dot = rate / S
     t_ddot = (accel - dS * t_dot**2) / S
-    h = DIFFERENCE_STEP * (segment.end - segment.start)
-    inner = np.clip(t, segment.start + h, segment.end - h)
-    q, d1, d2 = _derivatives(path, inner, h)
-    exact = inner != t
-    if np.any(exact):
-        q[exact] = path(t[exact])
+    q, d1, d2 = segment.spline(t)
     return q, d1 * t_dot[:, None], d2 * (t_dot**2)[:, None] + d1 * t_ddot[:, None], t
 
 
@@ -333,7 +369,7 @@ def _concatenate(segments: list[_Segment], period: float, path: PathFunction) ->
         inside = (clock >= ends[i]) & ((clock < ends[i + 1]) | (i == len(segments) - 1))
         if not np.any(inside):
             continue
-        parts.append(_sample(path, segment, clock[inside] - ends[i]))
+        parts.append(_sample(segment, clock[inside] - ends[i]))
     if not parts:
         q = path(np.array([0.0]))
         zero = np.zeros_like(q)

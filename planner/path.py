@@ -38,6 +38,10 @@ the paper's 90 deg is the limit itself, so the path keeps 1 deg inside it (hand-
 91 deg), and interpolation cannot cross it."""
 REFERENCE_SAMPLES = 64
 """Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
+ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(10, 181, 10) for sign in (1, -1))
+"""Arm-angle offsets (rad) tried, smallest first, where the strategy's elbow breaks a limit."""
+ARM_ANGLE_RAMP = 0.15
+"""Span of t over which a joint-limit arm-angle offset fades in and out."""
 CORRECTION_THRESHOLD = 1e-9
 """Joint difference (rad) at the goal below which no joint-space transition is needed."""
 
@@ -72,10 +76,9 @@ class ArmPath:
         ]
         self.sides = self._hand_sides()
         self.arm_angle_offset = np.zeros(2)
-        self.arm_angle_bump = (0.0, 0.0, 0.0)
+        self.arm_angle_bumps = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         ends = np.array([0.0, 1.0])
         self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
-        self.correction = np.zeros(14)
         self._reference_t = np.concatenate(
             [
                 np.linspace(a, b, REFERENCE_SAMPLES, endpoint=False)
@@ -83,10 +86,54 @@ class ArmPath:
             ]
             + [[1.0]]
         )
-        self._reference_q = unwrap_towards(self._raw_joints(self._reference_t), start)
-        correction = goal - self._reference_q[-1]
+        self._rebuild()
+
+    def _rebuild(self) -> None:
+        """Unwrap the reference path and derive the goal's joint-space correction."""
+        self.correction = np.zeros(14)
+        self._reference_q = unwrap_towards(self._raw_joints(self._reference_t), self.start)
+        correction = self.goal - self._reference_q[-1]
         correction[np.abs(correction) < CORRECTION_THRESHOLD] = 0.0
         self.correction = correction
+
+    @property
+    def arm_angle_adjusted(self) -> tuple[bool, bool]:
+        """Per arm: whether the elbow leaves the strategy to keep the joints within limits."""
+        return bool(self.arm_angle_offset[0]), bool(self.arm_angle_offset[1])
+
+    def respect_limits(self, limits: np.ndarray) -> None:
+        """Turn an elbow off the strategy where the path leaves a joint's limits.
+
+        On each arm whose joints leave ``limits`` (shape (14, 2), rad) on the reference path,
+        the arm angle is offset by the smallest of :data:`ARM_ANGLE_STEPS` that brings the
+        whole reference path back within limits; the offset is 1 over the violating span of t
+        and fades out (C2) over :data:`ARM_ANGLE_RAMP` on each side, so start, goal and the
+        rest of the path keep the strategy. Leaves the path unchanged if no offset works
+        (the verification then reports the violation).
+        """
+        for i in range(2):
+            own = slice(7 * i, 7 * i + 7)
+            outside = self._outside(limits, own)
+            if not outside.any():
+                continue
+            t = self._reference_t[outside]
+            ramp = min(ARM_ANGLE_RAMP, float(t.min()), float(1.0 - t.max()))
+            if ramp <= 0.0:
+                continue
+            self.arm_angle_bumps[i] = (float(t.min()), float(t.max()), ramp)
+            for step in ARM_ANGLE_STEPS:
+                self.arm_angle_offset[i] = step
+                self._rebuild()
+                if not self._outside(limits, own).any():
+                    break
+            else:
+                self.arm_angle_offset[i] = 0.0
+                self._rebuild()
+
+    def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
+        """Mask (reference samples,) where the arm's joints leave their limits."""
+        q = self.evaluate(self._reference_t)[0][:, own]
+        return np.any((q < limits[own, 0]) | (q > limits[own, 1]), axis=1)
 
     @property
     def goal_transition(self) -> tuple[bool, bool]:
@@ -158,9 +205,10 @@ class ArmPath:
             self.sides[i],
         )
 
-    def bump(self, t: np.ndarray) -> np.ndarray:
-        """Weight (N,) of the joint-limit arm-angle offset at t: 1 on [lo, hi], fading by ramp."""
-        lo, hi, ramp = self.arm_angle_bump
+    def bump(self, t: np.ndarray, arm: int) -> np.ndarray:
+        """Weight (N,) of an arm's joint-limit arm-angle offset at t: 1 on [lo, hi], fading
+        over ``ramp`` on each side."""
+        lo, hi, ramp = self.arm_angle_bumps[arm]
         if ramp <= 0.0:
             return np.zeros_like(t)
         return smoothstep((t - (lo - ramp)) / ramp) * smoothstep(((hi + ramp) - t) / ramp)
@@ -171,13 +219,12 @@ class ArmPath:
         fade_start, fade_goal = self.fades(t)
         circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
         directions = strategy_directions(self.arms, circles)
-        bump = self.bump(t)
         elbows = np.empty_like(wrists)
         for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
             offset = (
                 fade_start * self._elbow_offsets[0, i]
                 + fade_goal * self._elbow_offsets[1, i]
-                + bump * self.arm_angle_offset[i]
+                + self.bump(t, i) * self.arm_angle_offset[i]
             )
             elbows[:, i] = centre + radius[:, None] * rotate(u, axis, offset)
         hands = np.empty_like(wrists)
@@ -186,9 +233,9 @@ class ArmPath:
             forearm = unit(wrists[:, i] - elbows[:, i])
             azimuth = fade_start * self._azimuths[0, i] + fade_goal * self._azimuths[1, i]
             bend = (
-                HALF_PI
-                + fade_start * (self._bends[0, i] - HALF_PI)
-                + fade_goal * (self._bends[1, i] - HALF_PI)
+                HAND_BEND
+                + fade_start * (self._bends[0, i] - HAND_BEND)
+                + fade_goal * (self._bends[1, i] - HAND_BEND)
             )
             away = rotate(strategy, forearm, azimuth)
             hands[:, i] = np.cos(bend)[:, None] * forearm + np.sin(bend)[:, None] * away

@@ -127,6 +127,7 @@ def _attempt(
     stages["wrists"] = time.perf_counter() - tick
     tick = time.perf_counter()
     path = ArmPath(model, start, goal, wrists)
+    path.respect_limits(model.position_limits)
     stages["path"] = time.perf_counter() - tick
     tick = time.perf_counter()
     samples = parameterise(

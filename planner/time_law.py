@@ -79,8 +79,9 @@ class JointSpline:
     coefficients: np.ndarray
 
     @classmethod
-    def through(cls, knots: np.ndarray, q: np.ndarray, d1: np.ndarray,
-                d2: np.ndarray) -> JointSpline:
+    def through(
+        cls, knots: np.ndarray, q: np.ndarray, d1: np.ndarray, d2: np.ndarray
+    ) -> JointSpline:
         """Interpolate values q, first and second derivatives d1, d2 (each (K, 14)) at knots."""
         h = np.diff(knots)[:, None]
         p0, p1 = q[:-1], q[1:]
@@ -310,12 +311,14 @@ class _Segment:
         return self.profile.duration * self.scale
 
     def scaled(self, factor: float) -> _Segment:
-        return _Segment(self.start, self.end, self.spline, self.slowness, self.profile,
-                        self.scale * factor)
+        return _Segment(
+            self.start, self.end, self.spline, self.slowness, self.profile, self.scale * factor
+        )
 
 
-def _segment(path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.ndarray,
-             period: float) -> _Segment:
+def _segment(
+    path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.ndarray, period: float
+) -> _Segment:
     """Plan one rest-to-rest segment of the path between conditional times a and b."""
     h = DIFFERENCE_STEP * (b - a)
     knots = np.linspace(a, b, KNOTS_PER_SEGMENT)
@@ -341,8 +344,9 @@ def _segment(path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.
     return segment
 
 
-def _sample(segment: _Segment,
-            tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _sample(
+    segment: _Segment, tau: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """q, q_dot, q_ddot (N, 14) and t (N,) at segment-local times tau (N,) s."""
     k = segment.scale
     sigma, rate, accel = segment.profile.at(tau / k)

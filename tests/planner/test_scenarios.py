@@ -1,0 +1,173 @@
+"""The scenario generators: deterministic, valid at start and goal, and crossing when they say so.
+
+Validity is checked with the independent oracle (forward kinematics and segment distances from
+the plain model document), not with the planner's own kinematics.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import oracle
+import pytest
+from twinarm.planner import preset
+from twinarm.planner.scenarios import (
+    READY_POSTURES,
+    Scenario,
+    ScenarioError,
+    crossing_scenarios,
+    random_scenarios,
+    suite_document,
+    suite_from_document,
+)
+
+PRESET_NAMES = ("default", "paper")
+COUNT = 12
+"""Scenarios per family and preset in these tests (small: the tests are not timed)."""
+SEED = 20240611
+REACH_SHARE = 0.95
+"""Largest shoulder-wrist distance of the shared workspace, share of upper arm + forearm
+(the module's documented figure, typed in again)."""
+
+GENERATORS = {"random": random_scenarios, "crossing": crossing_scenarios}
+
+
+@pytest.fixture(scope="module", params=[(p, f) for p in PRESET_NAMES for f in GENERATORS])
+def suite(request: pytest.FixtureRequest) -> tuple[dict, list[Scenario]]:
+    name, family = request.param
+    model = preset(name)
+    return model.to_document(), GENERATORS[family](model, COUNT, SEED)
+
+
+def _oracle_points(document: dict, q: np.ndarray) -> np.ndarray:
+    """Shape (2 arms, 5, 3): base, shoulder, elbow, wrist, hand end of q (14,)."""
+    return np.stack(
+        [oracle.arm_points(arm, q[7 * i : 7 * i + 7])[0] for i, arm in enumerate(document["arms"])]
+    )
+
+
+@pytest.mark.parametrize("family", GENERATORS)
+@pytest.mark.parametrize("name", PRESET_NAMES)
+def test_same_seed_same_scenarios_other_seed_others(name: str, family: str) -> None:
+    model = preset(name)
+    make = GENERATORS[family]
+    first, again, other = make(model, 5, 7), make(model, 5, 7), make(model, 5, 8)
+    assert [s.name for s in first] == [s.name for s in again]
+    for a, b in zip(first, again, strict=True):
+        assert np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal)
+    assert not np.array_equal(first[0].start, other[0].start)
+    assert len({s.name for s in first}) == 5
+
+
+def test_count_and_shapes(suite: tuple[dict, list[Scenario]]) -> None:
+    _, scenarios = suite
+    assert len(scenarios) == COUNT
+    for s in scenarios:
+        assert s.start.shape == (14,) and s.goal.shape == (14,)
+        assert s.start.dtype == float and s.goal.dtype == float
+
+
+def test_within_limits(suite: tuple[dict, list[Scenario]]) -> None:
+    document, scenarios = suite
+    limits = np.vstack([np.array(arm["position_limits"]) for arm in document["arms"]])
+    for s in scenarios:
+        for q in (s.start, s.goal):
+            assert np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1]), s.name
+
+
+def test_collision_free_at_start_and_goal(suite: tuple[dict, list[Scenario]]) -> None:
+    document, scenarios = suite
+    q = np.array([q for s in scenarios for q in (s.start, s.goal)])
+    distance, _ = oracle.link_distance(document, q)
+    assert np.all(distance >= document["safety_distance"]), distance.min()
+
+
+def test_hands_at_least_90_deg_from_forearms(suite: tuple[dict, list[Scenario]]) -> None:
+    document, scenarios = suite
+    for s in scenarios:
+        for q in (s.start, s.goal):
+            p = _oracle_points(document, q)
+            for arm in range(2):
+                elbow, wrist, hand = p[arm, 2], p[arm, 3], p[arm, 4]
+                assert np.dot(wrist - elbow, hand - wrist) >= 0.0, s.name
+
+
+def test_wrists_in_the_shared_workspace(suite: tuple[dict, list[Scenario]]) -> None:
+    document, scenarios = suite
+    reach = [arm["dh"][2][2] + arm["dh"][4][2] for arm in document["arms"]]
+    for s in scenarios:
+        for q in (s.start, s.goal):
+            p = _oracle_points(document, q)
+            for wrist in p[:, 3]:
+                for arm in range(2):
+                    shoulder = p[arm, 1]
+                    assert np.linalg.norm(wrist - shoulder) <= REACH_SHARE * reach[arm], s.name
+
+
+def _wrist_line_distance(document: dict, s: Scenario) -> float:
+    """Least distance of the wrists moving on straight lines over one shared time, by dense
+    sampling of the time (independent of the module's closed form)."""
+    a = _oracle_points(document, s.start)[:, 3]
+    b = _oracle_points(document, s.goal)[:, 3]
+    t = np.linspace(0.0, 1.0, 20001)[:, None]
+    w1 = a[0] + t * (b[0] - a[0])
+    w2 = a[1] + t * (b[1] - a[1])
+    return float(np.linalg.norm(w2 - w1, axis=1).min())
+
+
+@pytest.mark.parametrize("name", PRESET_NAMES)
+def test_crossing_wrist_lines_come_closer_than_the_safety_distance(name: str) -> None:
+    model = preset(name)
+    document = model.to_document()
+    for s in crossing_scenarios(model, COUNT, SEED):
+        assert _wrist_line_distance(document, s) < document["safety_distance"], s.name
+        start_gap = np.linalg.norm(np.diff(_oracle_points(document, s.start)[:, 3], axis=0))
+        assert start_gap >= document["safety_distance"], s.name
+
+
+@pytest.mark.parametrize("family", GENERATORS)
+def test_round_trip_through_plain_documents(family: str) -> None:
+    scenarios = GENERATORS[family](preset(), 4, SEED)
+    text = json.dumps(suite_document(scenarios))
+    back = suite_from_document(json.loads(text))
+    for a, b in zip(scenarios, back, strict=True):
+        assert a.name == b.name
+        assert np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal)
+        assert b.to_document() == a.to_document()
+        assert Scenario.from_document(a.to_document()).to_document() == a.to_document()
+
+
+@pytest.mark.parametrize(
+    ("document", "message"),
+    [
+        ([], "a scenario document must be an object"),
+        ({"name": "", "start": [0.0] * 14, "goal": [0.0] * 14}, "name must be a non-empty string"),
+        ({"name": "x", "start": [0.0] * 13, "goal": [0.0] * 14}, "start must list 14 numbers"),
+        ({"name": "x", "start": [0.0] * 14, "goal": [0.0] * 13 + [True]}, "goal[13] must be a"),
+        ({"name": "x", "start": [0.0] * 14, "goal": [0.0] * 14, "id": 1}, "unknown field(s)"),
+    ],
+)
+def test_bad_documents_are_refused_saying_where(document: object, message: str) -> None:
+    with pytest.raises(ValueError) as caught:
+        Scenario.from_document(document)  # type: ignore[arg-type]
+    assert message in str(caught.value)
+
+
+def test_exhausted_sampling_says_so() -> None:
+    with pytest.raises(ScenarioError) as caught:
+        crossing_scenarios(preset(), 50, SEED, max_tries=20)
+    text = str(caught.value)
+    assert "20 draws exhausted before 50 scenarios" in text and "rejected:" in text
+
+
+def test_unknown_model_needs_a_ready_posture() -> None:
+    document = preset().to_document()
+    document["name"] = "other-robot"
+    from twinarm.planner import RobotModel
+
+    model = RobotModel.from_document(document)
+    with pytest.raises(ScenarioError, match="no ready posture for model 'other-robot'"):
+        random_scenarios(model, 1, SEED)
+    ready = np.array(READY_POSTURES["dual-iiwa14"])
+    assert len(random_scenarios(model, 2, SEED, ready=ready)) == 2

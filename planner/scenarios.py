@@ -51,12 +51,12 @@ from .verification import arm_points, link_distances
 JOINT_COUNT = 14
 
 READY_POSTURES: dict[str, tuple[float, ...]] = {
-    # Elbows bent up and out, wrists 0.41 m in front of the shoulders, 0.30 m apart at 0.50 m
-    # high (0.81 of the reach from the other shoulder), hands pointing forward (bent 29 deg up
-    # from the forearms).
+    # Elbows bent up and out, wrists 0.43 m in front of the shoulders, 0.33 m apart at 0.43 m
+    # high (0.83 of the reach from the other shoulder), hands pointing forward (bent 29 deg up
+    # from the forearms); joint 2 at 0.5 keeps the spread 0.15 rad off the shoulder singularity.
     "dual-iiwa14": (
-        *(-0.45, 0.35, 0.0, -1.9, 0.0, -0.5, 0.0),
-        *(0.45, 0.35, 0.0, -1.9, 0.0, -0.5, 0.0),
+        *(-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0),
+        *(0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0),
     ),
     # Table I's start of the paper (elbows out, wrists in front of the shoulders at y = 80), the
     # second arm the mirror image of the first about x = 50, hands bent 46 deg from the forearms

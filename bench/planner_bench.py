@@ -1,0 +1,236 @@
+"""Benchmark (not a test): wall time, stage breakdown and success rate of ``plan()``.
+
+    python bench/planner_bench.py [--count 200] [--crossing 100] [--seed 0] [--preset default]
+
+Plans a seeded suite of :mod:`twinarm.planner.scenarios` (``--count`` random and ``--crossing``
+crossing scenarios of ``--preset``), one plan each after one warm-up plan, in this process, and
+prints per family (random, crossing):
+
+- the wall time per plan (``time.perf_counter`` around ``plan()``): median and p99, over the
+  successful plans and over all (failures included);
+- the median of each ``report.timing.stages`` entry (successful plans only: an error carries no
+  timing);
+- the success rate, and the failures by code with their most frequent messages (numbers
+  replaced by ``#``).
+
+The issue's aims are a median <= 300 us and a p99 <= 1 ms per plan. One run on a possibly shared
+machine: figures are printed, never asserted. Address space is capped (``--memory-gb``) so a plan
+that would exhaust the machine's memory fails with ``MemoryError`` (counted as a failure) instead
+of taking the machine down.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from twinarm.planner import PLANNER_VERSION, PlanningError, RobotModel, plan, preset
+from twinarm.planner.scenarios import Scenario, crossing_scenarios, random_scenarios
+
+AIM_MEDIAN_S = 300e-6
+"""The issue's aim for the median wall time per plan, s."""
+AIM_P99_S = 1e-3
+"""The issue's aim for the 99th percentile of the wall time per plan, s."""
+MESSAGES_SHOWN = 3
+"""Most frequent failure messages printed per code."""
+REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass
+class Outcome:
+    """One timed plan: wall time (s), the error code (None on success), message, stages (s)."""
+
+    scenario: str
+    wall: float
+    code: str | None
+    message: str = ""
+    stages: dict[str, float] = field(default_factory=dict)
+    total: float = 0.0
+
+
+def machine_note() -> str:
+    """CPU count, Python, numpy, platform, planner version and the checkout's commit."""
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+        commit += " (with uncommitted changes)" if dirty else ""
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
+    return (
+        f"machine: {os.cpu_count()} CPUs ({platform.machine()}, {platform.system()}), "
+        f"Python {platform.python_version()}, numpy {np.__version__}; "
+        f"planner {PLANNER_VERSION}, commit {commit}"
+    )
+
+
+def cap_memory(gigabytes: float) -> None:
+    """Cap this process's address space so a runaway allocation raises ``MemoryError``."""
+    limit = int(gigabytes * 2**30)
+    _, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+
+
+def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
+    """Plan one scenario; the wall time includes everything ``plan()`` does."""
+    began = time.perf_counter()
+    try:
+        result = plan(model, scenario.start, scenario.goal)
+    except PlanningError as error:
+        wall = time.perf_counter() - began
+        return Outcome(scenario.name, wall, error.code, error.message)
+    except MemoryError:
+        wall = time.perf_counter() - began
+        return Outcome(scenario.name, wall, "MemoryError", "address space cap reached")
+    wall = time.perf_counter() - began
+    timing = result.report.timing
+    return Outcome(scenario.name, wall, None, stages=dict(timing.stages), total=timing.total)
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The q-th percentile (numpy's default linear interpolation)."""
+    return float(np.percentile(np.array(values), q))
+
+
+def fmt_time(seconds: float) -> str:
+    """Seconds as us below 1 ms, ms below 1 s, else s."""
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.0f} us"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.1f} ms"
+    return f"{seconds:.2f} s"
+
+
+def message_shape(message: str) -> str:
+    """A failure message with its numbers replaced by ``#`` (so that like messages group)."""
+    return re.sub(r"(?<![\w.^])-?\d+(\.\d+)?(e[-+]?\d+)?", "#", message)
+
+
+def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
+    """Printed lines of one family's figures."""
+    lines = [f"--- {family}: {len(outcomes)} scenarios"]
+    if not outcomes:
+        return lines
+    ok = [o for o in outcomes if o.code is None]
+    walls_all = [o.wall for o in outcomes]
+    lines.append(f"success: {len(ok)}/{len(outcomes)} ({100.0 * len(ok) / len(outcomes):.1f} %)")
+    rows = [("all", walls_all)]
+    if ok:
+        rows.insert(0, ("successful", [o.wall for o in ok]))
+    for label, walls in rows:
+        median = statistics.median(walls)
+        lines.append(
+            f"wall per plan, {label:>10} (n={len(walls)}): median {fmt_time(median)}, p99 "
+            f"{fmt_time(percentile(walls, 99))}, min {fmt_time(min(walls))}, "
+            f"max {fmt_time(max(walls))}"
+        )
+    if ok:
+        med = statistics.median(o.wall for o in ok)
+        p99 = percentile([o.wall for o in ok], 99)
+        lines.append(
+            f"aims (successful plans): median {fmt_time(med)} vs <= {fmt_time(AIM_MEDIAN_S)}"
+            f" ({med / AIM_MEDIAN_S:.0f}x), p99 {fmt_time(p99)} vs <= {fmt_time(AIM_P99_S)}"
+            f" ({p99 / AIM_P99_S:.0f}x)"
+        )
+        stage_names = list(dict.fromkeys(name for o in ok for name in o.stages))
+        median_total = statistics.median(o.total for o in ok)
+        lines.append(
+            f"stages (median over successful plans; report total {fmt_time(median_total)}):"
+        )
+        for name in stage_names:
+            values = [o.stages[name] for o in ok if name in o.stages]
+            value = statistics.median(values)
+            lines.append(
+                f"  {name:<14} {fmt_time(value):>10}  ({100.0 * value / median_total:5.1f} % of "
+                f"the median total; p99 {fmt_time(percentile(values, 99))})"
+            )
+        rest = [o.total - sum(o.stages.values()) for o in ok]
+        lines.append(
+            f"  {'rest':<14} {fmt_time(statistics.median(rest)):>10}  (total minus the stages: "
+            f"input checks, the report, and earlier push distances that failed; p99 "
+            f"{fmt_time(percentile(rest, 99))})"
+        )
+    slowest = max(outcomes, key=lambda o: o.wall)
+    lines.append(
+        f"slowest: {slowest.scenario} in {fmt_time(slowest.wall)}: {slowest.code or 'OK'} "
+        f"{slowest.message}".rstrip()
+    )
+    codes = Counter(o.code for o in outcomes if o.code is not None)
+    if codes:
+        lines.append("failures by code:")
+        for code, n in codes.most_common():
+            failed = [o for o in outcomes if o.code == code]
+            walls = [o.wall for o in failed]
+            lines.append(
+                f"  {code}: {n} ({100.0 * n / len(outcomes):.1f} %), wall median "
+                f"{fmt_time(statistics.median(walls))}"
+            )
+            shapes = Counter(message_shape(o.message) for o in failed)
+            for shape, m in shapes.most_common(MESSAGES_SHOWN):
+                lines.append(f"      {m:4d} x {shape}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--count", type=int, default=200, help="random scenarios (default 200)")
+    parser.add_argument(
+        "--crossing", type=int, default=None, help="crossing scenarios (default count / 2)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the suite (default 0)")
+    parser.add_argument("--preset", default="default", help="model preset (default 'default')")
+    parser.add_argument(
+        "--memory-gb", type=float, default=4.0, help="address-space cap, GiB (default 4)"
+    )
+    args = parser.parse_args(argv)
+    crossing = args.count // 2 if args.crossing is None else args.crossing
+    cap_memory(args.memory_gb)
+    model = preset(args.preset)
+    print(machine_note())
+    began = time.perf_counter()
+    suites = {
+        "random": random_scenarios(model, args.count, args.seed),
+        "crossing": crossing_scenarios(model, crossing, args.seed),
+    }
+    print(
+        f"suite: model {model.name!r} (preset {args.preset!r}), seed {args.seed}, "
+        f"{args.count} random + {crossing} crossing scenarios, generated in "
+        f"{fmt_time(time.perf_counter() - began)} (not timed below)"
+    )
+    warm = next((s for family in suites.values() for s in family), None)
+    if warm is not None:
+        outcome = timed_plan(model, warm)
+        print(f"warm-up: {warm.name}: {outcome.code or 'OK'} in {fmt_time(outcome.wall)}")
+    print("one run, one plan at a time, time.perf_counter around plan(); p99 = numpy percentile")
+    began = time.perf_counter()
+    for family, scenarios in suites.items():
+        outcomes = [timed_plan(model, s) for s in scenarios]
+        print("\n".join(summarise(family, outcomes)), flush=True)
+    print(f"benchmark wall time: {fmt_time(time.perf_counter() - began)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""Every script in examples/ runs to completion (exit code 0) and prints what it promises."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+SCRIPTS = sorted(EXAMPLES.glob("*.py"))
+TIMEOUT_S = 120.0
+"""Longest a script may run (s)."""
+TABLE = 0.01
+"""Model units: Table II is printed to 2 decimals."""
+ROW = re.compile(r"^\s+(P_\w,\w) arm ([12]): \(([^)]*)\) \| \(([^)]*)\)$")
+
+
+def run(script: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=TIMEOUT_S, cwd=EXAMPLES.parent, check=False)
+
+
+def test_there_are_examples() -> None:
+    assert EXAMPLES / "paper_scenario.py" in SCRIPTS
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=[s.name for s in SCRIPTS])
+def test_example_exits_cleanly(script: Path) -> None:
+    result = run(script)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip()
+
+
+def test_paper_scenario_prints_table_two_and_the_plans() -> None:
+    result = run(EXAMPLES / "paper_scenario.py")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0] == "Table II (reproduced | paper):"
+    rows = [m.groups() for m in map(ROW.match, lines) if m]
+    assert sorted((r[0], r[1]) for r in rows) == sorted(
+        (name, arm) for name in ("P_e,e", "P_e,m", "P_h,m", "P_w,m") for arm in "12")
+    for name, _, ours, paper in rows:
+        a = [float(x) for x in ours.split(",")]
+        b = [float(x) for x in paper.split(",")]
+        columns = 2 if name == "P_e,e" else 3  # P_e,e z is inconsistent in the paper
+        assert all(abs(x - y) <= TABLE for x, y in zip(a[:columns], b[:columns], strict=True))
+    # The strategy's goal elbows leave the paper preset's joint 2 range (158 > 150 deg).
+    assert "goal with the strategy's elbows leaves the preset's limits: first joint 2 = 157.9" \
+        in result.stdout
+    plans = [line for line in lines if line.startswith("plan(): ")]
+    assert len(plans) == 2
+    assert plans[0].startswith("plan(): FAILED OUT_OF_LIMITS: goal[1] (first_joint_2) = 2.75")
+    # The in-limit goal must plan (fails today: see the report of tests/planner/test_planning.py).
+    assert plans[1].startswith("plan(): OK duration "), plans[1]
+    assert any("intermediate t=0.500" in line for line in lines)

@@ -1,0 +1,241 @@
+"""plan(): input validation with exact messages, and every returned plan against the oracle."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import oracle
+import pytest
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.planner import Plan, PlanningError, PlanOptions, plan, preset
+from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH, OUT_OF_LIMITS
+
+ENDPOINT = 1e-9
+"""rad: first and last samples vs start and goal."""
+CLEARANCE = 1e-9
+"""Model units: the report's clearance vs the oracle's link distance at the same samples."""
+SUBPROCESS_TIMEOUT_S = 60.0
+"""s: a single plan in a child process (normally ~0.1 s)."""
+SUBPROCESS_MEMORY_BYTES = 3 * 2**30
+"""Address-space limit of the child process, so a runaway allocation fails there, not here."""
+MODEL = preset("dual-iiwa14")
+DOCUMENT = MODEL.to_document()
+START = np.array(SAMPLE_START)
+GOAL = np.array(SAMPLE_GOAL)
+
+
+def refusal(start: object = START, goal: object = GOAL, options: PlanOptions | None = None
+            ) -> PlanningError:
+    with pytest.raises(PlanningError) as caught:
+        plan(MODEL, start, goal, options)  # type: ignore[arg-type]
+    return caught.value
+
+
+def perturbed(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start and goal within +-0.3 rad of the sample request (seeded)."""
+    rng = np.random.default_rng(seed)
+    return START + rng.uniform(-0.3, 0.3, 14), GOAL + rng.uniform(-0.3, 0.3, 14)
+
+
+def oracle_violations(result: Plan, start: np.ndarray, goal: np.ndarray,
+                      options: PlanOptions | None = None) -> list[str]:
+    options = options or PlanOptions()
+    t = result.trajectory
+    return oracle.check_trajectory(
+        DOCUMENT, start, goal, t.time_from_start, t.positions, t.velocities, t.accelerations,
+        safety_distance=options.safety_distance, velocity_scale=options.velocity_scale,
+        acceleration_scale=options.acceleration_scale, sample_period=options.sample_period)
+
+
+# --- input errors -------------------------------------------------------------------------------
+
+
+def test_wrong_length() -> None:
+    error = refusal(start=START[:13])
+    assert (error.code, error.message) == (
+        INVALID_INPUT,
+        "start must have 14 joint positions (rad, in the model's joint_names order), "
+        "got shape [13]")
+    assert error.detail == {"field": "start"}
+
+
+def test_not_numbers() -> None:
+    error = refusal(goal=["a"] * 14)
+    assert (error.code, error.message) == (INVALID_INPUT, "goal must be 14 numbers (rad)")
+
+
+def test_nan_names_the_joint() -> None:
+    start = START.copy()
+    start[3] = math.nan
+    error = refusal(start=start)
+    assert (error.code, error.message) == (
+        INVALID_INPUT, "start[3] (left_joint_4) must be finite, got nan")
+
+
+def test_out_of_limit_joint_is_named() -> None:
+    goal = GOAL.copy()
+    goal[8] = 2.5  # right_joint_2, limit +-120 deg = +-2.0944 rad
+    error = refusal(goal=goal)
+    assert (error.code, error.message) == (
+        OUT_OF_LIMITS, "goal[8] (right_joint_2) = 2.5 rad is outside its limits [-2.0944, 2.0944]")
+    assert error.detail["joint"] == "right_joint_2"
+
+
+@pytest.mark.parametrize(("options", "message"), [
+    (PlanOptions(velocity_scale=0.0), "options.velocity_scale must be in (0, 1], got 0.0"),
+    (PlanOptions(acceleration_scale=1.5), "options.acceleration_scale must be in (0, 1], got 1.5"),
+    (PlanOptions(sample_period=math.inf), "options.sample_period must be in (0, 1], got inf"),
+    (PlanOptions(safety_distance=-0.1), "options.safety_distance must be positive, got -0.1"),
+    (PlanOptions(safety_distance=math.nan), "options.safety_distance must be positive, got nan"),
+])
+def test_bad_options(options: PlanOptions, message: str) -> None:
+    error = refusal(options=options)
+    assert (error.code, error.message) == (INVALID_INPUT, message)
+
+
+def test_start_in_collision_names_the_links() -> None:
+    start = START.copy()
+    start[[0, 1, 3]] = [-math.pi / 2, 1.2, 0.0]  # left arm leans over the right one
+    distance, pair = oracle.link_distance(DOCUMENT, start)
+    assert distance[0] < MODEL.safety_distance
+    links = [oracle.LINK_NAMES[i] for i in pair[0]]
+    error = refusal(start=start)
+    assert (error.code, error.message) == (
+        NO_COLLISION_FREE_PATH,
+        f"start: links left.{links[0]} and right.{links[1]} are {distance[0]:.6g} apart, below "
+        f"the safety distance 0.14")
+
+
+def test_start_with_the_hand_bent_below_ninety_degrees() -> None:
+    """Joint 6 turns the hand from the forearm direction by |q_6| (alpha_5 alpha_6 = -+pi/2), so
+    q_6 = 100 deg leaves 80 deg between hand and forearm."""
+    start = START.copy()
+    start[5] = math.radians(100.0)
+    error = refusal(start=start)
+    assert (error.code, error.message) == (
+        OUT_OF_LIMITS, "start: arm 'left': hand-forearm angle 80.000 deg is below 90 deg")
+
+
+# --- plans --------------------------------------------------------------------------------------
+
+
+def test_start_equal_to_goal_is_a_rest_trajectory() -> None:
+    """Bug: with start == goal the path still fades the elbows and hands to the strategy's
+    (path.ArmPath: start offsets fade out by t = 1/2, goal offsets fade in after it), so the
+    arms swing away (up to ~1.9 rad per joint) and back over ~70 s instead of staying put."""
+    result = plan(MODEL, START, START)
+    t = result.trajectory
+    assert oracle_violations(result, START, START) == []
+    still = np.broadcast_to(START, t.positions.shape)
+    np.testing.assert_allclose(t.positions, still, atol=ENDPOINT)
+    assert np.all(t.velocities == 0.0) and np.all(t.accelerations == 0.0)
+    assert result.report.duration == t.duration == pytest.approx(0.0, abs=1e-9)
+
+
+SEEDS = (0, 1, 3, 4)
+"""Perturbed requests that plan (the rest of 0-7 too, except seed 2: see below)."""
+
+
+@pytest.fixture(scope="module", params=SEEDS)
+def planned(request: pytest.FixtureRequest) -> tuple[Plan, np.ndarray, np.ndarray]:
+    start, goal = perturbed(request.param)
+    return plan(MODEL, start, goal), start, goal
+
+
+def test_plan_passes_the_oracle(planned: tuple[Plan, np.ndarray, np.ndarray]) -> None:
+    result, start, goal = planned
+    assert oracle_violations(result, start, goal) == []
+
+
+def test_plan_starts_and_ends_exactly(planned: tuple[Plan, np.ndarray, np.ndarray]) -> None:
+    result, start, goal = planned
+    t = result.trajectory
+    np.testing.assert_allclose(t.positions[0], start, atol=ENDPOINT, rtol=0)
+    np.testing.assert_allclose(t.positions[-1], goal, atol=ENDPOINT, rtol=0)
+    assert t.joint_names == MODEL.joint_names
+    assert result.report.duration == t.duration
+
+
+def test_reported_clearance_against_the_oracle(planned: tuple[Plan, np.ndarray, np.ndarray]
+                                               ) -> None:
+    """The planner checks the samples and, where it cannot certify an interval, points between
+    them; so its minimum is at most the oracle's minimum over the samples, equal to it when it
+    lies on a sample, and never below min_sample - K / 2 for the interval it lies in (K: the
+    oracle's Lipschitz bound sum_j |dq_j| reach_j of both arms over that interval)."""
+    result, _, _ = planned
+    c = result.report.clearance
+    q = result.trajectory.positions
+    at_samples, _ = oracle.link_distance(DOCUMENT, q)
+    assert c.distance <= at_samples.min() + CLEARANCE
+    assert c.distance >= MODEL.safety_distance
+    assert math.dist(*c.points) == pytest.approx(c.distance, abs=CLEARANCE)
+    k = int(np.argmin(np.abs(result.trajectory.time_from_start - c.time)))
+    if abs(result.trajectory.time_from_start[k] - c.time) < 1e-12:
+        assert c.distance == pytest.approx(at_samples[k], abs=CLEARANCE)
+    else:
+        reach = np.concatenate([oracle.joint_reach(arm) for arm in DOCUMENT["arms"]])
+        low = int(np.searchsorted(result.trajectory.time_from_start, c.time)) - 1
+        lipschitz = float(np.abs(q[low + 1] - q[low]) @ reach)
+        assert c.distance >= min(at_samples[low], at_samples[low + 1]) - lipschitz / 2 - CLEARANCE
+    assert 0.0 <= c.time <= result.trajectory.duration
+
+
+def test_options_scale_the_limits_and_the_period() -> None:
+    options = PlanOptions(velocity_scale=0.5, acceleration_scale=0.25, sample_period=0.02,
+                          safety_distance=0.16)
+    start, goal = perturbed(0)
+    result = plan(MODEL, start, goal, options)
+    assert oracle_violations(result, start, goal, options) == []
+    assert result.report.safety_distance == 0.16
+    assert result.report.duration > plan(MODEL, start, goal).report.duration
+
+
+def test_plannable_request_is_not_refused_by_the_time_laws_own_rounding() -> None:
+    """Bug: seed 2 fails OUT_OF_LIMITS ("acceleration -3.49067 rad/s^2 ... outside [-3.49066,
+    3.49066]", 3.7e-6 over) with every push factor. time_law._segment scales the segment at most
+    MAX_SCALINGS = 4 times by ratio * (1 + 1e-6) and returns the last scaling unchecked; each
+    scaling moves the sample instants over a sharp acceleration peak, so the ratio creeps down
+    (1.00008, 1.00003, 1.000009) and is still > 1 when the loop ends."""
+    start, goal = perturbed(2)
+    result = plan(MODEL, start, goal)
+    assert oracle_violations(result, start, goal) == []
+
+
+def test_straight_wrist_start_plans_in_bounded_time_and_memory(tmp_path: Path) -> None:
+    """Bug: joint 6 = 0 (straight hand, the iiwa's usual home wrist) in the start.
+
+    inverse_kinematics._point_pair misses the exact singularity (|sin theta_b| is computed as
+    sqrt(1 - cos_b^2) ~ 1.5e-8 > SINGULAR_SINE from rounding), so joint 5 comes out of atan2 of
+    rounding noise (pi/2 instead of the start's 0) at t = 0; the path then jumps at its start,
+    the time law's slowness explodes and _segment's np.arange(0, duration, period / 2) tries to
+    allocate ~5.6 GiB (MemoryError, or the process is killed). Run in a child process with an
+    address-space limit."""
+    start = START.copy()
+    start[[2, 5]] = [0.3, 0.0]
+    code = (
+        "import resource, sys, json\n"
+        f"resource.setrlimit(resource.RLIMIT_AS, ({SUBPROCESS_MEMORY_BYTES}, "
+        f"{SUBPROCESS_MEMORY_BYTES}))\n"
+        "import numpy as np\n"
+        "from twinarm.planner import plan, preset, PlanningError\n"
+        f"start = np.array({start.tolist()!r}); goal = np.array({GOAL.tolist()!r})\n"
+        "try:\n"
+        "    t = plan(preset('dual-iiwa14'), start, goal).trajectory\n"
+        "except PlanningError as e:\n"
+        "    print(json.dumps({'code': e.code})); sys.exit(0)\n"
+        "np.savez(sys.argv[1], t=t.time_from_start, q=t.positions, v=t.velocities, "
+        "a=t.accelerations)\n"
+        "print(json.dumps({'code': None}))\n"
+    )
+    out = tmp_path / "plan.npz"
+    result = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True,
+                            text=True, timeout=SUBPROCESS_TIMEOUT_S, check=False)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip() == '{"code": null}'
+    data = np.load(out)
+    assert oracle.check_trajectory(DOCUMENT, start, GOAL, data["t"], data["q"], data["v"],
+                                   data["a"]) == []

@@ -40,6 +40,9 @@ REFERENCE_SAMPLES = 64
 """Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
 ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(10, 181, 10) for sign in (1, -1))
 """Arm-angle offsets (rad) tried, smallest first, where the strategy's elbow breaks a limit."""
+LIMIT_CLEARANCE = 0.01
+"""Distance (rad) from a joint limit that the reference path must keep, so that the time law's
+interpolation between reference samples cannot cross the limit."""
 ARM_ANGLE_RAMP = 0.15
 """Span of t over which a joint-limit arm-angle offset fades in and out."""
 CORRECTION_THRESHOLD = 1e-9
@@ -131,9 +134,11 @@ class ArmPath:
                 self._rebuild()
 
     def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
-        """Mask (reference samples,) where the arm's joints leave their limits."""
+        """Mask (reference samples,) where the arm's joints come within
+        :data:`LIMIT_CLEARANCE` of their limits."""
         q = self.evaluate(self._reference_t)[0][:, own]
-        return np.any((q < limits[own, 0]) | (q > limits[own, 1]), axis=1)
+        lo, hi = limits[own, 0] + LIMIT_CLEARANCE, limits[own, 1] - LIMIT_CLEARANCE
+        return np.any((q < lo) | (q > hi), axis=1)
 
     @property
     def goal_transition(self) -> tuple[bool, bool]:

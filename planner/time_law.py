@@ -41,6 +41,8 @@ MAX_SCALINGS = 4
 """Rounds of check-and-scale per segment."""
 NEWTON_STEPS = 30
 """Upper bound of the Newton steps that invert sigma(t) (they stop when converged)."""
+NEWTON_TOLERANCE = 1e-13
+"""Step in t (unitless, t in [0, 1]) below which the inversion of sigma(t) has converged."""
 MIN_SLOWNESS_SHARE = 1e-6
 """Floor of the slowness, as a share of its largest value on the segment (keeps S > 0)."""
 
@@ -199,7 +201,7 @@ class Slowness:
             hi = np.where(error > 0, t, hi)
             step = t - error / slope
             t_new = np.where((step > lo) & (step < hi), step, (lo + hi) / 2)
-            if np.all(np.abs(t_new - t) <= 1e-15 * np.maximum(1.0, np.abs(t))):
+            if np.all(np.abs(t_new - t) <= NEWTON_TOLERANCE):
                 return t_new
             t = t_new
         return t
@@ -285,7 +287,15 @@ def parameterise(
         _segment(path, a, b, velocity_limits, acceleration_limits, period)
         for a, b in itertools.pairwise(breakpoints)
     ]
-    samples = _concatenate([s for s in segments if s.duration > 0.0], period, path)
+    for _ in range(MAX_SCALINGS):
+        samples, owner = _concatenate([s for s in segments if s.duration > 0.0], period, path)
+        ratios = _limit_ratios(samples, owner, velocity_limits, acceleration_limits)
+        moving = [i for i, s in enumerate(segments) if s.duration > 0.0]
+        if all(r <= 1.0 for r in ratios):
+            break
+        for index, ratio in zip(moving, ratios, strict=True):
+            if ratio > 1.0:
+                segments[index] = segments[index].scaled(ratio * SCALE_MARGIN)
     durations = np.array([s.duration for s in segments])
     return Samples(
         samples.time,
@@ -295,6 +305,17 @@ def parameterise(
         samples.path_parameter,
         np.concatenate([[0.0], np.cumsum(durations)]),
     )
+
+
+def _limit_ratios(
+    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+) -> list[float]:
+    """Per moving segment, the time scale its output samples need to respect the limits."""
+    v = np.max(np.abs(samples.velocities) / vmax, axis=1)
+    a = np.sqrt(np.max(np.abs(samples.accelerations) / amax, axis=1))
+    needed = np.maximum(v, a)
+    count = int(owner.max()) + 1 if owner.size else 0
+    return [float(needed[owner == i].max(initial=0.0)) for i in range(count)]
 
 
 @dataclass(frozen=True)
@@ -359,8 +380,13 @@ def _sample(
     return q, d1 * t_dot[:, None], d2 * (t_dot**2)[:, None] + d1 * t_ddot[:, None], t
 
 
-def _concatenate(segments: list[_Segment], period: float, path: PathFunction) -> Samples:
-    """Sample all segments on one clock: every ``period`` s, plus the final instant."""
+def _concatenate(
+    segments: list[_Segment], period: float, path: PathFunction
+) -> tuple[Samples, np.ndarray]:
+    """Sample all segments on one clock: every ``period`` s, plus the final instant.
+
+    Returns the samples and, per sample, the index of its segment in ``segments``.
+    """
     ends = np.cumsum([0.0] + [s.duration for s in segments])
     total = float(ends[-1])
     clock = np.arange(0.0, total, period)
@@ -369,14 +395,16 @@ def _concatenate(segments: list[_Segment], period: float, path: PathFunction) ->
     else:
         clock[-1] = total
     parts = []
+    owners = []
     for i, segment in enumerate(segments):
         inside = (clock >= ends[i]) & ((clock < ends[i + 1]) | (i == len(segments) - 1))
         if not np.any(inside):
             continue
         parts.append(_sample(segment, clock[inside] - ends[i]))
+        owners.append(np.full(int(inside.sum()), i))
     if not parts:
         q = path(np.array([0.0]))
         zero = np.zeros_like(q)
-        return Samples(np.zeros(1), q, zero, zero, np.zeros(1), np.zeros(1))
+        return Samples(np.zeros(1), q, zero, zero, np.zeros(1), np.zeros(1)), np.zeros(0, int)
     q, v, a, t = (np.concatenate(x) for x in zip(*parts, strict=True))
-    return Samples(clock[: q.shape[0]], q, v, a, t, ends)
+    return Samples(clock[: q.shape[0]], q, v, a, t, ends), np.concatenate(owners)

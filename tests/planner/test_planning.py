@@ -239,3 +239,32 @@ def test_straight_wrist_start_plans_in_bounded_time_and_memory(tmp_path: Path) -
     data = np.load(out)
     assert oracle.check_trajectory(DOCUMENT, start, GOAL, data["t"], data["q"], data["v"],
                                    data["a"]) == []
+
+
+SLOW_START = [-2.7358, 2.0466, 0.7484, -0.0096, 0.0449, -1.0356, 1.2913,
+              1.2871, 1.3952, 2.1687, 0.0772, -0.5409, 0.2667, -1.6488]
+SLOW_GOAL = [-2.5259, -0.4455, -1.7795, 0.7653, 1.4618, -0.112, -2.8804,
+             -0.5127, -0.369, 2.9512, -1.2059, -1.2784, 1.3684, -1.4979]
+ANSWER_TIME_S = 10.0
+"""s: the longest a plan() may take to answer, plan or refusal (design: well under 1 ms for the
+analytical stages; ~0.1 s end to end is usual)."""
+
+
+def test_a_valid_request_is_answered_in_bounded_time() -> None:
+    """Bug (performance): this valid request (in limits, hands >= 90 deg, arms apart; found by
+    test_properties.py's crossing family) takes ~85 s to be refused OUT_OF_LIMITS ("left_joint_2
+    ... at t = 49.680 s"): each of the four push factors builds and verifies a ~50 s trajectory
+    before failing on a joint limit that the geometric path already crosses."""
+    ends = np.array([SLOW_START, SLOW_GOAL])
+    assert np.all(oracle.link_distance(DOCUMENT, ends)[0] >= MODEL.safety_distance)
+    code = ("import sys\nfrom twinarm.planner import plan, preset, PlanningError\n"
+            "try:\n"
+            f"    plan(preset('dual-iiwa14'), {SLOW_START!r}, {SLOW_GOAL!r})\n"
+            "except PlanningError as e:\n"
+            "    print(e.code)\n")
+    try:
+        result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                timeout=ANSWER_TIME_S, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"plan() did not answer within {ANSWER_TIME_S} s")
+    assert result.returncode == 0, result.stderr[-2000:]

@@ -1,4 +1,4 @@
-"""The ``twinarm`` command line: serve, plan, model, replay, log info|recover.
+"""The ``twinarm`` command line: serve, plan, model, replay, log info|recover, evaluate, render.
 
 Exit status: 0 success; 1 the service refused the plan, or a replay differs; 2 bad usage or an
 unreadable file; 3 the service is unavailable. ``serve`` and local ``replay`` import the service
@@ -75,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     _model_parser(commands)
     _replay_parser(commands)
     _log_parser(commands)
+    from .evaluate import add_parser as _evaluate_parser
+
+    _evaluate_parser(commands)
     return parser
 
 

@@ -1,0 +1,191 @@
+"""``twinarm evaluate``: the planner over a seeded suite, every plan checked independently.
+
+    twinarm evaluate [--preset default] [--count 3000] [--seed 0] [--suite FILE.json]
+                     [--write-suite FILE.json] [--out twinarm-eval] [--jobs 1]
+                     [--ompl 50] [--ompl-budget 1.0] [--no-toppra]
+
+Writes ``report.md``, ``report.json`` and PNG histograms into ``--out``. Exit status 0 when the
+independent checker accepted every plan, 1 when it rejected one (a planner bug: listed first in
+the report), 2 for bad usage. The planner, the evaluation package, matplotlib, toppra and OMPL
+are imported only when the command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+EXIT_OK = 0
+EXIT_BUG = 1
+EXIT_USAGE = 2
+
+
+def add_parser(commands: Any) -> None:
+    """Register ``evaluate`` on the ``twinarm`` subcommands."""
+    p = commands.add_parser(
+        "evaluate",
+        help="plan a seeded suite, check every plan, write a report",
+        description="Run the planner over a suite of scenarios (random + crossing of a preset, "
+        "or a stored suite), check every plan with the independent checker, compare "
+        "with a naive straight-line motion, TOPP-RA and OMPL RRT-Connect, and write "
+        "report.md, report.json and PNG figures. Exits 1 if the checker rejects a "
+        "plan.",
+    )
+    p.add_argument(
+        "--preset", default="default", help="model preset of a generated suite (default: default)"
+    )
+    p.add_argument(
+        "--count",
+        type=int,
+        default=3000,
+        help="scenarios to generate: half random, half crossing (default 3000)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="suite seed (default 0)")
+    p.add_argument(
+        "--suite",
+        type=Path,
+        metavar="FILE.json",
+        help="run a stored suite instead of generating one",
+    )
+    p.add_argument(
+        "--write-suite",
+        type=Path,
+        metavar="FILE.json",
+        help="store the suite run, so the run can be repeated exactly",
+    )
+    p.add_argument(
+        "--out",
+        "-o",
+        type=Path,
+        default=Path("twinarm-eval"),
+        help="report folder (default ./twinarm-eval)",
+    )
+    p.add_argument(
+        "--jobs",
+        "-j",
+        type=int,
+        default=1,
+        help="worker processes (default 1: timings are the planner's own)",
+    )
+    p.add_argument(
+        "--no-toppra",
+        dest="toppra",
+        action="store_false",
+        help="skip the TOPP-RA durations along twinarm's paths",
+    )
+    p.add_argument(
+        "--ompl",
+        type=int,
+        default=50,
+        metavar="N",
+        help="scenarios (the suite's first N) for OMPL RRT-Connect; 0 skips (default 50)",
+    )
+    p.add_argument(
+        "--ompl-budget",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="OMPL time budget per query, s (default 1)",
+    )
+    p.add_argument("--ompl-seed", type=int, default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the evaluation described by ``args``; returns the exit status."""
+    from twinarm.evaluation import plots, report, runner, suite
+    from twinarm.planner import PlanningError
+    from twinarm.planner.scenarios import ScenarioError
+
+    if args.count < 1 or args.jobs < 1 or args.ompl < 0 or args.ompl_budget <= 0:
+        return _usage("--count and --jobs must be >= 1, --ompl >= 0, --ompl-budget > 0")
+    try:
+        chosen = (
+            suite.load(args.suite, args.preset)
+            if args.suite
+            else suite.generate(args.preset, args.count, args.seed)
+        )
+    except (OSError, ValueError, KeyError, PlanningError, ScenarioError) as error:
+        return _usage(str(error))
+    if args.write_suite:
+        suite.store(chosen, args.write_suite)
+    args.out.mkdir(parents=True, exist_ok=True)
+    model = chosen.model
+    toppra_note = ""
+    with_toppra = args.toppra
+    if with_toppra:
+        from twinarm.evaluation import toppra_ratio
+
+        try:
+            toppra_ratio.load()
+        except toppra_ratio.ToppraUnavailableError as error:
+            toppra_note, with_toppra = str(error), False
+    else:
+        toppra_note = "skipped (--no-toppra)"
+    bar = None if args.quiet else runner.ProgressBar("twinarm")
+    outcomes = runner.run(
+        model, chosen.scenarios, jobs=args.jobs, with_toppra=with_toppra, progress=bar
+    )
+    ompl = None
+    if args.ompl:
+        from twinarm.evaluation import ompl_rrt
+
+        ompl = ompl_rrt.evaluate(
+            model,
+            chosen.scenarios[: args.ompl],
+            outcomes[: args.ompl],
+            budget=args.ompl_budget,
+            seed=args.ompl_seed,
+            progress=None if args.quiet else runner.ProgressBar("ompl   "),
+        )
+    families: dict[str, int] = {}
+    for outcome in outcomes:
+        families[outcome.family] = families.get(outcome.family, 0) + 1
+    described = {
+        "model": model.name,
+        "preset": chosen.preset,
+        "seed": chosen.seed,
+        "scenarios": len(chosen.scenarios),
+        "families": families,
+        "safety_distance": model.safety_distance,
+        "units": model.units,
+        "file": str(args.suite) if args.suite else None,
+    }
+    command = _command(args)
+    document = report.summarise(outcomes, described, command, ompl, toppra_note)
+    figures = plots.write_figures(outcomes, args.out, model.safety_distance, model.units)
+    report.write_json(document, args.out / "report.json")
+    (args.out / "report.md").write_text(report.markdown(document, figures), encoding="utf-8")
+    p = document["planner"]
+    print(
+        f"twinarm: {p['success']}/{p['scenarios']} planned, {p['checker_rejections']} "
+        f"rejected by the checker; naive baseline collides in "
+        f"{document['baseline']['collisions']}; report in {args.out / 'report.md'}"
+    )
+    for bug in document["checker_rejections"]:
+        print(f"CHECKER REJECTS {bug['scenario']}: {bug['violations'][0]}", file=sys.stderr)
+    return EXIT_BUG if document["checker_rejections"] else EXIT_OK
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The command line that repeats this run (every option spelled out)."""
+    words = ["twinarm", "evaluate"]
+    if args.suite:
+        words += ["--suite", str(args.suite)]
+    else:
+        words += ["--preset", args.preset, "--count", str(args.count), "--seed", str(args.seed)]
+    words += ["--jobs", str(args.jobs), "--ompl", str(args.ompl)]
+    if args.ompl:
+        words += ["--ompl-budget", f"{args.ompl_budget:g}", "--ompl-seed", str(args.ompl_seed)]
+    if not args.toppra:
+        words.append("--no-toppra")
+    return shlex.join(words)
+
+
+def _usage(message: str) -> int:
+    print(f"twinarm evaluate: {message}", file=sys.stderr)
+    return EXIT_USAGE

@@ -1,0 +1,103 @@
+"""A scenario suite for an evaluation: generated from a seed, or stored in a JSON file.
+
+A suite file (``twinarm evaluate --write-suite FILE.json``) holds everything a repeated run needs::
+
+    {"format": "twinarm.suite", "version": 1, "preset": "default", "seed": 0,
+     "model": {<model document>}, "scenarios": [{"name", "start" [14], "goal" [14]}, ...]}
+
+The model document is stored, not only the preset's name, so a suite replays exactly even after
+a preset changes. A bare list of scenario documents (``suite_document``'s output) is accepted
+too; the model then comes from the preset given. The family of a scenario (``random`` or
+``crossing``) is read from its name (``<model>-<family>-s<seed>-<k>``).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from twinarm.planner import RobotModel, preset
+from twinarm.planner.scenarios import (
+    Scenario,
+    crossing_scenarios,
+    random_scenarios,
+    suite_document,
+    suite_from_document,
+)
+
+FORMAT = "twinarm.suite"
+VERSION = 1
+DEFAULT_COUNT = 3000
+"""Scenarios of a default evaluation: half random, half crossing."""
+FAMILIES = ("random", "crossing")
+
+
+@dataclass(frozen=True)
+class Suite:
+    """Scenarios and the model they are for.
+
+    Attributes:
+        model: the robot.
+        scenarios: in evaluation order.
+        preset: the preset name the suite was made with (or ``"file"``).
+        seed: the generator seed (``None`` if unknown).
+    """
+
+    model: RobotModel
+    scenarios: list[Scenario]
+    preset: str
+    seed: int | None
+
+    def to_document(self) -> dict[str, Any]:
+        """The suite file's JSON-able content (see the module docstring)."""
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "preset": self.preset,
+            "seed": self.seed,
+            "model": self.model.to_document(),
+            "scenarios": suite_document(self.scenarios),
+        }
+
+
+def family(scenario: Scenario) -> str:
+    """``"random"``, ``"crossing"`` or ``"other"``, from the scenario's name."""
+    for name in FAMILIES:
+        if f"-{name}-" in scenario.name:
+            return name
+    return "other"
+
+
+def generate(preset_name: str, count: int, seed: int) -> Suite:
+    """``count`` scenarios of a preset: ``count - count // 2`` random, ``count // 2`` crossing."""
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    model = preset(preset_name)
+    crossing = count // 2
+    scenarios = random_scenarios(model, count - crossing, seed)
+    scenarios += crossing_scenarios(model, crossing, seed)
+    return Suite(model, scenarios, preset_name, seed)
+
+
+def load(path: str | Path, preset_name: str = "default") -> Suite:
+    """A suite file; raises ``ValueError`` saying what is wrong with it."""
+    try:
+        document = json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: not valid JSON: {error}") from error
+    if isinstance(document, list):
+        return Suite(preset(preset_name), suite_from_document(document), preset_name, None)
+    if not isinstance(document, dict) or document.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} file (nor a list of scenarios)")
+    if document.get("version") != VERSION:
+        raise ValueError(f"{path}: {FORMAT} version {document.get('version')!r}, expected 1")
+    model = RobotModel.from_document(document.get("model"))
+    scenarios = suite_from_document(document.get("scenarios"))
+    return Suite(model, scenarios, str(document.get("preset", "file")), document.get("seed"))
+
+
+def store(suite: Suite, path: str | Path) -> None:
+    """Write ``suite`` to ``path`` as JSON (floats round-trip exactly)."""
+    Path(path).write_text(json.dumps(suite.to_document()) + "\n", encoding="utf-8")

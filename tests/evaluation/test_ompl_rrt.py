@@ -1,0 +1,45 @@
+"""OMPL RRT-Connect on the checker's collision model: validity, a solved query, repeatability."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from twinarm.evaluation import checker, ompl_rrt
+from twinarm.planner import preset
+from twinarm.planner.scenarios import Scenario
+
+READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
+"""rad: the dual-iiwa14 ready posture."""
+
+
+def test_validity_is_the_checkers_capsule_distance_and_hand_angle() -> None:
+    doc = preset("default").to_document()
+    assert ompl_rrt.valid(doc, READY, 0.14)
+    # The ready posture's least link distance is 0.2399: a larger safety distance refuses it.
+    least = float(checker.link_distance(doc, READY)[0][0])
+    assert ompl_rrt.valid(doc, READY, least - 1e-9)
+    assert not ompl_rrt.valid(doc, READY, least + 1e-9)
+    bent = READY.copy()
+    bent[5] = 2.0  # the hand bent back over the forearm: angle above 90 deg
+    assert not ompl_rrt.valid(doc, bent, 0.14)
+
+
+@pytest.mark.skipif(ompl_rrt.available() is not None, reason="OMPL is not installed")
+def test_solves_repeatably_and_the_trajectory_passes_the_checker() -> None:
+    pytest.importorskip("toppra")
+    model = preset("default")
+    goal = READY.copy()
+    goal[0], goal[7] = 0.0, 0.0  # both arms turn outward: the straight line is free
+    scenario = Scenario("ready-apart", READY, goal)
+    twinarm = SimpleNamespace(ok=True, wall=1e-3, duration=1.0)
+    section = ompl_rrt.evaluate(model, [scenario], [twinarm], budget=0.5, seed=3)
+    assert section["scenarios"] == 1 and section["success"] == 1
+    assert section["repeatable"] == 1
+    [query] = section["queries"]
+    assert query["status"] == "Exact solution"
+    assert query["min_clearance"] >= 0.14
+    kinds = {m.split(":")[0] for m in query["violations"]}
+    assert not kinds & {"clearance", "clearance between samples", "start", "goal"}
+    assert section["time_ratio"] is not None and section["duration_ratio"] is not None

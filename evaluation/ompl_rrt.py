@@ -21,6 +21,7 @@ OMPL is the ``eval`` extra (``pip install ompl``, wheels for CPython on manylinu
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import subprocess
@@ -168,7 +169,7 @@ def time_parameterise(
     from . import toppra_ratio
 
     dense = [path[0]]
-    for a, b in zip(path[:-1], path[1:], strict=True):
+    for a, b in itertools.pairwise(path):
         pieces = max(1, math.ceil(float(np.linalg.norm(b - a)) / DENSIFY_STEP))
         dense.extend(a + (b - a) * (k / pieces) for k in range(1, pieces + 1))
     points = np.array(dense)

@@ -76,8 +76,10 @@ def build_parser() -> argparse.ArgumentParser:
     _replay_parser(commands)
     _log_parser(commands)
     from .evaluate import add_parser as _evaluate_parser
+    from .evaluate import add_render_parser as _render_parser
 
     _evaluate_parser(commands)
+    _render_parser(commands)
     return parser
 
 

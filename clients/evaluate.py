@@ -1,4 +1,4 @@
-"""``twinarm evaluate``: the planner over a seeded suite, every plan checked independently.
+"""``twinarm evaluate`` (a suite planned, every plan checked independently) and ``render``.
 
     twinarm evaluate [--preset default] [--count 3000] [--seed 0] [--suite FILE.json]
                      [--write-suite FILE.json] [--out twinarm-eval] [--jobs 1]
@@ -8,6 +8,11 @@ Writes ``report.md``, ``report.json`` and PNG histograms into ``--out``. Exit st
 independent checker accepted every plan, 1 when it rejected one (a planner bug: listed first in
 the report), 2 for bad usage. The planner, the evaluation package, matplotlib, toppra and OMPL
 are imported only when the command runs.
+
+    twinarm render PLAN.json -o plan.png [--model default]
+    twinarm render --log LOG.mcap --index 0 -o plan.png
+
+draws a plan reply (:mod:`twinarm.evaluation.render`).
 """
 
 from __future__ import annotations
@@ -186,6 +191,68 @@ def _command(args: argparse.Namespace) -> str:
     return shlex.join(words)
 
 
-def _usage(message: str) -> int:
-    print(f"twinarm evaluate: {message}", file=sys.stderr)
+def _usage(message: str, command: str = "evaluate") -> int:
+    print(f"twinarm {command}: {message}", file=sys.stderr)
     return EXIT_USAGE
+
+
+# --- render -----------------------------------------------------------------------------------
+
+
+def add_render_parser(commands: Any) -> None:
+    """Register ``render`` on the ``twinarm`` subcommands."""
+    p = commands.add_parser(
+        "render",
+        help="draw a plan reply as a PNG",
+        description="Draw both arms as capsules at several instants, the wrist paths and the "
+        "intermediate points in 3D, and the clearance between the arms over time "
+        "against the safety distance. The plan is a reply as JSON (twinarm plan "
+        "--json) or the --index-th plan reply of a service log (--log).",
+    )
+    p.add_argument("plan", nargs="?", type=Path, metavar="PLAN.json", help="a plan reply as JSON")
+    p.add_argument("--log", type=Path, metavar="LOG.mcap", help="take the reply from a log")
+    p.add_argument(
+        "--index", type=int, default=0, help="which plan reply of the log, from 0 (default 0)"
+    )
+    p.add_argument(
+        "--model",
+        "-m",
+        help="model preset or .json/.toml file (default: the log's model, else the default preset)",
+    )
+    p.add_argument("--instants", type=int, default=5, help="instants drawn (default 5)")
+    p.add_argument(
+        "--output", "-o", type=Path, default=Path("plan.png"), help="PNG file (default plan.png)"
+    )
+    p.set_defaults(run=run_render)
+
+
+def run_render(args: argparse.Namespace) -> int:
+    """Draw the plan described by ``args``; returns the exit status."""
+    from twinarm.evaluation import plots, render
+
+    if (args.plan is None) == (args.log is None):
+        return _usage("give PLAN.json or --log LOG.mcap (one of them)", "render")
+    if not plots.available():
+        return _usage("matplotlib is not installed: pip install 'twinarm[eval]'", "render")
+    try:
+        if args.log is not None:
+            reply, model_doc = render.load_logged_reply(args.log, args.index)
+        else:
+            reply, model_doc = render.load_reply(args.plan), None
+        if args.model or model_doc is None:
+            model_doc = _model_document(args.model or "default")
+        out = render.draw(model_doc, reply, args.output, args.instants)
+    except (OSError, ValueError, KeyError) as error:
+        return _usage(str(error), "render")
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def _model_document(name: str) -> dict[str, Any]:
+    from twinarm.planner import PRESETS, PlanningError, load_model, preset
+
+    try:
+        model = preset(name) if name in PRESETS else load_model(name)
+    except PlanningError as error:
+        raise ValueError(error.message) from error
+    return model.to_document()

@@ -4,7 +4,7 @@ An S-R-S arm (see :mod:`twinarm.planner.model`) points three unit vectors with t
 joints: joints 1-2 point the upper arm (frame-2 z axis), joints 3-4 the forearm (frame-4 z
 axis), joints 5-6 the hand (frame-6 z axis); joint 7 rolls the hand about its own axis. Each
 pair ``Rz(theta_a) Rx(alpha_a) Rz(theta_b) Rx(alpha_b) e_z = v`` with ``|alpha| = pi/2`` has the
-closed form ``cos(theta_b) = -sa sb v_z``, ``theta_a = atan2(b sb v_y, b sb v_x)``
+closed form ``theta_b = b atan2(|v_xy|, -sa sb v_z)``, ``theta_a = atan2(b sb v_y, b sb v_x)``
 (``sa = sin(alpha_a)``, ``sb = sin(alpha_b)``) and two branches ``b = sign(sin(theta_b))``, which
 give the same geometry. So a configuration is fixed by (shoulder point, elbow point, wrist
 point, hand direction, joint 7) and three branch signs; where ``sin(theta_b) = 0`` (upper arm on
@@ -62,10 +62,10 @@ def _point_pair(
         theta_a_fallback: theta_a (rad) where the pair is singular.
     """
     sa, sb = np.sign(np.sin(alpha_a)), np.sign(np.sin(alpha_b))
-    cos_b = np.clip(-sa * sb * v[:, 2], -1.0, 1.0)
-    theta_b = branch * np.arccos(cos_b)
+    across = np.hypot(v[:, 0], v[:, 1])
+    theta_b = branch * np.arctan2(across, -sa * sb * v[:, 2])
     theta_a = np.arctan2(branch * sb * v[:, 1], branch * sb * v[:, 0])
-    singular = np.sqrt(1.0 - cos_b**2) < SINGULAR_SINE
+    singular = across < SINGULAR_SINE
     return np.where(singular, theta_a_fallback, theta_a), theta_b
 
 

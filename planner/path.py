@@ -38,13 +38,11 @@ the paper's 90 deg is the limit itself, so the path keeps 1 deg inside it (hand-
 91 deg), and interpolation cannot cross it."""
 REFERENCE_SAMPLES = 64
 """Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
-ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(10, 181, 10) for sign in (1, -1))
+ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(20, 181, 20) for sign in (1, -1))
 """Arm-angle offsets (rad) tried, smallest first, where the strategy's elbow breaks a limit."""
 LIMIT_CLEARANCE = 0.01
 """Distance (rad) from a joint limit that the reference path must keep, so that the time law's
 interpolation between reference samples cannot cross the limit."""
-ARM_ANGLE_RAMP = 0.15
-"""Span of t over which a joint-limit arm-angle offset fades in and out."""
 CORRECTION_THRESHOLD = 1e-9
 """Joint difference (rad) at the goal below which no joint-space transition is needed."""
 
@@ -79,6 +77,7 @@ class ArmPath:
         ]
         self.sides = self._hand_sides()
         self.arm_angle_offset = np.zeros(2)
+        self.hand_offset = np.zeros(2)
         self.arm_angle_bumps = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         ends = np.array([0.0, 1.0])
         self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
@@ -101,18 +100,22 @@ class ArmPath:
 
     @property
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
-        """Per arm: whether the elbow leaves the strategy to keep the joints within limits."""
-        return bool(self.arm_angle_offset[0]), bool(self.arm_angle_offset[1])
+        """Per arm: whether the elbow or the hand leaves the strategy to respect joint limits."""
+        moved = (self.arm_angle_offset != 0.0) | (self.hand_offset != 0.0)
+        return bool(moved[0]), bool(moved[1])
 
     def respect_limits(self, limits: np.ndarray) -> None:
-        """Turn an elbow off the strategy where the path leaves a joint's limits.
+        """Turn an elbow, then a hand, off the strategy where the path leaves a joint's limits.
 
-        On each arm whose joints leave ``limits`` (shape (14, 2), rad) on the reference path,
-        the arm angle is offset by the smallest of :data:`ARM_ANGLE_STEPS` that brings the
-        whole reference path back within limits; the offset is 1 over the violating span of t
-        and fades out (C2) over :data:`ARM_ANGLE_RAMP` on each side, so start, goal and the
-        rest of the path keep the strategy. Leaves the path unchanged if no offset works
-        (the verification then reports the violation).
+        On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape
+        (14, 2), rad) on the reference path, the arm angle is offset by the smallest of
+        :data:`ARM_ANGLE_STEPS` that brings the whole reference path back within limits; if
+        none does, the hand's azimuth about the forearm is offset the same way (the wrist
+        joints follow the hand). An offset is 1 over the violating span of t widened by half its
+        distance to the start and to the goal, and fades out (C2) over the other half, so start
+        and goal keep their own elbow and hand; an offset that would change the goal's
+        joint-space transition (a joint winding a full turn) is not taken. Leaves the path
+        unchanged if nothing works (the verification then reports the violation).
         """
         for i in range(2):
             own = slice(7 * i, 7 * i + 7)
@@ -120,18 +123,30 @@ class ArmPath:
             if not outside.any():
                 continue
             t = self._reference_t[outside]
-            ramp = min(ARM_ANGLE_RAMP, float(t.min()), float(1.0 - t.max()))
+            ramp = min(float(t.min()), float(1.0 - t.max())) / 2.0
             if ramp <= 0.0:
                 continue
-            self.arm_angle_bumps[i] = (float(t.min()), float(t.max()), ramp)
-            for step in ARM_ANGLE_STEPS:
-                self.arm_angle_offset[i] = step
-                self._rebuild()
-                if not self._outside(limits, own).any():
+            self.arm_angle_bumps[i] = (float(t.min()) - ramp, float(t.max()) + ramp, ramp)
+            transition = self.correction[own].copy()
+            for offsets in (self.arm_angle_offset, self.hand_offset):
+                if self._search_offset(offsets, i, limits, own, transition):
                     break
-            else:
-                self.arm_angle_offset[i] = 0.0
-                self._rebuild()
+
+    def _search_offset(
+        self, offsets: np.ndarray, i: int, limits: np.ndarray, own: slice, transition: np.ndarray
+    ) -> bool:
+        """Try :data:`ARM_ANGLE_STEPS` as ``offsets[i]``; keep the first that fixes the limits."""
+        for step in ARM_ANGLE_STEPS:
+            offsets[i] = step
+            self._rebuild()
+            if (
+                np.array_equal(self.correction[own], transition)
+                and not self._outside(limits, own).any()
+            ):
+                return True
+        offsets[i] = 0.0
+        self._rebuild()
+        return False
 
     def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
         """Mask (reference samples,) where the arm's joints come within
@@ -236,7 +251,11 @@ class ArmPath:
         for i in range(2):
             strategy = self._strategy_hand(i, elbows, wrists)
             forearm = unit(wrists[:, i] - elbows[:, i])
-            azimuth = fade_start * self._azimuths[0, i] + fade_goal * self._azimuths[1, i]
+            azimuth = (
+                fade_start * self._azimuths[0, i]
+                + fade_goal * self._azimuths[1, i]
+                + self.bump(t, i) * self.hand_offset[i]
+            )
             bend = (
                 HAND_BEND
                 + fade_start * (self._bends[0, i] - HAND_BEND)

@@ -38,11 +38,14 @@ from .verification import (
     closest_approach,
     link_distances,
 )
-from .wrists import plan_wrists
+from .wrists import WristPath, plan_wrists
 
-PUSH_FACTORS = (1.05, 1.5, 2.0, 3.0)
-"""Wrist push distances tried in turn, as multiples of the safety distance: the first is the
-paper's push (plus the margin that ends its recursion); larger ones give the other links room."""
+PUSH_FACTORS = (1.0, 1.5, 2.0, 3.0)
+"""Wrist separations tried in turn, as multiples of the safety distance: the first is the
+paper's r_t; larger ones give the other links room. An attempt whose wrist path is the same
+as the previous one's (no closer approach to push) is skipped."""
+PUSH_MARGIN = 0.05
+"""A push restores the separation times (1 + this), which ends the paper's recursion."""
 RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE)
 """Failures of one push distance after which the next is tried."""
 JOINT_COUNT = 14
@@ -78,16 +81,29 @@ def plan(
     ends = arm_points(model, np.stack([q_start, q_goal]))
     for name, k in (("start", 0), ("goal", 1)):
         _check_endpoint(model, name, ends[k : k + 1], safety)
+    if np.array_equal(q_start, q_goal):
+        return _rest(model, q_start, ends[:1], safety, time.perf_counter() - clock)
     first_error: PlanningError | None = None
+    tried: list[WristPath] = []
+    shoulder_line = model.arms[1].shoulder - model.arms[0].shoulder
     for factor in PUSH_FACTORS:
         stages: dict[str, float] = {}
+        separation = safety * factor
+        push = separation * (1.0 + PUSH_MARGIN)
         try:
+            tick = time.perf_counter()
+            wrists = plan_wrists(
+                ends[0, :, WRIST], ends[1, :, WRIST], separation, shoulder_line, push
+            )
+            stages["wrists"] = time.perf_counter() - tick
+            if any(_same(wrists, other) for other in tried):
+                continue
+            tried.append(wrists)
             result = _attempt(
                 model,
                 q_start,
                 q_goal,
-                ends,
-                safety * factor,
+                wrists,
                 safety,
                 velocity,
                 acceleration,
@@ -101,30 +117,55 @@ def plan(
             continue
         trajectory, path, samples, approach = result
         elapsed = time.perf_counter() - clock
-        report = _report(
-            model, path, samples, approach, safety, safety * factor, Timing(elapsed, stages)
-        )
+        report = _report(model, path, samples, approach, safety, push, Timing(elapsed, stages))
         return Plan(trajectory, report)
     assert first_error is not None
     raise first_error
+
+
+def _rest(model: RobotModel, q: np.ndarray, p: np.ndarray, safety: float, elapsed: float) -> Plan:
+    """The plan for start == goal: one sample at rest (points p of shape (1, 2, 5, 3))."""
+    zero = np.zeros((1, JOINT_COUNT))
+    trajectory = Trajectory(model.joint_names, np.zeros(1), q[None, :].copy(), zero, zero.copy())
+    distances, s, t = link_distances(p)
+    i, j = divmod(int(distances[0].argmin()), 4)
+    pa = p[0, 0, i] + s[0, i, j] * (p[0, 0, i + 1] - p[0, 0, i])
+    pb = p[0, 1, j] + t[0, i, j] * (p[0, 1, j + 1] - p[0, 1, j])
+    clearance = Clearance(
+        float(distances[0, i, j]), 0.0, (LINK_NAMES[i], LINK_NAMES[j]), (_xyz(pa), _xyz(pb))
+    )
+    report = Report(
+        clearance,
+        safety,
+        ((), ()),
+        0,
+        0.0,
+        0.0,
+        (False, False),
+        (False, False),
+        PLANNER_VERSION,
+        Timing(elapsed, {}),
+    )
+    return Plan(trajectory, report)
+
+
+def _same(a: WristPath, b: WristPath) -> bool:
+    """Whether two stage-1 results are the same path."""
+    return np.array_equal(a.times, b.times) and np.array_equal(a.points, b.points)
 
 
 def _attempt(
     model: RobotModel,
     start: np.ndarray,
     goal: np.ndarray,
-    ends: np.ndarray,
-    push: float,
+    wrists: WristPath,
     safety: float,
     velocity: np.ndarray,
     acceleration: np.ndarray,
     period: float,
     stages: dict[str, float],
 ) -> tuple[Trajectory, ArmPath, Samples, ClosestApproach]:
-    tick = time.perf_counter()
-    shoulder_line = model.arms[1].shoulder - model.arms[0].shoulder
-    wrists = plan_wrists(ends[0, :, WRIST], ends[1, :, WRIST], safety, shoulder_line, push)
-    stages["wrists"] = time.perf_counter() - tick
+    """Build, time-parameterise and verify the motion along one stage-1 result."""
     tick = time.perf_counter()
     path = ArmPath(model, start, goal, wrists)
     path.respect_limits(model.position_limits)

@@ -135,6 +135,9 @@ def _serve_parser(commands: Any) -> None:
     p.add_argument("--log-dir", metavar="DIR", type=Path, help="log folder")
     p.add_argument("--no-log", dest="log", action="store_false", default=None,
                    help="write no MCAP log")
+    p.add_argument("--scene", action="store_true", default=None,
+                   help="also log a foxglove.SceneUpdate channel of both arms moving through "
+                        "every plan (for Foxglove's 3D panel)")
     p.add_argument("--rotate-mb", type=float, metavar="MIB",
                    help="start a new log file past this size (default 64)")
     p.add_argument("--workers", type=int, help="worker threads (default 4)")
@@ -156,7 +159,7 @@ def _run_serve(args: argparse.Namespace) -> int:
         config = load_config_file(args.config) if args.config else ServiceConfig()
         flags = {"model": args.model, "namespace": args.namespace,
                  "zenoh_config": args.zenoh_config, "log_dir": args.log_dir, "log": args.log,
-                 "rotate_mb": args.rotate_mb, "workers": args.workers,
+                 "rotate_mb": args.rotate_mb, "workers": args.workers, "scene": args.scene,
                  "multicast_scouting": args.multicast_scouting,
                  "listen": tuple(args.listen) if args.listen else None,
                  "connect": tuple(args.connect) if args.connect else None}

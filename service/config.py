@@ -9,6 +9,7 @@ A configuration file holds the same settings as the ``twinarm serve`` flags, wit
     connect = []
     log_dir = "twinarm-logs"
     log = true
+    scene = false                         # foxglove.SceneUpdate channel of every plan
     rotate_mb = 64
     workers = 4
 
@@ -54,6 +55,8 @@ class ServiceConfig:
         multicast_scouting: turn Zenoh multicast scouting on (off by default).
         log: write the MCAP log.
         log_dir: the log's folder.
+        scene: also log a ``foxglove.SceneUpdate`` channel of both arms moving through every
+            plan (``twinarm.service.scene``).
         rotate_mb: size (MiB) past which the log starts a new file.
         workers: worker threads answering queries.
         max_pending: queries waiting for a worker beyond which new ones get ``BUSY``.
@@ -68,6 +71,7 @@ class ServiceConfig:
     multicast_scouting: bool = False
     log: bool = True
     log_dir: Path = DEFAULT_LOG_DIR
+    scene: bool = False
     rotate_mb: float = DEFAULT_ROTATE_MB
     workers: int = DEFAULT_WORKERS
     max_pending: int = DEFAULT_MAX_PENDING
@@ -100,6 +104,7 @@ class _File(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     multicast_scouting: bool | None = None
     log: bool | None = None
     log_dir: str | None = None
+    scene: bool | None = None
     rotate_mb: Annotated[float, Meta(gt=0, le=1e6)] | None = None
     workers: Annotated[int, Meta(ge=1, le=256)] | None = None
     max_pending: Annotated[int, Meta(ge=1)] | None = None

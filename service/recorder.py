@@ -151,6 +151,27 @@ class Recorder:
                 self._finish()
                 self._open_next()
 
+    def record_scene(self, messages: list[tuple[int, bytes]]) -> None:
+        """Write ``(time_ns, foxglove.SceneUpdate JSON)`` messages on the ``scene`` channel
+        (:mod:`.scene`; ``log_time`` = ``publish_time`` = ``time_ns``) and flush."""
+        from . import scene
+
+        with self._lock:
+            if self._writer is None:
+                raise RuntimeError("the recorder is closed")
+            key = (scene.TOPIC, scene.MESSAGE_ENCODING)
+            if key not in self._channels:
+                if scene.SCHEMA_NAME not in self._schemas:
+                    self._schemas[scene.SCHEMA_NAME] = self._writer.register_schema(
+                        scene.SCHEMA_NAME, scene.SCHEMA_ENCODING, scene.schema_bytes())
+                self._channels[key] = self._writer.register_channel(
+                    scene.TOPIC, scene.MESSAGE_ENCODING, self._schemas[scene.SCHEMA_NAME],
+                    metadata={"kind": "scene"})
+            for time_ns, data in messages:
+                self._writer.add_message(channel_id=self._channels[key], log_time=time_ns,
+                                         data=data, publish_time=time_ns)
+            self._writer.flush()
+
     def close(self) -> None:
         """Finish the current file (summary, index, footer). Idempotent."""
         with self._lock:

@@ -187,6 +187,22 @@ class PlanningService:
             declared = str(query.encoding) if query.encoding is not None else None
             self._finish(kind, query, sequence, received, payload, declared, outcome)
 
+    def _record_scene(self, outcome: Outcome, sent_ns: int) -> None:
+        """The ``foxglove.SceneUpdate`` messages of a plan reply; a failure is logged only (the
+        scene is a view of the reply, which is already recorded)."""
+        from twinarm.schemas.codec import codec
+
+        from .scene import scene_messages
+
+        assert self._recorder is not None
+        try:
+            reply = codec(outcome.encoding).decode_untyped(outcome.payload)
+            trajectory = reply["trajectory"]
+            self._recorder.record_scene(scene_messages(
+                self.model, trajectory["time_from_start"], trajectory["positions"], sent_ns))
+        except (KeyError, TypeError, ValueError) as error:
+            LOG.warning("no scene for a plan reply: %s: %s", type(error).__name__, error)
+
     def _finish(self, kind: str, query: zenoh.Query, sequence: int, received: int,
                 payload: bytes, declared: str | None, outcome: Outcome) -> None:
         """Record the exchange (flushed), then send the reply or the error."""
@@ -197,9 +213,12 @@ class PlanningService:
             request_encoding = outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING \
                 else (declared or "")
             try:
+                sent = time.time_ns()
                 self._recorder.record(Exchange(kind, sequence, payload, request_encoding,
                                                received, outcome.payload, outcome.encoding,
-                                               outcome.ok, time.time_ns()))
+                                               outcome.ok, sent))
+                if self.config.scene and kind == "plan" and outcome.ok:
+                    self._record_scene(outcome, sent)
             except (OSError, RuntimeError, ValueError) as error:  # e.g. a full disk
                 LOG.exception("query %d could not be logged", sequence)
                 outcome = error_outcome(outcome.encoding, outcome.request_id, codes.INTERNAL,

@@ -276,8 +276,12 @@ def markdown(report: dict[str, Any], figures: list[str] | None = None) -> str:
             f"time-parameterised paths the checker rejects: {o['checker_rejections']}; "
             f"repeatability (same seed, two runs, identical paths): "
             f"{o['repeatable']}/{o['success']}.",
-            f"Planning time twinarm / OMPL (medians, same scenarios): "
-            f"{_x(o.get('time_ratio'))}; duration twinarm / OMPL (medians): "
+            f"OMPL planning time (solve + simplification) median "
+            f"{_ms(o['planning_time']['median'])}, of which solving (setup included) median "
+            f"{_ms(o['solve_time']['median'])}.",
+            f"Ratios on the {o['both_solved']} scenarios both solved (medians): planning time "
+            f"twinarm / OMPL {_x(o.get('time_ratio'))} (against solving alone "
+            f"{_x(o.get('solve_time_ratio'))}); duration twinarm / OMPL "
             f"{_x(o.get('duration_ratio'))}.",
         ]
         if o.get("notes"):

@@ -43,3 +43,20 @@ def test_solves_repeatably_and_the_trajectory_passes_the_checker() -> None:
     kinds = {m.split(":")[0] for m in query["violations"]}
     assert not kinds & {"clearance", "clearance between samples", "start", "goal"}
     assert section["time_ratio"] is not None and section["duration_ratio"] is not None
+
+
+def test_the_report_states_solve_and_simplification_times() -> None:
+    from twinarm.evaluation import report
+
+    dist = report.distribution([0.5, 1.5])
+    section = {"method": "m", "scenarios": 2, "budget": 1.0, "seed": 1, "success": 2,
+               "checker_rejections": 0, "repeatable": 2, "planning_time": dist,
+               "solve_time": report.distribution([0.1, 0.3]), "duration": dist,
+               "min_clearance": dist, "both_solved": 2, "time_ratio": 0.01,
+               "solve_time_ratio": 0.05, "duration_ratio": 3.0, "notes": ""}
+    document = report.summarise([], {"model": "m", "preset": "p", "seed": 0, "scenarios": 0,
+                                     "families": {}, "safety_distance": 0.14, "units": "m"},
+                                "twinarm evaluate", section)
+    text = report.markdown(document)
+    assert "median 1e+03 ms, of which solving (setup included) median 200 ms" in text
+    assert "planning time twinarm / OMPL 0.01 (against solving alone 0.05)" in text

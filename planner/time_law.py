@@ -1,50 +1,87 @@
-"""One time law for both arms: rest to rest on each stage-1 segment, C2 in time.
+"""One time law for both arms: rest to rest on each stage-1 segment, C2 in time, near time-optimal.
 
 The path ``q(t)`` has corners at the intermediate points (the wrists change direction there),
 so any finite acceleration needs the motion to stop there: each segment is a rest-to-rest motion
-and the segments follow one another. On a segment:
+and the segments follow one another. The 14 joints share the path parameter ``t``; on a segment
+``[t_a, t_b]``:
 
-1. Slowness. At knots ``t_i`` the path's derivatives give the least time per unit of ``t``
-   that every joint's velocity limit allows, ``|q'_j| / v_j``, and the curvature's share of the
-   acceleration limit, ``sqrt(|q''_j| / a_j)``; their maximum ``S_i`` (s per unit t) is
-   interpolated by a shape-preserving (monotone) cubic, so ``S(t) > 0`` is C1.
-2. Path time. ``sigma(t) = integral of S`` (s) is the time the segment takes at the velocity
-   limits; ``sigma`` is C2 and strictly increasing.
-3. Profile. ``sigma`` follows a rest-to-rest jerk-limited profile in ``tau``: speed at most 1,
-   acceleration at most ``A = min_j a_j / v_j``, ramps of linear acceleration over a fraction
-   :data:`JERK_FRACTION` of each speed change, so acceleration is continuous and zero at rest.
+1. Path. ``q``, ``q'`` and ``q''`` at :data:`KNOTS_PER_SEGMENT` knots (central differences; the
+   path of every segment is evaluated in one call, it is expensive) define a C2 quintic spline,
+   :class:`JointSpline`, which is all that is used afterwards.
+2. Phase plane. On :data:`GRID_INTERVALS` intervals of ``t`` (placed by :func:`_grids`, dense
+   where the path turns fast), with ``x = t_dot^2`` and ``u = t_ddot`` constant on each interval
+   (``x`` linear in ``t``), joint ``j`` moves at ``q'_j t_dot`` and accelerates at
+   ``q'_j u + q''_j x``. The maximum velocity curve (the largest ``x`` for which the velocity
+   limits hold and some ``u`` meets every acceleration limit, capped where the spline's knots
+   would make the acceleration kink too sharply, :func:`_kink_caps`) bounds a backward pass
+   from rest at ``t_b`` (the largest ``x`` from which rest can still be reached) and a forward
+   pass from rest at ``t_a`` (the largest reachable ``x``): the time-optimal bang-bang profile on
+   the grid, each interval checked at the points :data:`CHECK_SHARES` along it. Each step is a
+   small linear program in closed form, vectorised over joints, check points and segments.
+3. Smoothing. That profile gives ``t(tau)`` piecewise quadratic (acceleration jumps). It is
+   filtered by two box filters of width ``w`` (:func:`filter_width`), i.e. a triangular moving
+   average of width ``2 w``: ``t_f(tau)`` is C3 at the joints' scale of interest (its
+   acceleration is continuous, piecewise linear in the jumps' neighbourhood, its jerk bounded),
+   it is still on the path, at rest with zero acceleration at both ends, and lasts ``2 w``
+   longer. The filtered speed and acceleration are window averages of feasible ones, so the
+   limits hold up to how much the path's derivatives vary over one window: the passes plan with
+   :data:`ACCELERATION_BUDGET` of the acceleration limits.
 4. Check and scale. Joint velocities and accelerations at the output samples are
-   ``q' t_dot`` and ``q'' t_dot^2 + q' t_ddot``; if any exceeds its limit the segment is
+   ``q' t_dot`` and ``q'' t_dot^2 + q' t_ddot``; where any exceeds its limit the segment is
    slowed uniformly (time scaled by ``k``: velocities / k, accelerations / k^2) and sampled
    again.
 
-All stages are closed form or a few vectorised Newton steps.
+Everything is closed form apart from the two passes' loops over the grid.
 """
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-JERK_FRACTION = 0.2
-"""Share of each speed change spent ramping the acceleration (the rest at constant accel)."""
 KNOTS_PER_SEGMENT = 24
-"""Knots of the slowness function on each segment."""
+"""Knots of the path spline on each segment."""
 DIFFERENCE_STEP = 1e-5
 """Step of the central differences of q(t), as a fraction of the segment's span in t."""
+GRID_INTERVALS = 96
+"""Intervals of the phase-plane grid on each segment (see :func:`_grids`)."""
+DENSITY_SAMPLES = 97
+"""Points per segment at which the path's slowness is sampled to place the grid."""
+CHECK_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
+"""Points of each grid interval (shares of the way along it) at which the passes check the
+limits (x is linear in t on an interval, so each check is linear in its two ends' x)."""
+BACKWARD_CANDIDATES = 9
+"""Values of the next grid point's x tried in each backward step (shares of its bound)."""
+ACCELERATION_BUDGET = 0.97
+"""Share of the acceleration limits that the phase-plane passes plan with (the smoothing and
+the grid use some of the rest; the check and scale step removes whatever remains over)."""
+VELOCITY_BUDGET = 0.995
+"""Share of the velocity limits that the phase-plane passes plan with."""
+FILTER_PERIODS = 4.0
+"""Width of each of the two box filters, in output sample periods (wider filters give smoother
+accelerations between samples, narrower ones shorter motions)."""
+FILTER_MIN_S = 0.03
+"""Least width of each box filter, s."""
+FILTER_MAX_S = 0.1
+"""Largest width of each box filter, s."""
+FASTEST_SEGMENT_S = 1e-3
+"""Least time, s, the unsmoothed profile may take to cross a segment (bounds the speed where
+the path does not move at all)."""
+SPEED_FLOOR_SHARE = 1e-6
+"""Floor of x = t_dot^2 inside a segment, as a share of its maximum velocity curve (the motion
+never stops between corners, even where rounding makes a pass infeasible)."""
+KINK_SHARE = 0.01
+"""Share of a joint's acceleration limit by which a kink of its acceleration at a spline knot
+may take it outside the range of the neighbouring samples (see :func:`_kink_caps`)."""
+KINK_PERIOD_S = 0.02
+"""Longest sample period, s, for which :func:`_kink_caps` keeps the samples consistent (at a
+coarser period the samples cannot show the acceleration's shape anyway)."""
 SCALE_MARGIN = 1.0 + 1e-6
 """Factor applied on top of the exact time scaling, so the limits hold after rounding."""
-MAX_SCALINGS = 4
-"""Rounds of check-and-scale per segment."""
-NEWTON_STEPS = 30
-"""Upper bound of the Newton steps that invert sigma(t) (they stop when converged)."""
-NEWTON_TOLERANCE = 1e-13
-"""Step in t (unitless, t in [0, 1]) below which the inversion of sigma(t) has converged."""
-MIN_SLOWNESS_SHARE = 1e-6
-"""Floor of the slowness, as a share of its largest value on the segment (keeps S > 0)."""
+MAX_SCALINGS = 6
+"""Rounds of check-and-scale over the output samples."""
 
 PathFunction = Callable[[np.ndarray], np.ndarray]
 """Maps sorted conditional times t (N,) to joint values q (N, 14), rad."""
@@ -61,13 +98,6 @@ class Samples:
     accelerations: np.ndarray
     path_parameter: np.ndarray
     breakpoint_times: np.ndarray
-
-
-def _derivatives(path: PathFunction, t: np.ndarray, h: float) -> tuple[np.ndarray, ...]:
-    """q, dq/dt and d2q/dt2 at t (N,) by central differences of step h."""
-    stacked = path(np.concatenate([t - h, t, t + h]))
-    before, at, after = np.split(stacked, 3)
-    return at, (after - before) / (2.0 * h), (after - 2.0 * at + before) / h**2
 
 
 @dataclass(frozen=True)
@@ -104,6 +134,426 @@ class JointSpline:
         dq = c[:, 1] + u * (2 * c[:, 2] + u * (3 * c[:, 3] + u * (4 * c[:, 4] + u * 5 * c[:, 5])))
         ddq = 2 * c[:, 2] + u * (6 * c[:, 3] + u * (12 * c[:, 4] + u * 20 * c[:, 5]))
         return q, dq / h, ddq / h**2
+
+
+def filter_width(period: float) -> float:
+    """Width w (s) of each of the two box filters for output sample period ``period`` (s).
+
+    The filtered acceleration has a bounded second derivative (about 4 A / w^2 for a bang-bang
+    switch of A), so between two samples it leaves the range of its sampled values by at most
+    about ``period^2 A / (2 w^2)``: :data:`FILTER_PERIODS` periods keep that near 3 % of A at
+    the worst switch, far less at most.
+    """
+    return float(np.clip(FILTER_PERIODS * period, FILTER_MIN_S, FILTER_MAX_S))
+
+
+def parameterise(
+    path: PathFunction,
+    breakpoints: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+    period: float,
+) -> Samples:
+    """Sample both arms' motion along ``path`` at a fixed period, plus the final sample.
+
+    Args:
+        path: q(t), see :data:`PathFunction`.
+        breakpoints: shape (K,), conditional times 0 = t_0 < ... < t_K-1 = 1 of the corners.
+        velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2 (scaled).
+        period: output sample period, s.
+    """
+    vmax = np.asarray(velocity_limits, dtype=float)
+    amax = np.asarray(acceleration_limits, dtype=float)
+    width = filter_width(period)
+    splines = _splines(path, np.asarray(breakpoints, dtype=float))
+    profiles = _profiles(splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period)
+    segments = [
+        _Segment(spline, profile, width, 1.0)
+        for spline, profile in zip(splines, profiles, strict=True)
+    ]
+    for i, segment in enumerate(segments):
+        if segment.duration > 0.0:
+            local = np.arange(0.0, segment.duration, period / 2)
+            ratio = _ratio(_sample(segment, local), vmax, amax)
+            if ratio > 1.0:
+                segments[i] = segment.scaled(ratio * SCALE_MARGIN)
+    for _ in range(MAX_SCALINGS):
+        samples, owner = _concatenate(segments, period)
+        ratios = _limit_ratios(samples, owner, vmax, amax, len(segments))
+        if all(r <= 1.0 for r in ratios):
+            break
+        segments = [
+            s.scaled(r * SCALE_MARGIN) if r > 1.0 else s
+            for s, r in zip(segments, ratios, strict=True)
+        ]
+    return samples
+
+
+def _splines(path: PathFunction, breakpoints: np.ndarray) -> list[JointSpline]:
+    """The C2 quintic spline of the path on each segment, from one call of ``path``.
+
+    Knots: :data:`KNOTS_PER_SEGMENT` uniform per segment; q' and q'' by central differences of
+    step :data:`DIFFERENCE_STEP` times the span, taken just inside the segment at its ends (the
+    path has corners there); q at the ends is the path's own value there.
+    """
+    a, b = breakpoints[:-1, None], breakpoints[1:, None]  # (S, 1)
+    fraction = np.linspace(0.0, 1.0, KNOTS_PER_SEGMENT)
+    knots = a + (b - a) * fraction  # (S, K)
+    h = DIFFERENCE_STEP * (b - a)
+    inner = np.clip(knots, a + h, b - h)
+    times = np.concatenate([(inner - h).ravel(), inner.ravel(), (inner + h).ravel(), breakpoints])
+    order = np.argsort(times, kind="stable")
+    values = np.empty((times.size, 14))
+    values[order] = path(times[order])
+    count = knots.size
+    shape = (*knots.shape, 14)
+    before = values[:count].reshape(shape)
+    at = values[count : 2 * count].reshape(shape).copy()
+    after = values[2 * count : 3 * count].reshape(shape)
+    ends = values[3 * count :]
+    at[:, 0], at[:, -1] = ends[:-1], ends[1:]
+    hh = h[:, :, None]
+    d1 = (after - before) / (2.0 * hh)
+    d2 = (after - 2.0 * values[count : 2 * count].reshape(shape) + before) / hh**2
+    return [JointSpline.through(knots[s], at[s], d1[s], d2[s]) for s in range(knots.shape[0])]
+
+
+@dataclass(frozen=True)
+class PhaseProfile:
+    """The unsmoothed time-optimal profile on one segment's grid, as ``p(tau) = t(tau) - t_a``.
+
+    On grid interval i (of ``GRID_INTERVALS``, plus a last one that stays at rest at the end),
+    from time ``start[i]`` (s): ``p = offset[i] + rate[i] s + accel[i] s^2 / 2`` with
+    ``s = tau - start[i]``; ``first[i]`` and ``second[i]`` are the first and second integrals
+    of ``p`` from 0 to ``start[i]`` (s and s^2 times units of t). All arrays have shape
+    (GRID_INTERVALS + 1,).
+    ``duration`` (s) is the time to cross the segment, ``span`` its extent in t.
+    """
+
+    start: np.ndarray
+    offset: np.ndarray
+    rate: np.ndarray
+    accel: np.ndarray
+    first: np.ndarray
+    second: np.ndarray
+    duration: float
+    span: float
+
+    @classmethod
+    def from_grid(cls, x: np.ndarray, offset: np.ndarray) -> PhaseProfile:
+        """From x = t_dot^2 (1/s^2 in units of t^2) at the grid points ``offset`` = t - t_a,
+        both (GRID_INTERVALS + 1,)."""
+        step = np.diff(offset)
+        span = float(offset[-1])
+        rate = np.sqrt(x)
+        dtau = 2.0 * step / (rate[:-1] + rate[1:])
+        accel = (x[1:] - x[:-1]) / (2.0 * step)
+        d1 = offset[:-1] * dtau + rate[:-1] * dtau**2 / 2 + accel * dtau**3 / 6
+        first = np.concatenate([[0.0], np.cumsum(d1)])
+        d2 = (
+            first[:-1] * dtau
+            + offset[:-1] * dtau**2 / 2
+            + rate[:-1] * dtau**3 / 6
+            + accel * dtau**4 / 24
+        )
+        second = np.concatenate([[0.0], np.cumsum(d2)])
+        start = np.concatenate([[0.0], np.cumsum(dtau)])
+        return cls(
+            start,
+            offset,
+            np.append(rate[:-1], 0.0),
+            np.append(accel, 0.0),
+            first,
+            second,
+            float(start[-1]),
+            span,
+        )
+
+    def integrals(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """p, its first and its second integral from 0, at tau (N,) s (p = 0 before 0)."""
+        k = np.maximum(np.searchsorted(self.start, tau, side="right") - 1, 0)
+        s = np.maximum(tau - self.start[k], 0.0)
+        p0, r, a = self.offset[k], self.rate[k], self.accel[k]
+        p = p0 + s * (r + s * a / 2)
+        first = self.first[k] + s * (p0 + s * (r / 2 + s * a / 6))
+        second = self.second[k] + s * (self.first[k] + s * (p0 / 2 + s * (r / 6 + s * a / 24)))
+        before = tau <= 0.0
+        return (
+            np.where(before, 0.0, p),
+            np.where(before, 0.0, first),
+            np.where(before, 0.0, second),
+        )
+
+
+def _upper_bounds(c: np.ndarray, e: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Constraints ``|c y + e z| <= limit`` (arrays (..., M)) as upper bounds ``y <= P + Q z``.
+
+    Returns P and Q (..., M); a constraint without y (c = 0) gives P = inf, Q = 0.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inverse = np.where(c != 0.0, 1.0 / np.abs(c), 0.0)
+        return np.where(c != 0.0, limit * inverse, np.inf), -np.sign(c) * e * inverse
+
+
+def _max_velocity_curve(
+    d1: np.ndarray, d2: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+) -> np.ndarray:
+    """Largest x = t_dot^2 (...,) at path points with q' d1 and q'' d2 (..., 14).
+
+    Velocity: ``|q'_j| t_dot <= v_j``. Acceleration: some u has ``|q'_j u + q''_j x| <= a_j``
+    for all j, i.e. for every pair of joints the lower bound of u from one stays under the
+    upper bound from the other: ``(B_j - B_k) x <= A_j + A_k`` with ``A = a / |q'|`` and
+    ``B = -q'' / q'``; a joint with ``q' = 0`` needs ``|q''| x <= a``.
+    """
+    speed = np.abs(d1)
+    moving = speed > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        velocity = np.where(moving, (vmax / np.where(moving, speed, 1.0)) ** 2, np.inf).min(-1)
+        A = np.where(moving, amax / np.where(moving, speed, 1.0), 0.0)
+        B = np.where(moving, -d2 / np.where(moving, d1, 1.0), 0.0)
+        gap = B[..., :, None] - B[..., None, :]
+        pair = np.where(
+            (gap > 0.0) & moving[..., :, None] & moving[..., None, :],
+            (A[..., :, None] + A[..., None, :]) / np.where(gap > 0.0, gap, 1.0),
+            np.inf,
+        ).min(axis=(-1, -2))
+        curvature = np.abs(d2)
+        still = np.where(
+            ~moving & (curvature > 0.0), amax / np.where(curvature > 0.0, curvature, 1.0), np.inf
+        ).min(-1)
+    return np.minimum(np.minimum(velocity, pair), still)
+
+
+def _grids(splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
+    """Phase-plane grid offsets ``t - t_a`` (S, GRID_INTERVALS + 1) of every segment.
+
+    The grid is uniform in ``integral of (S(t) + mean S)``, with the slowness
+    ``S = max_j(|q'_j| / v_j, sqrt(|q''_j| / a_j))`` (s per unit t, the least time the limits
+    allow) sampled at :data:`DENSITY_SAMPLES` points: intervals take comparable times, so the grid
+    is dense where the path turns fast, and at least half as dense as a uniform one elsewhere.
+    """
+    fraction = np.linspace(0.0, 1.0, DENSITY_SAMPLES)
+    levels = np.linspace(0.0, 1.0, GRID_INTERVALS + 1)
+    grids = np.empty((len(splines), GRID_INTERVALS + 1))
+    for i, spline in enumerate(splines):
+        span = spline.knots[-1] - spline.knots[0]
+        _, d1, d2 = spline(spline.knots[0] + span * fraction)
+        slowness = np.maximum(np.abs(d1) / vmax, np.sqrt(np.abs(d2) / amax)).max(axis=1)
+        density = slowness + slowness.mean()
+        if not density.max() > 0.0:
+            density = np.ones_like(density)
+        mass = np.concatenate([[0.0], np.cumsum((density[:-1] + density[1:]) / 2)])
+        grids[i] = span * np.interp(levels * mass[-1], mass, fraction)
+        grids[i, 0], grids[i, -1] = 0.0, span
+    return grids
+
+
+def _kink_caps(
+    spline: JointSpline, grid: np.ndarray, amax: np.ndarray, period: float
+) -> np.ndarray:
+    """Cap (GRID_INTERVALS + 1,) of x = t_dot^2 at the grid points next to the spline's knots.
+
+    The spline is C2, so its third derivative jumps at a knot by some d_j (rad per unit t^3),
+    and the joint's jerk by ``d_j t_dot^3``: a kink of the acceleration, which between two
+    samples (h apart) leaves the range of the sampled accelerations by up to
+    ``|d_j| t_dot^3 h / 4``. Keeping that under :data:`KINK_SHARE` of ``a_j`` gives
+    ``t_dot^3 <= 4 KINK_SHARE a_j / (h |d_j|)``, with ``h = min(period, KINK_PERIOD_S)``.
+    """
+    c = spline.coefficients
+    h = np.diff(spline.knots)[:, None]
+    left = (6 * c[:-1, 3] + 24 * c[:-1, 4] + 60 * c[:-1, 5]) / h[:-1] ** 3
+    right = 6 * c[1:, 3] / h[1:] ** 3
+    jump = np.abs(right - left)  # (K - 2, 14)
+    step = min(period, KINK_PERIOD_S)
+    with np.errstate(divide="ignore"):
+        cap = ((4.0 * KINK_SHARE * amax / (step * jump)) ** (2.0 / 3.0)).min(axis=1)
+    where = np.searchsorted(grid, spline.knots[1:-1] - spline.knots[0])
+    caps = np.full(grid.shape, np.inf)
+    np.minimum.at(caps, where, cap)
+    np.minimum.at(caps, np.maximum(where - 1, 0), cap)
+    return caps
+
+
+def _profiles(
+    splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray, period: float
+) -> list[PhaseProfile | None]:
+    """The bang-bang phase-plane profile of every segment (None for a segment that stands
+    still), by a backward and a forward pass over all segments at once."""
+    n = GRID_INTERVALS
+    spans = np.array([s.knots[-1] - s.knots[0] for s in splines])
+    grids = _grids(splines, vmax, amax)
+    shares = np.asarray(CHECK_SHARES)
+    # Grid points, then the checked points inside each interval, per segment.
+    inside = grids[:, :-1, None] + np.diff(grids, axis=1)[:, :, None] * shares  # (S, n, L)
+    d1 = np.empty((len(splines), n + 1, 14))
+    d2 = np.empty_like(d1)
+    e1 = np.empty((*inside.shape, 14))
+    e2 = np.empty_like(e1)
+    for i, spline in enumerate(splines):
+        at = spline.knots[0] + np.concatenate([grids[i], inside[i].ravel()])
+        _, first, second = spline(at)
+        d1[i], d2[i] = first[: n + 1], second[: n + 1]
+        e1[i] = first[n + 1 :].reshape(n, shares.size, 14)
+        e2[i] = second[n + 1 :].reshape(n, shares.size, 14)
+    cap = (spans / FASTEST_SEGMENT_S) ** 2
+    mvc = np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None])
+    for i, spline in enumerate(splines):
+        mvc[i] = np.minimum(mvc[i], _kink_caps(spline, grids[i], amax, period))
+    floor = SPEED_FLOOR_SHARE * mvc
+    h = (0.5 / np.diff(grids, axis=1))[:, :, None, None]  # 1 / (2 dt), (S, n, 1, 1)
+    lam = shares[None, None, :, None]
+    # On interval i, x is linear in t and u = (x_{i+1} - x_i) h; at the point a share lam of the
+    # way along it, |q' u + q'' ((1 - lam) x_i + lam x_{i+1})| <= a and
+    # ((1 - lam) x_i + lam x_{i+1}) q'^2 <= v^2. Backward: bounds of y = x_i in z = x_{i+1};
+    # forward: bounds of y = x_{i+1} in z = x_i.
+    with np.errstate(divide="ignore"):
+        speed = (vmax / np.abs(e1)) ** 2
+    ones = np.ones_like(e1)
+    lower, upper = (1.0 - lam) * e2 - h * e1, h * e1 + lam * e2
+    limit = np.concatenate([np.broadcast_to(amax, e1.shape), speed], axis=-1).reshape(
+        *e1.shape[:2], -1
+    )
+
+    def flat(x: np.ndarray) -> np.ndarray:
+        return x.reshape(*e1.shape[:2], -1)
+
+    back = _upper_bounds(
+        flat(np.concatenate([lower, (1.0 - lam) * ones], axis=-1)),
+        flat(np.concatenate([upper, lam * ones], axis=-1)),
+        limit,
+    )
+    ahead = _upper_bounds(
+        flat(np.concatenate([upper, lam * ones], axis=-1)),
+        flat(np.concatenate([lower, (1.0 - lam) * ones], axis=-1)),
+        limit,
+    )
+    tries = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
+    reach = mvc.copy()
+    reach[:, -1] = 0.0
+    for i in range(n - 1, 0, -1):
+        # The largest x_i from which some x_{i+1} in [0, reach_{i+1}] can be reached: the
+        # bound is concave in z, so its maximum is found on a few candidates of z.
+        z = reach[:, i + 1, None, None] * tries  # (S, 1, C)
+        y = np.min(back[0][:, i, :, None] + back[1][:, i, :, None] * z, axis=1).max(axis=1)
+        reach[:, i] = np.minimum(reach[:, i], np.maximum(y, floor[:, i]))
+    reach[:, 0] = 0.0
+    x = reach
+    for i in range(n - 1):
+        y = np.min(ahead[0][:, i] + ahead[1][:, i] * x[:, i, None], axis=1)
+        x[:, i + 1] = np.minimum(x[:, i + 1], np.maximum(y, floor[:, i + 1]))
+    moving = np.abs(d1).max(axis=(1, 2)) > 0.0
+    return [
+        PhaseProfile.from_grid(x[i], grids[i]) if moving[i] else None for i in range(len(splines))
+    ]
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """One segment's motion: its spline, its unsmoothed profile (None: it stands still), the
+    filter width (s) and the time scale (>= 1)."""
+
+    spline: JointSpline
+    profile: PhaseProfile | None
+    width: float
+    scale: float
+
+    @property
+    def duration(self) -> float:
+        """s."""
+        if self.profile is None:
+            return 0.0
+        return (self.profile.duration + 2.0 * self.width) * self.scale
+
+    def scaled(self, factor: float) -> _Segment:
+        return _Segment(self.spline, self.profile, self.width, self.scale * factor)
+
+
+def _sample(
+    segment: _Segment, tau: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """q, q_dot, q_ddot (N, 14) and t (N,) at segment-local times tau (N,) s."""
+    start = segment.spline.knots[0]
+    if segment.profile is None:
+        q, _, _ = segment.spline(np.full(tau.shape, start))
+        zero = np.zeros_like(q)
+        return q, zero, zero, np.full(tau.shape, start)
+    k, w = segment.scale, segment.width
+    local = tau / k
+    taps = (local, local - w, local - 2.0 * w)
+    (p0, i0, j0), (p1, i1, j1), (p2, i2, j2) = (segment.profile.integrals(x) for x in taps)
+    span = segment.profile.span
+    over = local >= segment.profile.duration + 2.0 * w
+    p = np.where(over, span, np.clip((j0 - 2.0 * j1 + j2) / w**2, 0.0, span))
+    rate = np.where(over, 0.0, (i0 - 2.0 * i1 + i2) / (w**2 * k))
+    accel = np.where(over, 0.0, (p0 - 2.0 * p1 + p2) / (w**2 * k**2))
+    t = start + p
+    t = np.where(over, segment.spline.knots[-1], t)
+    q, d1, d2 = segment.spline(t)
+    return q, d1 * rate[:, None], d2 * (rate**2)[:, None] + d1 * accel[:, None], t
+
+
+def _ratio(sampled: tuple[np.ndarray, ...], vmax: np.ndarray, amax: np.ndarray) -> float:
+    """The time scale that samples (q, q_dot, q_ddot, t) need to respect the limits."""
+    _, v, a, _ = sampled
+    if v.size == 0:
+        return 0.0
+    return max(float(np.max(np.abs(v) / vmax)), float(np.sqrt(np.max(np.abs(a) / amax))))
+
+
+def _limit_ratios(
+    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray, count: int
+) -> list[float]:
+    """Per segment, the time scale its output samples need to respect the limits."""
+    v = np.max(np.abs(samples.velocities) / vmax, axis=1)
+    a = np.sqrt(np.max(np.abs(samples.accelerations) / amax, axis=1))
+    needed = np.maximum(v, a)
+    return [float(needed[owner == i].max(initial=0.0)) for i in range(count)]
+
+
+def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.ndarray]:
+    """Sample all segments on one clock: every ``period`` s, plus the final instant.
+
+    Returns the samples and, per sample, the index of its segment in ``segments``.
+    """
+    ends = np.cumsum([0.0] + [s.duration for s in segments])
+    total = float(ends[-1])
+    clock = np.arange(0.0, total, period)
+    if clock.size == 0 or total - clock[-1] > 1e-12 * max(total, 1.0):
+        clock = np.append(clock, total)
+    else:
+        clock[-1] = total
+    moving = [i for i, s in enumerate(segments) if s.duration > 0.0]
+    if not moving:
+        q, v, a, t = _sample(segments[0], np.zeros(1))
+        return Samples(np.zeros(1), q, v, a, t, ends), np.zeros(1, int)
+    owner = np.searchsorted(ends[1:], clock, side="right")
+    owner = np.minimum(owner, len(segments) - 1)
+    last = moving[-1]
+    owner = np.where(clock >= ends[last], last, owner)
+    q = np.empty((clock.size, 14))
+    v, a = np.empty_like(q), np.empty_like(q)
+    t = np.empty(clock.size)
+    for i in moving:
+        inside = owner == i
+        if np.any(inside):
+            q[inside], v[inside], a[inside], t[inside] = _sample(
+                segments[i], clock[inside] - ends[i]
+            )
+    return Samples(clock, q, v, a, t, ends), owner
+
+
+# --- Superseded pieces ----------------------------------------------------------------------
+# The previous time law (a global slowness integral followed by one jerk-limited profile per
+# segment) is no longer used by parameterise; its two building blocks stay, with their tests,
+# as small closed-form references (a monotone C1 slowness and its integral, and a rest-to-rest
+# jerk-limited profile).
+
+JERK_FRACTION = 0.2
+"""Share of each speed change of :class:`Profile` spent ramping the acceleration."""
+NEWTON_STEPS = 30
+"""Upper bound of the Newton steps that invert sigma(t) (they stop when converged)."""
+NEWTON_TOLERANCE = 1e-13
+"""Step in t (unitless, t in [0, 1]) below which the inversion of sigma(t) has converged."""
 
 
 def _pchip_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -266,145 +716,3 @@ class Profile:
         rate = np.where(in_down, down[1], np.where(tau <= self.ramp, up[1], self.speed))
         accel = np.where(in_down, -down[2], np.where(tau <= self.ramp, up[2], 0.0))
         return sigma, rate, accel
-
-
-def parameterise(
-    path: PathFunction,
-    breakpoints: np.ndarray,
-    velocity_limits: np.ndarray,
-    acceleration_limits: np.ndarray,
-    period: float,
-) -> Samples:
-    """Sample both arms' motion along ``path`` at a fixed period, plus the final sample.
-
-    Args:
-        path: q(t), see :data:`PathFunction`.
-        breakpoints: shape (K,), conditional times 0 = t_0 < ... < t_K-1 = 1 of the corners.
-        velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2 (scaled).
-        period: output sample period, s.
-    """
-    segments = [
-        _segment(path, a, b, velocity_limits, acceleration_limits, period)
-        for a, b in itertools.pairwise(breakpoints)
-    ]
-    for _ in range(MAX_SCALINGS):
-        samples, owner = _concatenate([s for s in segments if s.duration > 0.0], period, path)
-        ratios = _limit_ratios(samples, owner, velocity_limits, acceleration_limits)
-        moving = [i for i, s in enumerate(segments) if s.duration > 0.0]
-        if all(r <= 1.0 for r in ratios):
-            break
-        for index, ratio in zip(moving, ratios, strict=True):
-            if ratio > 1.0:
-                segments[index] = segments[index].scaled(ratio * SCALE_MARGIN)
-    durations = np.array([s.duration for s in segments])
-    return Samples(
-        samples.time,
-        samples.positions,
-        samples.velocities,
-        samples.accelerations,
-        samples.path_parameter,
-        np.concatenate([[0.0], np.cumsum(durations)]),
-    )
-
-
-def _limit_ratios(
-    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray
-) -> list[float]:
-    """Per moving segment, the time scale its output samples need to respect the limits."""
-    v = np.max(np.abs(samples.velocities) / vmax, axis=1)
-    a = np.sqrt(np.max(np.abs(samples.accelerations) / amax, axis=1))
-    needed = np.maximum(v, a)
-    count = int(owner.max()) + 1 if owner.size else 0
-    return [float(needed[owner == i].max(initial=0.0)) for i in range(count)]
-
-
-@dataclass(frozen=True)
-class _Segment:
-    start: float
-    end: float
-    spline: JointSpline
-    slowness: Slowness
-    profile: Profile
-    scale: float
-
-    @property
-    def duration(self) -> float:
-        return self.profile.duration * self.scale
-
-    def scaled(self, factor: float) -> _Segment:
-        return _Segment(
-            self.start, self.end, self.spline, self.slowness, self.profile, self.scale * factor
-        )
-
-
-def _segment(
-    path: PathFunction, a: float, b: float, vmax: np.ndarray, amax: np.ndarray, period: float
-) -> _Segment:
-    """Plan one rest-to-rest segment of the path between conditional times a and b."""
-    h = DIFFERENCE_STEP * (b - a)
-    knots = np.linspace(a, b, KNOTS_PER_SEGMENT)
-    inner = np.clip(knots, a + h, b - h)
-    q, d1, d2 = _derivatives(path, inner, h)
-    q[0], q[-1] = path(np.array([a, b]))
-    spline = JointSpline.through(knots, q, d1, d2)
-    values = np.maximum(np.abs(d1) / vmax, np.sqrt(np.abs(d2) / amax)).max(axis=1)
-    peak = float(values.max())
-    values = np.maximum(values, MIN_SLOWNESS_SHARE * max(peak, 1e-12))
-    slowness = Slowness.from_knots(knots, values)
-    profile = Profile.fastest(slowness.total, float(np.min(amax / vmax)))
-    segment = _Segment(a, b, spline, slowness, profile, 1.0)
-    if profile.duration == 0.0 or peak == 0.0:
-        return _Segment(a, b, spline, slowness, Profile(0.0, 0.0, 1.0, 0.0, 0.0, 0.0), 1.0)
-    for _ in range(MAX_SCALINGS):
-        tau = np.arange(0.0, segment.duration, period / 2)
-        _, v, acc, _ = _sample(segment, tau)
-        ratio = max(float(np.max(np.abs(v) / vmax)), float(np.sqrt(np.max(np.abs(acc) / amax))))
-        if ratio <= 1.0:
-            break
-        segment = segment.scaled(ratio * SCALE_MARGIN)
-    return segment
-
-
-def _sample(
-    segment: _Segment, tau: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """q, q_dot, q_ddot (N, 14) and t (N,) at segment-local times tau (N,) s."""
-    k = segment.scale
-    sigma, rate, accel = segment.profile.at(tau / k)
-    rate, accel = rate / k, accel / k**2
-    t = np.clip(segment.slowness.invert(sigma), segment.start, segment.end)
-    _, S, dS = segment.slowness.value(t)
-    t_dot = rate / S
-    t_ddot = (accel - dS * t_dot**2) / S
-    q, d1, d2 = segment.spline(t)
-    return q, d1 * t_dot[:, None], d2 * (t_dot**2)[:, None] + d1 * t_ddot[:, None], t
-
-
-def _concatenate(
-    segments: list[_Segment], period: float, path: PathFunction
-) -> tuple[Samples, np.ndarray]:
-    """Sample all segments on one clock: every ``period`` s, plus the final instant.
-
-    Returns the samples and, per sample, the index of its segment in ``segments``.
-    """
-    ends = np.cumsum([0.0] + [s.duration for s in segments])
-    total = float(ends[-1])
-    clock = np.arange(0.0, total, period)
-    if clock.size == 0 or total - clock[-1] > 1e-12 * max(total, 1.0):
-        clock = np.append(clock, total)
-    else:
-        clock[-1] = total
-    parts = []
-    owners = []
-    for i, segment in enumerate(segments):
-        inside = (clock >= ends[i]) & ((clock < ends[i + 1]) | (i == len(segments) - 1))
-        if not np.any(inside):
-            continue
-        parts.append(_sample(segment, clock[inside] - ends[i]))
-        owners.append(np.full(int(inside.sum()), i))
-    if not parts:
-        q = path(np.array([0.0]))
-        zero = np.zeros_like(q)
-        return Samples(np.zeros(1), q, zero, zero, np.zeros(1), np.zeros(1)), np.zeros(0, int)
-    q, v, a, t = (np.concatenate(x) for x in zip(*parts, strict=True))
-    return Samples(clock[: q.shape[0]], q, v, a, t, ends), np.concatenate(owners)

@@ -171,12 +171,6 @@ def parameterise(
         _Segment(spline, profile, width, 1.0)
         for spline, profile in zip(splines, profiles, strict=True)
     ]
-    for i, segment in enumerate(segments):
-        if segment.duration > 0.0:
-            local = np.arange(0.0, segment.duration, period / 2)
-            ratio = _ratio(_sample(segment, local), vmax, amax)
-            if ratio > 1.0:
-                segments[i] = segment.scaled(ratio * SCALE_MARGIN)
     for _ in range(MAX_SCALINGS):
         samples, owner = _concatenate(segments, period)
         ratios = _limit_ratios(samples, owner, vmax, amax, len(segments))
@@ -428,18 +422,30 @@ def _profiles(
         limit,
     )
     tries = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
+    # Step-major copies, so that each step reads contiguous (S, M) rows.
+    back_p, back_q, ahead_p, ahead_q = (
+        np.ascontiguousarray(np.swapaxes(a, 0, 1)) for a in (*back, *ahead)
+    )
+    rows = np.arange(len(splines))
     reach = mvc.copy()
     reach[:, -1] = 0.0
     for i in range(n - 1, 0, -1):
-        # The largest x_i from which some x_{i+1} in [0, reach_{i+1}] can be reached: the
-        # bound is concave in z, so its maximum is found on a few candidates of z.
-        z = reach[:, i + 1, None, None] * tries  # (S, 1, C)
-        y = np.min(back[0][:, i, :, None] + back[1][:, i, :, None] * z, axis=1).max(axis=1)
+        # The largest x_i from which some x_{i+1} in [0, reach_{i+1}] can be reached. The
+        # bound is concave in z: if its active piece rises at z = reach_{i+1}, that is the
+        # maximum; otherwise the maximum is sought on a few candidates of z.
+        z = reach[:, i + 1]
+        bounds = back_p[i] + back_q[i] * z[:, None]
+        active = bounds.argmin(axis=1)
+        y = bounds[rows, active]
+        if np.any(back_q[i][rows, active] < 0.0):
+            candidates = z[:, None, None] * tries  # (S, 1, C)
+            y = np.min(back_p[i][:, :, None] + back_q[i][:, :, None] * candidates, axis=1)
+            y = y.max(axis=1)
         reach[:, i] = np.minimum(reach[:, i], np.maximum(y, floor[:, i]))
     reach[:, 0] = 0.0
     x = reach
     for i in range(n - 1):
-        y = np.min(ahead[0][:, i] + ahead[1][:, i] * x[:, i, None], axis=1)
+        y = np.min(ahead_p[i] + ahead_q[i] * x[:, i, None], axis=1)
         x[:, i + 1] = np.minimum(x[:, i + 1], np.maximum(y, floor[:, i + 1]))
     moving = np.abs(d1).max(axis=(1, 2)) > 0.0
     return [
@@ -490,14 +496,6 @@ def _sample(
     t = np.where(over, segment.spline.knots[-1], t)
     q, d1, d2 = segment.spline(t)
     return q, d1 * rate[:, None], d2 * (rate**2)[:, None] + d1 * accel[:, None], t
-
-
-def _ratio(sampled: tuple[np.ndarray, ...], vmax: np.ndarray, amax: np.ndarray) -> float:
-    """The time scale that samples (q, q_dot, q_ddot, t) need to respect the limits."""
-    _, v, a, _ = sampled
-    if v.size == 0:
-        return 0.0
-    return max(float(np.max(np.abs(v) / vmax)), float(np.sqrt(np.max(np.abs(a) / amax))))
 
 
 def _limit_ratios(

@@ -25,6 +25,7 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -66,7 +67,7 @@ class ArmModel:
     acceleration_limits: np.ndarray
     link_radius: float
 
-    @property
+    @cached_property
     def base_rotation(self) -> np.ndarray:
         """Shape (3, 3): rotation of the base frame in the world frame."""
         return rpy_to_matrix(self.base_rpy)
@@ -91,7 +92,7 @@ class ArmModel:
         """Wrist-hand-end length (d_7), model units: the paper's ``h``."""
         return float(self.dh[6, 2])
 
-    @property
+    @cached_property
     def shoulder(self) -> np.ndarray:
         """Shape (3,): the shoulder point in the world frame (fixed for an S-R-S arm)."""
         return self.base_xyz + self.base_rotation[:, 2] * self.shoulder_offset

@@ -31,7 +31,6 @@ never asserted.
 from __future__ import annotations
 
 import argparse
-import itertools
 import logging
 import statistics
 import sys
@@ -41,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from twinarm.evaluation.toppra_ratio import WAYPOINT_STRIDE, split, waypoints
 from twinarm.planner import Plan, PlanningError, plan, preset
 from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 
@@ -54,13 +54,8 @@ try:
 except ImportError:  # pragma: no cover - depends on the environment
     sys.exit("toppra is needed: python -m pip install '.[bench]'")
 
-WAYPOINT_STRIDE = 5
-"""Every this-many-th sample of a piece is a TOPP-RA waypoint (plus the piece's last)."""
 GRIDPOINTS = 200
 """Default TOPP-RA grid points per piece (uniform in the path parameter; ``--gridpoints``)."""
-MIN_CHORD = 1e-9
-"""Least joint-space step (rad) between consecutive waypoints; closer ones are dropped (the
-samples next to a stop barely move, and the path parameter must increase strictly)."""
 CHECK_STEP = 1e-3
 """Time step (s) at which the TOPP-RA motions are sampled for the limit sanity check."""
 AIM_RATIO = 1.2
@@ -89,30 +84,10 @@ class ToppraError(Exception):
 
 
 def pieces(result: Plan) -> list[np.ndarray]:
-    """The rest-to-rest pieces of a plan's sampled path: arrays (M, 14) of positions, rad, split
-    at the sample nearest to each intermediate point's time (the motion is at rest there)."""
-    time_from_start = result.trajectory.time_from_start
-    positions = result.trajectory.positions
-    corners = sorted({w.time for arm in result.report.intermediate_points for w in arm})
-    bounds = [0, *(int(np.abs(time_from_start - c).argmin()) for c in corners)]
-    bounds.append(len(time_from_start) - 1)
-    return [positions[a : b + 1] for a, b in itertools.pairwise(bounds) if b > a]
-
-
-def waypoints(piece: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """Path parameter (K,), rad, and waypoints (K, 14), rad, of a piece; None if it stands still."""
-    index = np.unique(np.r_[np.arange(0, len(piece), WAYPOINT_STRIDE), len(piece) - 1])
-    kept = [piece[index[0]]]
-    for q in piece[index[1:]]:
-        if np.linalg.norm(q - kept[-1]) > MIN_CHORD:
-            kept.append(q)
-        else:
-            kept[-1] = q if len(kept) > 1 else kept[-1]
-    if len(kept) < 2:
-        return None
-    points = np.array(kept)
-    chord = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    return np.r_[0.0, np.cumsum(chord)], points
+    """The rest-to-rest pieces (M, 14) of a plan's sampled path, split at the sample nearest to
+    each intermediate point's time (the motion is at rest there)."""
+    corners = [w.time for arm in result.report.intermediate_points for w in arm]
+    return split(result.trajectory.time_from_start, result.trajectory.positions, corners)
 
 
 def toppra_piece(

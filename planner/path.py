@@ -21,6 +21,8 @@ Fades use the C2 quintic smoothstep, so ``q(t)`` is smooth inside each stage-1 s
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from .elbows import Circle, elbow_circles, strategy_directions
@@ -29,6 +31,7 @@ from .hands import side_of, strategy_hand
 from .inverse_kinematics import branches_of, solve, unwrap_towards
 from .kinematics import ELBOW, HAND, WRIST, points
 from .model import RobotModel
+from .verification import arm_points, link_distances
 from .wrists import WristPath, closest_approach
 
 HALF_PI = np.pi / 2
@@ -43,8 +46,15 @@ ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(20, 181, 20) f
 LIMIT_CLEARANCE = 0.01
 """Distance (rad) from a joint limit that the reference path must keep, so that the time law's
 interpolation between reference samples cannot cross the limit."""
+CLEARANCE_MARGIN = 1.1
+"""Share of the safety distance that :meth:`ArmPath.keep_clear` asks of the reference path."""
 CORRECTION_THRESHOLD = 1e-9
 """Joint difference (rad) at the goal below which no joint-space transition is needed."""
+
+
+def _arm(i: int) -> slice:
+    """The 7 joint columns of arm i in a 14-joint array."""
+    return slice(7 * i, 7 * i + 7)
 
 
 def smoothstep(x: np.ndarray) -> np.ndarray:
@@ -109,44 +119,91 @@ class ArmPath:
 
         On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape
         (14, 2), rad) on the reference path, the arm angle is offset by the smallest of
-        :data:`ARM_ANGLE_STEPS` that brings the whole reference path back within limits; if
+        :data:`ARM_ANGLE_STEPS` that brings that arm's whole reference path back within limits
+        without adding violations to the other arm (whose hand follows this arm's plane); if
         none does, the hand's azimuth about the forearm is offset the same way (the wrist
-        joints follow the hand). An offset is 1 over the violating span of t widened by half its
-        distance to the start and to the goal, and fades out (C2) over the other half, so start
-        and goal keep their own elbow and hand; an offset that would change the goal's
-        joint-space transition (a joint winding a full turn) is not taken. Leaves the path
-        unchanged if nothing works (the verification then reports the violation).
+        joints follow the hand). See :meth:`_offset_span` for where an offset applies; an
+        offset that would change the goal's joint-space transition (a joint winding a full
+        turn) is not taken. Leaves the path unchanged if nothing works (the verification then
+        reports the violation).
         """
         for i in range(2):
-            own = slice(7 * i, 7 * i + 7)
+            own, other = _arm(i), _arm(1 - i)
             outside = self._outside(limits, own)
-            if not outside.any():
+            if not outside.any() or not self._offset_span(i, outside):
                 continue
-            t = self._reference_t[outside]
-            ramp = min(float(t.min()), float(1.0 - t.max())) / 2.0
-            if ramp <= 0.0:
-                continue
-            self.arm_angle_bumps[i] = (float(t.min()) - ramp, float(t.max()) + ramp, ramp)
-            transition = self.correction[own].copy()
-            for offsets in (self.arm_angle_offset, self.hand_offset):
-                if self._search_offset(offsets, i, limits, own, transition):
-                    break
+            allowed = int(self._outside(limits, other).sum())
 
-    def _search_offset(
-        self, offsets: np.ndarray, i: int, limits: np.ndarray, own: slice, transition: np.ndarray
+            def accept(own: slice = own, other: slice = other, allowed: int = allowed) -> bool:
+                return (
+                    not self._outside(limits, own).any()
+                    and int(self._outside(limits, other).sum()) <= allowed
+                )
+
+            self._search(i, accept)
+
+    def keep_clear(self, safety: float, limits: np.ndarray) -> None:
+        """Turn a hand, then an elbow, off the strategy where the arms come too close.
+
+        Where the least link distance on the reference path drops below ``safety`` times
+        :data:`CLEARANCE_MARGIN`, each arm not yet offset for its limits in turn tries the hand
+        azimuth offsets, then the arm-angle offsets, of :data:`ARM_ANGLE_STEPS` over the span
+        of :meth:`_offset_span`, and keeps the first that clears the whole reference path without
+        adding joint-limit violations. The stage-1 wrists are not moved. The reference path is
+        only sampled: the verification of the timed trajectory stays the judge.
+        """
+        target = safety * CLEARANCE_MARGIN
+        for i in range(2):
+            if self.arm_angle_adjusted[i]:
+                continue
+            close = self._clearance() < target
+            if not close.any() or not self._offset_span(i, close):
+                continue
+            allowed = int(self._outside(limits, slice(0, 14)).sum())
+
+            def accept(allowed: int = allowed) -> bool:
+                return (
+                    bool(np.all(self._clearance() >= target))
+                    and int(self._outside(limits, slice(0, 14)).sum()) <= allowed
+                )
+
+            if self._search(i, accept, (self.hand_offset, self.arm_angle_offset)):
+                return
+
+    def _offset_span(self, i: int, mask: np.ndarray) -> bool:
+        """Set arm i's offset span from the reference samples in ``mask``: full offset over
+        their span of t widened by half its distance to the start and to the goal, fading (C2)
+        over the other half, so start and goal keep their own elbow and hand. False where the
+        span touches the start or the goal (no room to fade)."""
+        t = self._reference_t[mask]
+        ramp = min(float(t.min()), float(1.0 - t.max())) / 2.0
+        if ramp <= 0.0:
+            return False
+        self.arm_angle_bumps[i] = (float(t.min()) - ramp, float(t.max()) + ramp, ramp)
+        return True
+
+    def _search(
+        self, i: int, accept: Callable[[], bool], kinds: tuple[np.ndarray, ...] | None = None
     ) -> bool:
-        """Try :data:`ARM_ANGLE_STEPS` as ``offsets[i]``; keep the first that fixes the limits."""
-        for step in ARM_ANGLE_STEPS:
-            offsets[i] = step
+        """Try :data:`ARM_ANGLE_STEPS` on arm i's arm-angle, then hand-azimuth offset (or the
+        ``kinds`` given); keep the first step that ``accept`` takes and that leaves the goal's
+        joint-space transition as it was. Restores the offset if none does."""
+        own = _arm(i)
+        transition = self.correction[own].copy()
+        for offsets in kinds or (self.arm_angle_offset, self.hand_offset):
+            for step in ARM_ANGLE_STEPS:
+                offsets[i] = step
+                self._rebuild()
+                if np.array_equal(self.correction[own], transition) and accept():
+                    return True
+            offsets[i] = 0.0
             self._rebuild()
-            if (
-                np.array_equal(self.correction[own], transition)
-                and not self._outside(limits, own).any()
-            ):
-                return True
-        offsets[i] = 0.0
-        self._rebuild()
         return False
+
+    def _clearance(self) -> np.ndarray:
+        """Least inter-arm link distance (model units) at each reference sample."""
+        q = self.evaluate(self._reference_t)[0]
+        return link_distances(arm_points(self.model, q))[0].reshape(len(q), -1).min(axis=1)
 
     def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
         """Mask (reference samples,) where the arm's joints come within

@@ -169,6 +169,7 @@ def _attempt(
     tick = time.perf_counter()
     path = ArmPath(model, start, goal, wrists)
     path.respect_limits(model.position_limits)
+    path.keep_clear(safety, model.position_limits)
     stages["path"] = time.perf_counter() - tick
     tick = time.perf_counter()
     samples = parameterise(

@@ -1,0 +1,75 @@
+"""The path's own repairs: joint-limit and clearance offsets of the elbow and the hand,
+checked with the independent oracle on the path itself (before any time law)."""
+
+from __future__ import annotations
+
+import numpy as np
+import oracle
+import pytest
+from twinarm.planner import preset
+from twinarm.planner.path import ArmPath
+from twinarm.planner.scenarios import random_scenarios
+from twinarm.planner.wrists import plan_wrists
+
+MODEL = preset("dual-iiwa14")
+DOCUMENT = MODEL.to_document()
+SAFETY = MODEL.safety_distance
+PUSH_MARGIN = 1.05
+"""The wrist push the planner's first attempt uses (times the safety distance)."""
+DENSE = np.linspace(0.0, 1.0, 1001)
+"""Conditional times at which the path is examined."""
+ENDPOINT = 1e-9
+"""rad: the path's ends against start and goal."""
+
+
+def path_of(index: int) -> tuple[ArmPath, np.ndarray, np.ndarray]:
+    """The first attempt's path of seeded random scenario ``index``, limits already repaired."""
+    scenario = random_scenarios(MODEL, 12, 0)[index]
+    ends = oracle.arm_points(DOCUMENT["arms"][0], np.stack([scenario.start[:7], scenario.goal[:7]]))
+    other = oracle.arm_points(
+        DOCUMENT["arms"][1], np.stack([scenario.start[7:], scenario.goal[7:]])
+    )
+    wrists = plan_wrists(
+        np.stack([ends[0, 3], other[0, 3]]),
+        np.stack([ends[1, 3], other[1, 3]]),
+        SAFETY,
+        MODEL.arms[1].shoulder - MODEL.arms[0].shoulder,
+        SAFETY * PUSH_MARGIN,
+    )
+    path = ArmPath(MODEL, scenario.start, scenario.goal, wrists)
+    path.respect_limits(MODEL.position_limits)
+    return path, scenario.start, scenario.goal
+
+
+def least_distance(path: ArmPath) -> float:
+    """The oracle's least inter-arm link distance along the path, model units."""
+    return float(oracle.link_distance(DOCUMENT, path.evaluate(DENSE)[0])[0].min())
+
+
+def test_keep_clear_turns_a_hand_or_elbow_until_the_links_keep_their_distance() -> None:
+    path, start, goal = path_of(0)
+    assert path.arm_angle_adjusted == (False, False)
+    assert least_distance(path) < SAFETY  # the strategy alone brings the links too close
+    path.keep_clear(SAFETY, MODEL.position_limits)
+    assert any(path.arm_angle_adjusted)
+    assert least_distance(path) >= SAFETY
+    q = path.evaluate(np.array([0.0, 1.0]))[0]
+    np.testing.assert_allclose(q[0], start, atol=ENDPOINT)
+    np.testing.assert_allclose(q[1], goal, atol=ENDPOINT)
+
+
+@pytest.mark.parametrize("index", [5, 8])
+def test_respect_limits_keeps_every_joint_inside_its_range(index: int) -> None:
+    path, _, _ = path_of(index)
+    assert any(path.arm_angle_adjusted)
+    q = path.evaluate(DENSE)[0]
+    limits = np.vstack([arm["position_limits"] for arm in DOCUMENT["arms"]])
+    assert np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1])
+
+
+def test_a_path_within_limits_and_clear_is_left_as_the_strategy_made_it() -> None:
+    path, _, _ = path_of(2)
+    before = path.evaluate(DENSE)[0]
+    path.keep_clear(SAFETY, MODEL.position_limits)
+    assert path.arm_angle_adjusted == (False, False)
+    np.testing.assert_array_equal(path.evaluate(DENSE)[0], before)

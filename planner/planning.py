@@ -82,7 +82,7 @@ def plan(
     for name, k in (("start", 0), ("goal", 1)):
         _check_endpoint(model, name, ends[k : k + 1], safety)
     if np.array_equal(q_start, q_goal):
-        return _rest(model, q_start, ends[:1], safety, time.perf_counter() - clock)
+        return _rest(model, q_start, safety, time.perf_counter() - clock)
     first_error: PlanningError | None = None
     tried: list[WristPath] = []
     shoulder_line = model.arms[1].shoulder - model.arms[0].shoulder
@@ -123,17 +123,11 @@ def plan(
     raise first_error
 
 
-def _rest(model: RobotModel, q: np.ndarray, p: np.ndarray, safety: float, elapsed: float) -> Plan:
-    """The plan for start == goal: one sample at rest (points p of shape (1, 2, 5, 3))."""
+def _rest(model: RobotModel, q: np.ndarray, safety: float, elapsed: float) -> Plan:
+    """The plan for start == goal: one sample at rest."""
     zero = np.zeros((1, JOINT_COUNT))
     trajectory = Trajectory(model.joint_names, np.zeros(1), q[None, :].copy(), zero, zero.copy())
-    distances, s, t = link_distances(p)
-    i, j = divmod(int(distances[0].argmin()), 4)
-    pa = p[0, 0, i] + s[0, i, j] * (p[0, 0, i + 1] - p[0, 0, i])
-    pb = p[0, 1, j] + t[0, i, j] * (p[0, 1, j + 1] - p[0, 1, j])
-    clearance = Clearance(
-        float(distances[0, i, j]), 0.0, (LINK_NAMES[i], LINK_NAMES[j]), (_xyz(pa), _xyz(pb))
-    )
+    clearance = _clearance(closest_approach(model, q[None, :], safety), trajectory.time_from_start)
     report = Report(
         clearance,
         safety,
@@ -147,6 +141,21 @@ def _rest(model: RobotModel, q: np.ndarray, p: np.ndarray, safety: float, elapse
         Timing(elapsed, {}),
     )
     return Plan(trajectory, report)
+
+
+def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
+    """The report's clearance from the verification's closest approach; ``time`` (N,) s are the
+    sample times, interpolated at the approach's fractional sample index."""
+    index = approach.index
+    low = min(math.floor(index), len(time) - 1)
+    high = min(low + 1, len(time) - 1)
+    when = float(time[low] + (index - low) * (time[high] - time[low]))
+    return Clearance(
+        approach.distance,
+        when,
+        (LINK_NAMES[approach.links[0]], LINK_NAMES[approach.links[1]]),
+        (_xyz(approach.points[0]), _xyz(approach.points[1])),
+    )
 
 
 def _same(a: WristPath, b: WristPath) -> bool:
@@ -226,16 +235,7 @@ def _report(
                 for k, t in enumerate(interior)
             )
         )
-    index = approach.index
-    low = min(math.floor(index), len(samples.time) - 1)
-    high = min(low + 1, len(samples.time) - 1)
-    when = float(samples.time[low] + (index - low) * (samples.time[high] - samples.time[low]))
-    clearance = Clearance(
-        approach.distance,
-        when,
-        (LINK_NAMES[approach.links[0]], LINK_NAMES[approach.links[1]]),
-        (_xyz(approach.points[0]), _xyz(approach.points[1])),
-    )
+    clearance = _clearance(approach, samples.time)
     return Report(
         clearance,
         safety,
@@ -244,7 +244,7 @@ def _report(
         push,
         float(samples.time[-1]),
         path.goal_transition,
-        (False, False),
+        path.arm_angle_adjusted,
         PLANNER_VERSION,
         timing,
     )

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
-from twinarm.planner import preset
+from twinarm.planner import plan, preset
 from twinarm.planner.path import ArmPath
 from twinarm.planner.scenarios import random_scenarios
 from twinarm.planner.wrists import plan_wrists
@@ -73,3 +73,27 @@ def test_a_path_within_limits_and_clear_is_left_as_the_strategy_made_it() -> Non
     path.keep_clear(SAFETY, MODEL.position_limits)
     assert path.arm_angle_adjusted == (False, False)
     np.testing.assert_array_equal(path.evaluate(DENSE)[0], before)
+
+
+@pytest.mark.parametrize(("index", "adjusted"), [(0, (False, True)), (5, (True, False))])
+def test_the_report_says_which_arm_left_the_strategy(
+    index: int, adjusted: tuple[bool, bool]
+) -> None:
+    """Scenario 0 needs the clearance repair on the second arm, 5 the limit repair on the first
+    (see the tests above); the plan's report must say so, and the plan must pass the oracle."""
+    scenario = random_scenarios(MODEL, 12, 0)[index]
+    result = plan(MODEL, scenario.start, scenario.goal)
+    assert result.report.arm_angle_adjusted == adjusted
+    t = result.trajectory
+    assert (
+        oracle.check_trajectory(
+            DOCUMENT,
+            scenario.start,
+            scenario.goal,
+            t.time_from_start,
+            t.positions,
+            t.velocities,
+            t.accelerations,
+        )
+        == []
+    )

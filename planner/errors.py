@@ -38,8 +38,3 @@ class PlanningError(Exception):
 def invalid_model(message: str, **detail: Any) -> PlanningError:
     """Shorthand for an :data:`INVALID_MODEL` error."""
     return PlanningError(INVALID_MODEL, message, detail)
-
-
-def invalid_input(message: str, **detail: Any) -> PlanningError:
-    """Shorthand for an :data:`INVALID_INPUT` error."""
-    return PlanningError(INVALID_INPUT, message, detail)

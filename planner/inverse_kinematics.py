@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import UNREACHABLE, PlanningError
 from .geometry import ZERO_LENGTH, norm, perpendicular_part, rotate, signed_angle, unit
-from .kinematics import ELBOW, SHOULDER, WRIST, frames
+from .kinematics import frames
 from .model import ArmModel
 
 SINGULAR_SINE = 1e-9
@@ -199,11 +199,3 @@ def solve_arm_angle(
     """Joint values (N, 7) from wrist points, arm angles, hand directions and joint 7."""
     elbow = elbow_at_arm_angle(arm, wrist, psi)
     return solve(arm, elbow, wrist, hand_direction, joint7, branches, fallback)
-
-
-def characteristic_points(arm: ArmModel, q: np.ndarray) -> dict[str, np.ndarray]:
-    """Shoulder, elbow and wrist points (each (N, 3)) of configurations q (N, 7)."""
-    from .kinematics import points
-
-    p = points(arm, q)
-    return {"shoulder": p[:, SHOULDER], "elbow": p[:, ELBOW], "wrist": p[:, WRIST]}

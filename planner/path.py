@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .elbows import Circle, elbow_circles, strategy_directions
+from .elbows import Circle, elbow_circles, strategy_directions, strategy_elbows
 from .geometry import dot, perpendicular_part, rotate, signed_angle, unit
 from .hands import side_of, strategy_hand
 from .inverse_kinematics import branches_of, solve, unwrap_towards
@@ -255,11 +255,7 @@ class ArmPath:
         else:
             instant, _ = closest_approach(wrists[0, 0], wrists[1, 0], wrists[0, 1], wrists[1, 1])
         w = self.wrists.at(np.array([instant]))
-        circles = elbow_circles(self.arms, w)
-        directions = strategy_directions(self.arms, circles)
-        e = np.stack(
-            [c + r[:, None] * u for (c, r, _), u in zip(circles, directions, strict=True)], axis=1
-        )
+        e = strategy_elbows(self.arms, w)
         return tuple(
             float(side_of(w[:, i], self.arms[1 - i].shoulder, e[:, 1 - i], w[:, 1 - i])[0])
             for i in range(2)

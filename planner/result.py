@@ -113,7 +113,8 @@ class Report:
         duration: s.
         goal_transition: per arm, whether the goal needed a joint-space transition because its
             IK branch differs from the start's.
-        arm_angle_adjusted: per arm, whether the elbow left the strategy to respect joint limits.
+        arm_angle_adjusted: per arm, whether the elbow or the hand left the strategy to respect
+            joint limits or keep the arms apart.
         planner_version: version of the planner.
         timing: planning time (not deterministic).
     """

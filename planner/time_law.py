@@ -41,6 +41,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import OUT_OF_LIMITS, PlanningError
+
 KNOTS_PER_SEGMENT = 24
 """Knots of the path spline on each segment."""
 DIFFERENCE_STEP = 1e-5
@@ -80,6 +82,9 @@ KINK_PERIOD_S = 0.02
 coarser period the samples cannot show the acceleration's shape anyway)."""
 SCALE_MARGIN = 1.0 + 1e-6
 """Factor applied on top of the exact time scaling, so the limits hold after rounding."""
+MAX_SAMPLES = 200_000
+"""Most output samples of one plan (33 s at 10 ms would be 3300): beyond it the plan is refused
+rather than sampled, which bounds memory (about 70 MB of float64 arrays)."""
 MAX_SCALINGS = 6
 """Rounds of check-and-scale over the output samples."""
 
@@ -515,6 +520,14 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
     """
     ends = np.cumsum([0.0] + [s.duration for s in segments])
     total = float(ends[-1])
+    if total / period > MAX_SAMPLES:
+        raise PlanningError(
+            OUT_OF_LIMITS,
+            f"the motion would take {total:.6g} s at these limits: more than {MAX_SAMPLES} "
+            f"samples at {period:g} s (the path passes too close to a singularity, or the "
+            f"sample period is too short)",
+            {"duration": total, "sample_period": period, "max_samples": MAX_SAMPLES},
+        )
     clock = np.arange(0.0, total, period)
     if clock.size == 0 or total - clock[-1] > 1e-12 * max(total, 1.0):
         clock = np.append(clock, total)

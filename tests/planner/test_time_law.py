@@ -8,8 +8,8 @@ import hashlib
 import numpy as np
 import oracle
 import pytest
-from twinarm.planner import preset
-from twinarm.planner.time_law import parameterise
+from twinarm.planner import PlanningError, preset
+from twinarm.planner.time_law import MAX_SAMPLES, parameterise
 
 # --- parameterise on synthetic paths ------------------------------------------------------------
 
@@ -154,3 +154,12 @@ def test_a_long_straight_line_is_near_time_optimal() -> None:
     bound = float(trapezoid.max())
     out = check(line(start, goal), np.array([0.0, 1.0]))
     assert bound <= out.time[-1] <= NEAR_OPTIMAL * bound
+
+
+def test_a_motion_that_needs_too_many_samples_is_refused_not_sampled() -> None:
+    """Bounded memory: MAX_SAMPLES samples at most, whatever the period asked for."""
+    with pytest.raises(PlanningError) as caught:
+        parameterise(wavy, np.array([0.0, 1.0]), VMAX, AMAX, 1e-6)
+    assert caught.value.code == "OUT_OF_LIMITS"
+    assert caught.value.message.startswith("the motion would take ")
+    assert f"more than {MAX_SAMPLES} samples at 1e-06 s" in caught.value.message

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import oracle
 import pytest
 from twinarm.planner import preset
 from twinarm.planner.elbows import strategy_elbows
@@ -120,3 +121,14 @@ def test_table_one_hands_are_the_strategys_with_the_push_sides() -> None:
             j = 1 - i
             h = strategy_hand(e[:, i], w[:, i], ARMS[j].shoulder, e[:, j], w[:, j], sides[i])
             np.testing.assert_allclose(w[0, i] + HAND_LENGTH * h[0], hands[i], atol=TABLE)
+
+
+def test_the_strategys_goal_elbows_make_the_upper_arms_intersect() -> None:
+    """A finding, not a reproduction: at the goal the wrists (100, 100, 10) and (0, 100, 10)
+    mirror each other about x = 50, so do the strategy's elbows (x and y of P_e,e, same z), and
+    the two upper arms (shoulder to elbow) cross at x = 50: the goal the strategy implies is a
+    collision, whatever the link radius."""
+    elbows = strategy_elbows(ARMS, GOAL_WRISTS[None])[0]
+    shoulders = np.array([[0.0, 0.0, 0.0], [100.0, 0.0, 0.0]])
+    distance, _, _ = oracle.segment_distance(shoulders[0], elbows[0], shoulders[1], elbows[1])
+    assert float(distance) < 1e-9

@@ -193,8 +193,9 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def suite_arguments(description: str) -> argparse.ArgumentParser:
+    """The command-line options that choose a seeded suite, shared by the planner benchmarks."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--count", type=int, default=200, help="random scenarios (default 200)")
     parser.add_argument(
         "--crossing", type=int, default=None, help="crossing scenarios (default count / 2)"
@@ -204,7 +205,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--memory-gb", type=float, default=4.0, help="address-space cap, GiB (default 4)"
     )
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = suite_arguments(__doc__.split("\n\n")[0]).parse_args(argv)
     crossing = args.count // 2 if args.crossing is None else args.crossing
     cap_memory(args.memory_gb)
     model = preset(args.preset)

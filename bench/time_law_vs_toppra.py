@@ -30,7 +30,6 @@ never asserted.
 
 from __future__ import annotations
 
-import argparse
 import logging
 import statistics
 import sys
@@ -45,7 +44,7 @@ from twinarm.planner import Plan, PlanningError, plan, preset
 from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_bench import cap_memory, fmt_time, machine_note, percentile
+from planner_bench import cap_memory, fmt_time, machine_note, percentile, suite_arguments
 
 try:
     import toppra
@@ -180,16 +179,7 @@ def summarise(label: str, rows: list[Comparison]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--count", type=int, default=200, help="random scenarios (default 200)")
-    parser.add_argument(
-        "--crossing", type=int, default=None, help="crossing scenarios (default count / 2)"
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the suite (default 0)")
-    parser.add_argument("--preset", default="default", help="model preset (default 'default')")
-    parser.add_argument(
-        "--memory-gb", type=float, default=4.0, help="address-space cap, GiB (default 4)"
-    )
+    parser = suite_arguments(__doc__.split("\n\n")[0])
     parser.add_argument(
         "--gridpoints",
         type=int,

@@ -101,12 +101,15 @@ class ArmPath:
         self._rebuild()
 
     def _rebuild(self) -> None:
-        """Unwrap the reference path and derive the goal's joint-space correction."""
+        """Unwrap the reference path, derive the goal's joint-space correction, and keep the
+        reference path's joints (its link distances are derived on demand) for the repairs."""
         self.correction = np.zeros(14)
         self._reference_q = unwrap_towards(self._raw_joints(self._reference_t), self.start)
         correction = self.goal - self._reference_q[-1]
         correction[np.abs(correction) < CORRECTION_THRESHOLD] = 0.0
         self.correction = correction
+        self._reference_path = self.evaluate(self._reference_t)[0]
+        self._reference_clearance: np.ndarray | None = None
 
     @property
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
@@ -202,13 +205,16 @@ class ArmPath:
 
     def _clearance(self) -> np.ndarray:
         """Least inter-arm link distance (model units) at each reference sample."""
-        q = self.evaluate(self._reference_t)[0]
-        return link_distances(arm_points(self.model, q))[0].reshape(len(q), -1).min(axis=1)
+        if self._reference_clearance is None:
+            q = self._reference_path
+            distances = link_distances(arm_points(self.model, q))[0]
+            self._reference_clearance = distances.reshape(len(q), -1).min(axis=1)
+        return self._reference_clearance
 
     def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
         """Mask (reference samples,) where the arm's joints come within
         :data:`LIMIT_CLEARANCE` of their limits."""
-        q = self.evaluate(self._reference_t)[0][:, own]
+        q = self._reference_path[:, own]
         lo, hi = limits[own, 0] + LIMIT_CLEARANCE, limits[own, 1] - LIMIT_CLEARANCE
         return np.any((q < lo) | (q > hi), axis=1)
 

@@ -102,12 +102,10 @@ def test_exactly_singular_pairs_take_the_fallback(label: str) -> None:
     """Where sin(theta_b) = 0 the pair's first joint is free and must take the fallback value;
     the geometry must come back to full precision.
 
-    Fails today (bug): ``_point_pair`` gets theta_b as ``arccos(-sa sb v_z)``; for a unit vector
-    that lies on the axis up to rounding, ``1 - cos_b`` is ~1e-16 and ``sqrt(1 - cos_b^2)`` is
-    ~1.5e-8 > SINGULAR_SINE = 1e-9, so the singularity is missed, theta_a is atan2 of rounding
-    noise (any value) and theta_b is off by ~1.5e-8 rad (1e-6 model units at the paper's
-    forearm). atan2(hypot(v_x, v_y), -sa sb v_z) and ``hypot(...) < SINGULAR_SINE`` keep the
-    digits."""
+    Regression: with theta_b = arccos(-sa sb v_z), a unit vector on the axis up to rounding
+    gives sqrt(1 - cos_b^2) ~ 1.5e-8 > SINGULAR_SINE = 1e-9, so the singularity was missed and
+    theta_a became atan2 of rounding noise; atan2(hypot(v_x, v_y), -sa sb v_z) with
+    ``hypot(...) < SINGULAR_SINE`` keeps the digits."""
     name, q = SINGULAR_CASES[label]
     model = MODELS[name]
     arm = model.arms[0]

@@ -124,9 +124,9 @@ def test_start_with_the_hand_bent_below_ninety_degrees() -> None:
 
 
 def test_start_equal_to_goal_is_a_rest_trajectory() -> None:
-    """Bug: with start == goal the path still fades the elbows and hands to the strategy's
-    (path.ArmPath: start offsets fade out by t = 1/2, goal offsets fade in after it), so the
-    arms swing away (up to ~1.9 rad per joint) and back over ~70 s instead of staying put."""
+    """Regression: the path fades the elbows and hands to the strategy's and back, so without
+    a special case start == goal made the arms swing away (up to ~1.9 rad per joint) and back
+    over ~70 s instead of staying put."""
     result = plan(MODEL, START, START)
     t = result.trajectory
     assert oracle_violations(result, START, START) == []
@@ -195,25 +195,20 @@ def test_options_scale_the_limits_and_the_period() -> None:
 
 
 def test_plannable_request_is_not_refused_by_the_time_laws_own_rounding() -> None:
-    """Bug: seed 2 fails OUT_OF_LIMITS ("acceleration -3.49067 rad/s^2 ... outside [-3.49066,
-    3.49066]", 3.7e-6 over) with every push factor. time_law._segment scales the segment at most
-    MAX_SCALINGS = 4 times by ratio * (1 + 1e-6) and returns the last scaling unchecked; each
-    scaling moves the sample instants over a sharp acceleration peak, so the ratio creeps down
-    (1.00008, 1.00003, 1.000009) and is still > 1 when the loop ends."""
+    """Regression: seed 2 was refused OUT_OF_LIMITS ("acceleration -3.49067 rad/s^2 ...
+    outside [-3.49066, 3.49066]", 3.7e-6 over) because an earlier time law returned its last
+    time scaling unchecked."""
     start, goal = perturbed(2)
     result = plan(MODEL, start, goal)
     assert oracle_violations(result, start, goal) == []
 
 
 def test_straight_wrist_start_plans_in_bounded_time_and_memory(tmp_path: Path) -> None:
-    """Bug: joint 6 = 0 (straight hand, the iiwa's usual home wrist) in the start.
+    """Regression: joint 6 = 0 (straight hand, the iiwa's usual home wrist) in the start.
 
-    inverse_kinematics._point_pair misses the exact singularity (|sin theta_b| is computed as
-    sqrt(1 - cos_b^2) ~ 1.5e-8 > SINGULAR_SINE from rounding), so joint 5 comes out of atan2 of
-    rounding noise (pi/2 instead of the start's 0) at t = 0; the path then jumps at its start,
-    the time law's slowness explodes and _segment's np.arange(0, duration, period / 2) tries to
-    allocate ~5.6 GiB (MemoryError, or the process is killed). Run in a child process with an
-    address-space limit."""
+    When the IK missed the exact singularity, joint 5 came out of atan2 of rounding noise at
+    t = 0, the path jumped at its start and the time law tried to allocate ~5.6 GiB. Run in a
+    child process with an address-space limit."""
     start = START.copy()
     start[[2, 5]] = [0.3, 0.0]
     code = (
@@ -251,10 +246,9 @@ analytical stages; ~0.1 s end to end is usual)."""
 
 
 def test_a_valid_request_is_answered_in_bounded_time() -> None:
-    """Bug (performance): this valid request (in limits, hands >= 90 deg, arms apart; found by
-    test_properties.py's crossing family) takes ~85 s to be refused OUT_OF_LIMITS ("left_joint_2
-    ... at t = 49.680 s"): each of the four push factors builds and verifies a ~50 s trajectory
-    before failing on a joint limit that the geometric path already crosses."""
+    """Regression (performance): this valid request (in limits, hands >= 90 deg, arms apart;
+    found by test_properties.py's crossing family) once took ~85 s to be refused: each push
+    factor built and verified a ~50 s trajectory before failing on a joint limit."""
     ends = np.array([SLOW_START, SLOW_GOAL])
     assert np.all(oracle.link_distance(DOCUMENT, ends)[0] >= MODEL.safety_distance)
     code = ("import sys\nfrom twinarm.planner import plan, preset, PlanningError\n"

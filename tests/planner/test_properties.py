@@ -6,9 +6,9 @@ planner may refuse (a PlanningError with one of CODES), but whatever it returns 
 contract (oracle.check_trajectory() == []).
 
 Configurations are drawn by a numpy generator seeded from hypothesis (so they are never the exact
-zeros hypothesis likes: an exactly straight wrist makes today's planner allocate gigabytes, see
-test_planning.py::test_straight_wrist_start_plans_in_bounded_time_and_memory, which must not take
-this process down). Each plan gets PLAN_TIMEOUT_S.
+zeros hypothesis likes: an exactly straight wrist once made the planner allocate gigabytes, see
+test_planning.py::test_straight_wrist_start_plans_in_bounded_time_and_memory; a relapse must not
+take this process down). Each plan gets PLAN_TIMEOUT_S.
 """
 
 from __future__ import annotations
@@ -131,8 +131,8 @@ PAPER_CROSSING_OPEN = pytest.mark.xfail(
     [pytest.param("paper", 4, 1, marks=PAPER_CROSSING_OPEN), ("dual-iiwa14", 2, 0)],
 )
 def test_crossing_requests(name: str, count: int, least: int) -> None:
-    """At least ``least`` must plan. Fails today for the paper preset: 0 of 8 plan (all
-    OUT_OF_LIMITS, a joint crossing its limit by 1e-4 to 5e-3 rad somewhere mid-path)."""
+    """At least ``least`` must plan. Open for the paper preset (strict xfail): none of these
+    plans; a joint crosses its limit mid-path."""
     starts, goals = crossing_requests(name, seed=31, count=count)
     planned = sum(check(name, s, g) for s, g in zip(starts, goals, strict=True))
     assert planned >= least, f"{planned} of {count} crossing requests planned"

@@ -82,6 +82,9 @@ KINK_PERIOD_S = 0.02
 coarser period the samples cannot show the acceleration's shape anyway)."""
 SCALE_MARGIN = 1.0 + 1e-6
 """Factor applied on top of the exact time scaling, so the limits hold after rounding."""
+CONSISTENCY_SHARE = 0.01
+"""Largest share of the acceleration limit by which an interval's mean acceleration may leave
+the range of its two sampled accelerations (the oracle allows 2 %)."""
 MAX_SAMPLES = 200_000
 """Most output samples of one plan (33 s at 10 ms would be 3300): beyond it the plan is refused
 rather than sampled, which bounds memory (about 70 MB of float64 arrays)."""
@@ -506,10 +509,22 @@ def _sample(
 def _limit_ratios(
     samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray, count: int
 ) -> list[float]:
-    """Per segment, the time scale its output samples need to respect the limits."""
+    """Per segment, the time scale its output samples need to respect the limits, and to keep
+    each sample interval's mean acceleration (velocity change over the period) within
+    :data:`CONSISTENCY_SHARE` of the acceleration limit of the two sampled accelerations: a
+    deviation shrinks with the square of a uniform time scale."""
     v = np.max(np.abs(samples.velocities) / vmax, axis=1)
     a = np.sqrt(np.max(np.abs(samples.accelerations) / amax, axis=1))
     needed = np.maximum(v, a)
+    if len(samples.time) > 1:
+        dt = np.diff(samples.time)[:, None]
+        mean = np.diff(samples.velocities, axis=0) / dt
+        ends = samples.accelerations
+        low, high = np.minimum(ends[:-1], ends[1:]), np.maximum(ends[:-1], ends[1:])
+        deviation = np.max(np.maximum(low - mean, mean - high) / amax, axis=1)
+        consistency = np.sqrt(np.maximum(deviation, 0.0) / CONSISTENCY_SHARE)
+        inside = owner[:-1] == owner[1:]
+        needed[:-1] = np.where(inside, np.maximum(needed[:-1], consistency), needed[:-1])
     return [float(needed[owner == i].max(initial=0.0)) for i in range(count)]
 
 

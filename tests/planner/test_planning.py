@@ -262,3 +262,14 @@ def test_a_valid_request_is_answered_in_bounded_time() -> None:
     except subprocess.TimeoutExpired:
         pytest.fail(f"plan() did not answer within {ANSWER_TIME_S} s")
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+def test_sampled_accelerations_agree_with_the_velocities_where_the_spline_has_a_kink() -> None:
+    """Regression from the 3000-scenario evaluation: this crossing scenario's plan had one
+    sample interval whose mean acceleration lay outside its two sampled accelerations by more
+    than the oracle's 2 % of the limit (a spline knot inside a sharp acceleration change)."""
+    from twinarm.planner.scenarios import crossing_scenarios
+
+    scenario = crossing_scenarios(MODEL, 81, 0)[80]
+    result = plan(MODEL, scenario.start, scenario.goal)
+    assert oracle_violations(result, scenario.start, scenario.goal) == []

@@ -39,7 +39,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from twinarm.evaluation.toppra_ratio import WAYPOINT_STRIDE, split, waypoints
+from twinarm.evaluation.toppra_ratio import (
+    WAYPOINT_STRIDE,
+    ToppraError,
+    parameterise,
+    split,
+    waypoints,
+)
 from twinarm.planner import Plan, PlanningError, plan, preset
 from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 
@@ -47,9 +53,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from planner_bench import cap_memory, fmt_time, machine_note, percentile, suite_arguments
 
 try:
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint
+    import toppra  # noqa: F401 - fail early with the install hint
 except ImportError:  # pragma: no cover - depends on the environment
     sys.exit("toppra is needed: python -m pip install '.[bench]'")
 
@@ -78,10 +82,6 @@ class Comparison:
     acceleration_share: float
 
 
-class ToppraError(Exception):
-    """TOPP-RA returned no parameterisation for a piece."""
-
-
 def pieces(result: Plan) -> list[np.ndarray]:
     """The rest-to-rest pieces (M, 14) of a plan's sampled path, split at the sample nearest to
     each intermediate point's time (the motion is at rest there)."""
@@ -90,30 +90,18 @@ def pieces(result: Plan) -> list[np.ndarray]:
 
 
 def toppra_piece(
-    s: np.ndarray, q: np.ndarray, vlim: np.ndarray, alim: np.ndarray, gridpoints: int
+    s: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray, gridpoints: int
 ) -> tuple[float, float, float, float]:
-    """TOPP-RA on one piece: duration (s), compute time (s), and the largest shares of the
-    velocity and acceleration limits reached (sampled every :data:`CHECK_STEP`)."""
+    """TOPP-RA on one piece (limits v, a of shape (14,)): duration (s), compute time (s), and the
+    largest shares of the velocity and acceleration limits reached (sampled every
+    :data:`CHECK_STEP`)."""
     began = time.perf_counter()
-    path = toppra.SplineInterpolator(s, q)
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(vlim),
-        toppra.constraint.JointAccelerationConstraint(alim),
-    ]
-    instance = toppra.algorithm.TOPPRA(
-        constraints,
-        path,
-        gridpoints=np.linspace(0.0, s[-1], gridpoints),
-        parametrizer="ParametrizeConstAccel",
-    )
-    trajectory = instance.compute_trajectory(0.0, 0.0)
+    trajectory = parameterise(s, q, v, a, gridpoints)
     compute = time.perf_counter() - began
-    if trajectory is None:
-        raise ToppraError("no parameterisation")
     duration = float(trajectory.duration)
     ts = np.linspace(0.0, duration, max(int(duration / CHECK_STEP), 2) + 1)
-    v_share = float(np.max(np.abs(trajectory(ts, 1)) / vlim[:, 1]))
-    a_share = float(np.max(np.abs(trajectory(ts, 2)) / alim[:, 1]))
+    v_share = float(np.max(np.abs(trajectory(ts, 1)) / v))
+    a_share = float(np.max(np.abs(trajectory(ts, 2)) / a))
     return duration, compute, v_share, a_share
 
 
@@ -121,15 +109,13 @@ def compare(
     result: Plan, name: str, family: str, v: np.ndarray, a: np.ndarray, gridpoints: int
 ) -> Comparison:
     """TOPP-RA over all pieces of a plan; raises :class:`ToppraError`."""
-    vlim = np.stack([-v, v], axis=1)
-    alim = np.stack([-a, a], axis=1)
     total = feasible = compute = v_share = a_share = 0.0
     parts = pieces(result)
     for piece in parts:
         path = waypoints(piece)
         if path is None:
             continue
-        duration, seconds, vs, acs = toppra_piece(*path, vlim, alim, gridpoints)
+        duration, seconds, vs, acs = toppra_piece(*path, v, a, gridpoints)
         total += duration
         feasible += duration * max(1.0, vs, float(np.sqrt(acs)))
         compute += seconds

@@ -45,6 +45,12 @@ def signed_angle(u: np.ndarray, v: np.ndarray, axis: np.ndarray) -> np.ndarray:
     return np.arctan2(dot(np.cross(u, v), axis), dot(u, v))
 
 
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """C2 quintic ramp from 0 (x <= 0) to 1 (x >= 1)."""
+    x = np.clip(x, 0.0, 1.0)
+    return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
+
+
 def any_perpendicular(v: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to the (non-zero) 3-vector ``v``."""
     trial = np.array([1.0, 0.0, 0.0]) if abs(v[0]) < 0.9 * norm(v) else np.array([0.0, 1.0, 0.0])

@@ -3,10 +3,12 @@
 ``q(t)`` for the paper's conditional time ``t`` in [0, 1]:
 
 * wrists on the polygon of stage 1;
-* elbows at the strategy's point of their circle (stage 2), turned about the shoulder-wrist
-  axis by an arm-angle offset that fades out from the start's own offset at ``t = 0`` to zero at
-  the first intermediate point, and in from zero at the last intermediate point to the goal's
-  offset at ``t = 1`` (with no push, both windows meet at ``t = 1/2``);
+* elbows at the strategy's point of their circle (stage 2, with its coincident-centres
+  case on the side :func:`~.elbows.over_side` takes where the wrists come closest), turned
+  about the shoulder-wrist axis by an arm-angle offset that fades out from the start's own
+  offset at ``t = 0`` to zero at the first intermediate point, and in from zero at the last
+  intermediate point to the goal's offset at ``t = 1`` (with no push, both windows meet
+  at ``t = 1/2``);
 * hands along the strategy's direction (stage 3), with the start's and the goal's bend from the
   forearm and azimuth about it faded out and in over the same windows; the bend never drops
   below the 90 deg hand-forearm angle because it is a convex mix of angles that respect it
@@ -25,8 +27,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .elbows import Circle, elbow_circles, strategy_directions, strategy_elbows
-from .geometry import dot, perpendicular_part, rotate, signed_angle, unit
+from .elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
+from .geometry import dot, perpendicular_part, rotate, signed_angle, smoothstep, unit
 from .hands import side_of, strategy_hand
 from .inverse_kinematics import branches_of, solve, unwrap_towards
 from .kinematics import ELBOW, HAND, WRIST, points
@@ -57,12 +59,6 @@ def _arm(i: int) -> slice:
     return slice(7 * i, 7 * i + 7)
 
 
-def smoothstep(x: np.ndarray) -> np.ndarray:
-    """C2 quintic ramp from 0 (x <= 0) to 1 (x >= 1)."""
-    x = np.clip(x, 0.0, 1.0)
-    return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
-
-
 class ArmPath:
     """Both arms' geometric path ``q(t)``; see the module docstring.
 
@@ -85,7 +81,7 @@ class ArmPath:
         self.branches = [
             branches_of(arm, start[7 * i : 7 * i + 7]) for i, arm in enumerate(self.arms)
         ]
-        self.sides = self._hand_sides()
+        self.over, self.sides = self._sides()
         self.arm_angle_offset = np.zeros(2)
         self.hand_offset = np.zeros(2)
         self.arm_angle_bumps = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
@@ -235,7 +231,7 @@ class ArmPath:
         actual = np.stack([self._points(self.start), self._points(self.goal)])  # (2, 2, 5, 3)
         wrists = actual[:, :, WRIST]
         circles = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles)
+        directions = strategy_directions(self.arms, circles, self.over)
         elbow_offsets = np.empty((2, 2))
         for i, ((centre, _, axis), u) in enumerate(zip(circles, directions, strict=True)):
             own = unit(perpendicular_part(actual[:, i, ELBOW] - centre, axis), fallback=u)
@@ -252,20 +248,23 @@ class ArmPath:
             azimuths[:, i] = signed_angle(strategy, own, forearm)
         return elbow_offsets, bends, azimuths
 
-    def _hand_sides(self) -> tuple[float, float]:
-        """Eq. 23's side for each hand, taken where the wrists come closest (stage 1's first
-        push, or the closest approach of the unpushed lines) and kept for the whole motion."""
+    def _sides(self) -> tuple[float, tuple[float, float]]:
+        """The elbows' coincident-centres side (:func:`over_side`) and eq. 23's side for each
+        hand, all taken where the wrists come closest (stage 1's first push, or the closest
+        approach of the unpushed lines) and kept for the whole motion."""
         times, wrists = self.wrists.times, self.wrists.points
         if times.size > 2:
             instant = float(times[1])
         else:
             instant, _ = closest_approach(wrists[0, 0], wrists[1, 0], wrists[0, 1], wrists[1, 1])
         w = self.wrists.at(np.array([instant]))
-        e = strategy_elbows(self.arms, w)
-        return tuple(
+        over = over_side(self.arms, elbow_circles(self.arms, w))
+        e = strategy_elbows(self.arms, w, over)
+        hands = tuple(
             float(side_of(w[:, i], self.arms[1 - i].shoulder, e[:, 1 - i], w[:, 1 - i])[0])
             for i in range(2)
-        )  # type: ignore[return-value]
+        )
+        return over, hands  # type: ignore[return-value]
 
     def _points(self, q: np.ndarray) -> np.ndarray:
         """Characteristic points (2 arms, 5, 3) of one 14-joint configuration."""
@@ -297,7 +296,7 @@ class ArmPath:
         wrists = self.wrists.at(t)
         fade_start, fade_goal = self.fades(t)
         circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles)
+        directions = strategy_directions(self.arms, circles, self.over)
         elbows = np.empty_like(wrists)
         for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
             offset = (

@@ -2,9 +2,8 @@
 
 - ``docs/plan_default.png``: the first crossing scenario (seed 0) of the default preset that
   the planner plans, as a service reply, drawn by ``twinarm render``'s code.
-- ``docs/paper_scenario.png``: the paper's scenario (``examples/paper_scenario.py``, goal elbows
-  turned into the limits) planned by ``plan()``; when ``plan()`` refuses it, the naive
-  straight-line motion of the same start and goal is drawn instead and the title says so.
+- ``docs/paper_scenario.png``: the paper's scenario (``examples/paper_scenario.py``: Table I's
+  wrists and hands, the planner's goal elbows) as a service reply of the paper preset.
 """
 
 from __future__ import annotations
@@ -15,8 +14,8 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from twinarm.evaluation import baseline, render
-from twinarm.planner import PlanningError, plan, preset
+from twinarm.evaluation import render
+from twinarm.planner import preset
 from twinarm.planner.scenarios import crossing_scenarios
 from twinarm.schemas.codec import JSON
 from twinarm.service.handler import Handler
@@ -32,22 +31,13 @@ def reply_of(model, start: np.ndarray, goal: np.ndarray) -> dict | None:  # type
 
 
 def paper_start_goal() -> tuple[np.ndarray, np.ndarray]:
-    """The example's start and in-limit goal."""
+    """The example's start and goal."""
     path = DOCS.parent / "examples" / "paper_scenario.py"
     spec = importlib.util.spec_from_file_location("paper_scenario", path)
     assert spec and spec.loader
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
-    arms = preset("paper").arms
-    ours = example.table_two(arms)
-    start_elbows = example.strategy_elbows(arms, example.START_WRISTS[None])[0]
-    start = np.concatenate([example.joints(arms[i], start_elbows[i], example.START_WRISTS[i],
-                                           example.START_HANDS[i]) for i in range(2)])
-    goal = np.concatenate([example.joints(arms[i], ours["P_e,e"][i], example.GOAL_WRISTS[i],
-                                          example.GOAL_HANDS[i]) for i in range(2)])
-    turned = [example.nearest_in_limits(arms[i], example.GOAL_WRISTS[i], example.GOAL_HANDS[i],
-                                        goal[7 * i : 7 * i + 7])[1] for i in range(2)]
-    return start, np.concatenate(turned)
+    return example.start_and_goal(preset("paper").arms)
 
 
 def main() -> int:
@@ -62,21 +52,15 @@ def main() -> int:
             print(f"docs/plan_default.png: {scenario.name}")
             break
     paper = preset("paper")
-    start, goal = paper_start_goal()
-    try:
-        plan(paper, start, goal)
-    except PlanningError as error:
-        motion = baseline.straight_line(start, goal, paper.velocity_limits,
-                                        paper.acceleration_limits)
-        reply = {"trajectory": {"time_from_start": motion.time_from_start.tolist(),
-                                "positions": motion.positions.tolist()}, "report": {}}
-        title = (f"paper scenario, NAIVE straight line (plan() refuses it today: {error.code})")
-        print(f"docs/paper_scenario.png: naive motion; plan() says {error.code}: {error.message}")
-    else:
-        reply = reply_of(paper, start, goal)
-        title = "paper scenario, twinarm plan"
-        print("docs/paper_scenario.png: twinarm plan")
-    render.draw(paper.to_document(), reply, DOCS / "paper_scenario.png", title=title)
+    reply = reply_of(paper, *paper_start_goal())
+    if reply is None:
+        print("docs/paper_scenario.png: plan() refuses the paper's scenario", file=sys.stderr)
+        return 1
+    report = reply["report"]
+    render.draw(paper.to_document(), reply, DOCS / "paper_scenario.png",
+                title=f"the paper's scenario, twinarm plan: {report['duration']:.2f} s, least "
+                      f"clearance {report['clearance']['distance']:.2f} (safety 10)")
+    print("docs/paper_scenario.png: twinarm plan")
     return 0
 
 

@@ -6,8 +6,10 @@ then what ``plan()`` makes of the scenario.
 Table I, with two corrections (design section 1 and tests/planner/test_table2.py): the second
 start wrist is (100, 80, -10), and the second start hand (100, 77.52, -29.85) (printed +29.85,
 which is 39.9 from that wrist instead of h = 20). Table I gives no goal elbows and no joint 7:
-the goal elbows are the strategy's (stage 2) and joint 7 is 0. Where the rounded Table I hand
-bends the hand-forearm angle below 90 deg, the hand is turned onto the 90 deg limit.
+joint 7 is 0, and the goal elbows are first the paper's stage 2 (Table II's P_e,e, which make
+the upper arms intersect), then the planner's stage 2, whose coincident-centres case puts one
+elbow over and one under (``twinarm.planner.elbows``). Where the rounded Table I hand bends the
+hand-forearm angle below 90 deg, the hand is turned onto the 90 deg limit.
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ import math
 
 import numpy as np
 from twinarm.planner import PlanningError, plan, preset
-from twinarm.planner.elbows import strategy_elbows
+from twinarm.planner.elbows import elbow_circles, over_side, strategy_elbows
 from twinarm.planner.hands import side_of, strategy_hand
-from twinarm.planner.inverse_kinematics import arm_angle, elbow_at_arm_angle, solve
+from twinarm.planner.inverse_kinematics import solve
 from twinarm.planner.model import ArmModel
 from twinarm.planner.wrists import plan_wrists
 
@@ -33,21 +35,26 @@ PAPER_TABLE_2 = {
     "P_e,e": ((74.12, 29.96, 0.14), (25.88, 29.96, 6.11)),
 }
 BRANCHES = (1, -1, 1)
-"""IK branch signs (shoulder, elbow, wrist) of both arms: the start is inside the limits."""
+"""IK branch signs (shoulder, elbow, wrist) of both arms at start and goal: inside the limits."""
 R_T = 10.0
-ARM_ANGLE_STEP_DEG = 0.5
 
 
 def fmt(v: np.ndarray | tuple[float, ...]) -> str:
     return "(" + ", ".join(f"{x:7.2f}" for x in v) + ")"
 
 
-def table_two(model_arms: tuple[ArmModel, ArmModel]) -> dict[str, np.ndarray]:
-    """The three stages on Table I, as in tests/planner/test_table2.py."""
+def push_wrists(model_arms: tuple[ArmModel, ArmModel]) -> np.ndarray:
+    """Stage 1 on Table I, as in tests/planner/test_table2.py: the wrists (1, 2, 3) at the
+    first push, t = 0.5 (P_w,m)."""
     wrist_path = plan_wrists(START_WRISTS, GOAL_WRISTS, R_T * (1 - 1e-5),
                              model_arms[1].shoulder - model_arms[0].shoulder, R_T)
     k = int(np.flatnonzero(wrist_path.times == 0.5)[0])
-    wrists = wrist_path.points[k : k + 1]
+    return wrist_path.points[k : k + 1]
+
+
+def table_two(model_arms: tuple[ArmModel, ArmModel]) -> dict[str, np.ndarray]:
+    """The three stages on Table I, as in tests/planner/test_table2.py."""
+    wrists = push_wrists(model_arms)
     elbows = strategy_elbows(model_arms, wrists)
     hands = np.empty((2, 3))
     for i in range(2):
@@ -81,18 +88,26 @@ def outside_limits(arm: ArmModel, q: np.ndarray) -> list[str]:
             for j in range(7) if not lo[j] <= q[j] <= hi[j]]
 
 
-def nearest_in_limits(arm: ArmModel, wrist: np.ndarray, hand: np.ndarray, q: np.ndarray
-                      ) -> tuple[float, np.ndarray] | None:
-    """The goal configuration whose arm angle is nearest the strategy's and inside the limits."""
-    psi0 = float(arm_angle(arm, q[None])[0])
-    for step in range(int(180 / ARM_ANGLE_STEP_DEG) + 1):
-        for sign in (1, -1):
-            turn = sign * math.radians(step * ARM_ANGLE_STEP_DEG)
-            elbow = elbow_at_arm_angle(arm, wrist[None], np.array([psi0 + turn]))[0]
-            candidate = joints(arm, elbow, wrist, hand)
-            if not outside_limits(arm, candidate):
-                return math.degrees(turn), candidate
-    return None
+def planner_goal_elbows(model_arms: tuple[ArmModel, ArmModel]) -> np.ndarray:
+    """The planner's stage-2 elbows (2, 3) at the goal: with the coincident-centres case, on
+    the side taken at the first push (as ``plan()`` takes it)."""
+    wrists = push_wrists(model_arms)
+    over = over_side(model_arms, elbow_circles(model_arms, wrists))
+    return strategy_elbows(model_arms, GOAL_WRISTS[None], over)[0]
+
+
+def configuration(model_arms: tuple[ArmModel, ArmModel], elbows: np.ndarray,
+                  wrists: np.ndarray, hands: np.ndarray) -> np.ndarray:
+    """The 14 joint values (rad) of both arms with these elbows, wrists and hands (2, 3)."""
+    return np.concatenate([joints(model_arms[i], elbows[i], wrists[i], hands[i])
+                           for i in range(2)])
+
+
+def start_and_goal(model_arms: tuple[ArmModel, ArmModel]) -> tuple[np.ndarray, np.ndarray]:
+    """Table I's start (its elbows are stage 2's) and the goal with the planner's elbows."""
+    start_elbows = strategy_elbows(model_arms, START_WRISTS[None])[0]
+    return (configuration(model_arms, start_elbows, START_WRISTS, START_HANDS),
+            configuration(model_arms, planner_goal_elbows(model_arms), GOAL_WRISTS, GOAL_HANDS))
 
 
 def run_plan(model, start: np.ndarray, goal: np.ndarray) -> bool:  # type: ignore[no-untyped-def]
@@ -128,32 +143,29 @@ def main() -> int:
     print(f"  largest difference {worst:.4f} (P_e,e: x and y only; its z is inconsistent in "
           f"the paper)")
 
-    start_elbows = strategy_elbows(arms, START_WRISTS[None])[0]
-    goal_elbows = ours["P_e,e"]
-    start = np.concatenate([joints(arms[i], start_elbows[i], START_WRISTS[i], START_HANDS[i])
-                            for i in range(2)])
-    goal = np.concatenate([joints(arms[i], goal_elbows[i], GOAL_WRISTS[i], GOAL_HANDS[i])
-                           for i in range(2)])
+    start, goal = start_and_goal(arms)
+    paper_goal = configuration(arms, ours["P_e,e"], GOAL_WRISTS, GOAL_HANDS)
     print("start (rad):", np.array2string(start, precision=3, max_line_width=120))
-    print("goal with the strategy's goal elbows (rad):",
-          np.array2string(goal, precision=3, max_line_width=120))
+    print("goal with the paper's goal elbows P_e,e (rad):",
+          np.array2string(paper_goal, precision=3, max_line_width=120))
+    problems = [f"{arms[i].name} {p}" for i in range(2)
+                for p in outside_limits(arms[i], paper_goal[7 * i : 7 * i + 7])]
+    if problems:
+        print("goal with the paper's elbows leaves the preset's limits: " + "; ".join(problems))
+    run_plan(model, start, paper_goal)
+
+    elbows = planner_goal_elbows(arms)
+    for arm, elbow in zip(arms, elbows, strict=True):
+        print(f"goal elbow of {arm.name} from the planner's stage 2 (coincident-centres case): "
+              f"{fmt(elbow)}")
     problems = [f"{arms[i].name} {p}" for i in range(2)
                 for p in outside_limits(arms[i], goal[7 * i : 7 * i + 7])]
     if problems:
-        print("goal with the strategy's elbows leaves the preset's limits: " + "; ".join(problems))
-    run_plan(model, start, goal)
-
-    turned = []
-    for i in range(2):
-        found = nearest_in_limits(arms[i], GOAL_WRISTS[i], GOAL_HANDS[i], goal[7 * i : 7 * i + 7])
-        if found is None:
-            print(f"no in-limit goal elbow for arm {arms[i].name} with branches {BRANCHES}")
-            return 1
-        print(f"goal elbow of {arms[i].name} turned {found[0]:+.1f} deg about the shoulder-wrist "
-              f"axis to stay inside the limits")
-        turned.append(found[1])
-    run_plan(model, start, np.concatenate(turned))
-    return 0
+        print("goal with the planner's elbows leaves the preset's limits: " + "; ".join(problems))
+        return 1
+    print("goal with the planner's goal elbows (rad):",
+          np.array2string(goal, precision=3, max_line_width=120))
+    return 0 if run_plan(model, start, goal) else 1
 
 
 if __name__ == "__main__":

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 import sys
 from pathlib import Path
 
+import oracle
 import pytest
+from twinarm.planner import plan, preset
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SCRIPTS = sorted(EXAMPLES.glob("*.py"))
@@ -52,21 +55,31 @@ def test_paper_scenario_prints_table_two_and_refuses_the_out_of_limit_goal() -> 
         b = [float(x) for x in paper.split(",")]
         columns = 2 if name == "P_e,e" else 3  # P_e,e z is inconsistent in the paper
         assert all(abs(x - y) <= TABLE for x, y in zip(a[:columns], b[:columns], strict=True))
-    # The strategy's goal elbows leave the paper preset's joint 2 range (158 > 150 deg).
-    assert "goal with the strategy's elbows leaves the preset's limits: first joint 2 = 157.9" \
+    # The paper's goal elbows leave the paper preset's joint 2 range (158 > 150 deg).
+    assert "goal with the paper's elbows leaves the preset's limits: first joint 2 = 157.9" \
         in stdout
     plans = [line for line in lines if line.startswith("plan(): ")]
     assert len(plans) == 2
     assert plans[0].startswith("plan(): FAILED OUT_OF_LIMITS: goal[1] (first_joint_2) = 2.75")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="open planner problem: in the paper's scenario the elbows and wrists swap sides, and "
-    "the strategy winds joint 3 (and joint 5) of the paper preset past its limits; no offset "
-    "search fixes it yet")
-def test_paper_scenario_plans_the_in_limit_goal() -> None:
+def test_paper_scenario_plans_the_goal_with_the_planners_elbows() -> None:
     _, lines = paper_scenario_output()
     plans = [line for line in lines if line.startswith("plan(): ")]
     assert plans[1].startswith("plan(): OK duration "), plans[1]
     assert any("intermediate t=0.500" in line for line in lines)
+
+
+def test_paper_scenario_plan_passes_the_independent_checker() -> None:
+    """The example's start and goal (Table I's wrists and hands, the planner's goal elbows) give
+    a plan that the oracle accepts: limits, hands, and all link pairs at and between samples."""
+    spec = importlib.util.spec_from_file_location("paper_scenario", EXAMPLES / "paper_scenario.py")
+    assert spec and spec.loader
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    model = preset("paper")
+    start, goal = example.start_and_goal(model.arms)
+    trajectory = plan(model, start, goal).trajectory
+    assert oracle.check_trajectory(model.to_document(), start, goal,
+                                   trajectory.time_from_start, trajectory.positions,
+                                   trajectory.velocities, trajectory.accelerations) == []

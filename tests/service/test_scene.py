@@ -18,7 +18,6 @@ import oracle
 import pytest
 from twinarm.evaluation import baseline
 from twinarm.planner import preset
-from twinarm.planner.result import Clearance, Plan, Report, Timing, Trajectory
 from twinarm.service import scene
 from twinarm.service.log_tools import read_log
 
@@ -39,6 +38,8 @@ ENTITY = {"timestamp": TIME, "frame_id": str, "id": str, "lifetime": TIME,
 DELETION = {"timestamp": TIME, "type": int, "id": str}
 EXPECTED = {"deletions": [DELETION], "entities": [ENTITY]}
 READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
+SCENE_GOAL = READY + np.array([0.6, 0, 0, 0, 0, 0, 0, -0.6, 0, 0, 0, 0, 0, 0])
+"""A goal that the default preset plans (both first joints turn 0.6 rad, apart)."""
 GEOMETRY = 1e-9
 """Model units: agreement of the scene's geometry with the oracle's."""
 
@@ -127,26 +128,12 @@ def test_quaternion_turns_z_onto_the_direction(direction: list[float]) -> None:
     assert np.allclose(axis, d / np.linalg.norm(d), atol=1e-12)
 
 
-def _fake_plan(motion: baseline.Motion) -> Any:
-    model = preset("default")
-
-    def planner(*_args: object) -> Plan:
-        trajectory = Trajectory(model.joint_names, motion.time_from_start, motion.positions,
-                                motion.velocities, motion.accelerations)
-        clearance = Clearance(0.3, 0.0, ("hand", "hand"), ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
-        report = Report(clearance, 0.14, ((), ()), 0, 0.147, motion.duration, (False, False),
-                        (False, False), "test", Timing(1e-3, {}))
-        return Plan(trajectory, report)
-
-    return planner
-
-
 @pytest.mark.parametrize("on", [True, False])
 def test_the_service_logs_a_scene_channel_only_when_asked(
-        on: bool, start_service: Any, client_factory: Any, tmp_path: Path,
-        motion: baseline.Motion) -> None:
-    service = start_service(planner=_fake_plan(motion), scene=on, log_dir=tmp_path / "logs")
-    client_factory().plan(READY.tolist(), READY.tolist())
+        on: bool, start_service: Any, client_factory: Any, tmp_path: Path) -> None:
+    """A real plan (the planner, not a stand-in) through a real service on loopback."""
+    service = start_service(scene=on, log_dir=tmp_path / "logs")
+    result = client_factory().plan(READY.tolist(), SCENE_GOAL.tolist())
     service.stop()
     contents = read_log(service.log_paths[0])
     assert contents.complete
@@ -161,7 +148,7 @@ def test_the_service_logs_a_scene_channel_only_when_asked(
     assert json.loads(schema.data) == scene.SCHEMA
     [reply] = [m for c, m in contents.messages if c.topic == "plan/reply"]
     assert scenes[0][1].log_time == reply.publish_time
-    assert len(scenes) == len(scene.scene_messages(preset("default"), motion.time_from_start,
-                                                   motion.positions, 0))
+    assert len(scenes) == len(scene.scene_messages(preset("default"), result.time_from_start,
+                                                   result.positions, 0))
     for _, message in scenes:
         assert conforms(json.loads(message.data), EXPECTED) == []

@@ -1,0 +1,95 @@
+"""The scene channel against Foxglove's own published schema, not only against our reading of
+its documentation: every ``foxglove.SceneUpdate`` message that a real service logs for a real
+plan must validate against the JSON Schema that ``@foxglove/schemas`` (the package Foxglove
+generates from the same definitions as its app's message types) publishes for that name.
+
+Skipped, with the reason shown, where Node.js or npm is missing or the package cannot be
+installed. It is installed on first use into ``foxglove_schemas/node_modules`` from the
+committed lock file.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import numpy as np
+import pytest
+from twinarm.planner import preset
+from twinarm.service import scene
+from twinarm.service.log_tools import read_log
+
+PACKAGE = Path(__file__).parent / "foxglove_schemas"
+NPM_TIMEOUT_S = 180
+NODE_TIMEOUT_S = 60
+READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
+"""A start of the default preset, both arms bent forward, apart."""
+SWUNG_GOAL = np.array([0.5, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0, -0.5, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0])
+"""Both first joints swing by 0.9 rad, in opposite directions, and both elbows open."""
+
+
+@pytest.fixture(scope="module")
+def foxglove_schema() -> dict[str, Any]:
+    """Foxglove's published JSON Schema for ``foxglove.SceneUpdate``."""
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("Node.js is not installed: Foxglove's published schema cannot be read")
+    if not (PACKAGE / "node_modules" / "@foxglove" / "schemas").is_dir():
+        npm = shutil.which("npm")
+        if npm is None:
+            pytest.skip("npm is not installed: cannot install @foxglove/schemas")
+        done = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=PACKAGE,
+                              capture_output=True, text=True, timeout=NPM_TIMEOUT_S)
+        if done.returncode != 0:
+            pytest.skip(f"cannot install @foxglove/schemas: {done.stderr.strip()[-300:]}")
+    done = subprocess.run([node, str(PACKAGE / "print_schema.mjs"), "SceneUpdate"],
+                          capture_output=True, text=True, timeout=NODE_TIMEOUT_S)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_the_published_schema_is_the_scene_update(foxglove_schema: dict[str, Any]) -> None:
+    assert foxglove_schema["title"] == scene.SCHEMA_NAME == "foxglove.SceneUpdate"
+    assert set(foxglove_schema["properties"]) == {"deletions", "entities"}
+
+
+def test_every_logged_scene_message_validates_against_foxglove_schema(
+        foxglove_schema: dict[str, Any], start_service: Any, client_factory: Any,
+        tmp_path: Path) -> None:
+    service = start_service(scene=True, log_dir=tmp_path / "logs")
+    client = client_factory()
+    plans = [client.plan(READY.tolist(), goal.tolist()) for goal in (SWUNG_GOAL, READY)]
+    service.stop()
+    contents = read_log(service.log_paths[0])
+    messages = [m for c, m in contents.messages if c.topic == "scene"]
+    expected = sum(len(scene.scene_messages(preset("default"), p.time_from_start, p.positions, 0))
+                   for p in plans)
+    assert len(messages) == expected > 2
+    validator = jsonschema.Draft202012Validator(foxglove_schema)
+    for message in messages:
+        update = json.loads(message.data)
+        problems = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
+                    for e in validator.iter_errors(update)]
+        assert problems == []
+        for entity in update["entities"]:
+            assert len(entity["cylinders"]) == 4 and len(entity["spheres"]) == 5
+
+
+def test_foxglove_schema_rejects_what_the_app_could_not_read(
+        foxglove_schema: dict[str, Any]) -> None:
+    """The check can fail: a message with a malformed timestamp or a cylinder without a pose
+    is refused by the published schema."""
+    [(_, data)] = scene.scene_messages(preset("default"), np.zeros(1), READY[None], 0)
+    update = json.loads(data)
+    validator = jsonschema.Draft202012Validator(foxglove_schema)
+    assert validator.is_valid(update)
+    bad_time = json.loads(data)
+    bad_time["entities"][0]["timestamp"] = {"sec": 0, "nsec": 1_000_000_000}
+    assert not validator.is_valid(bad_time)
+    bad_cylinder = json.loads(data)
+    bad_cylinder["entities"][0]["cylinders"][0]["pose"] = "up"
+    assert not validator.is_valid(bad_cylinder)

@@ -18,7 +18,7 @@ side. So where the part of ``o`` perpendicular to an arm's axis is shorter than
 :data:`COINCIDENT_CENTRES` times that arm's radius, its direction turns, with a C2 fade, from
 eq. 17-18's towards ``n`` (first arm) or ``-n`` (second arm), times ``over``: the side taken
 once for the motion (:func:`over_side`), as eq. 23's side is for the hands. Elsewhere the
-direction is eq. 17-18's, bit for bit.
+direction is eq. 17-18's, bit for bit; ``over = 0`` gives eq. 17-18 everywhere (Table II).
 """
 
 from __future__ import annotations
@@ -40,11 +40,15 @@ from .model import ArmModel
 
 Circle = tuple[np.ndarray, np.ndarray, np.ndarray]
 """centre (N, 3), radius (N,), unit shoulder-wrist axis (N, 3) of an elbow circle."""
-COINCIDENT_CENTRES = 0.5
+COINCIDENT_CENTRES = 1.0
 """Share of an elbow circle's radius: where the other centre lies closer than this to the own
-axis (perpendicular part of ``o``), the elbow's direction fades towards the common normal of
-the two axes (0 there, fully eq. 17-18 from this share up). At Table II's midpoint the share
-is 0.64, so the paper's rows are untouched."""
+axis (perpendicular part of ``o``), that is inside the cylinder the own elbow circle sweeps
+along its axis, the elbow's direction fades towards the common normal of the two axes (fully
+there at 0, fully eq. 17-18's from this share up). Chosen on the seeded crossing suites of
+``bench/planner_bench.py`` (0.25, 0.5, 0.75, 1, 1.25, 2 and the common normal alone were
+tried; 1 planned the most on both presets, the common normal alone none on dual-iiwa14). At
+Table II's midpoint the share is 0.64, so there the planner's elbows lean from P_e,m towards
+the common normal; ``over = 0`` gives the paper's rows."""
 PARALLEL_AXES = 1e-6
 """Norm (unitless) of the common normal ``a1 x a2`` projected off an axis below which the axes
 are taken as parallel and the coincident-centres case does not apply."""

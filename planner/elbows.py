@@ -128,7 +128,9 @@ def _towards_normal(
     """Eq. 17-18's unit direction ``paper`` (N, 3), turned about ``axis`` towards the part of
     ``normal`` perpendicular to it by the coincident-centres fade (1 - smoothstep of
     ``|o perpendicular| / (COINCIDENT_CENTRES * radius)``); unchanged where the fade is 0 or the
-    axes are parallel."""
+    axes are parallel. Continuous except where eq. 17-18's direction passes through the
+    opposite of the normal inside the fade: the turn then changes sides, a jump of the elbow
+    that the path's verification refuses rather than lets through."""
     target = perpendicular_part(normal, axis)
     offset = norm(perpendicular_part(o, axis))
     share = smoothstep(offset / (COINCIDENT_CENTRES * np.maximum(radius, ZERO_LENGTH)))

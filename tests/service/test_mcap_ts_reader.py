@@ -9,33 +9,21 @@ from __future__ import annotations
 
 import base64
 import json
-import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
+from node_packages import node_with
 from twinarm.schemas.codec import JSON, MSGPACK, encode
 from twinarm.service.log_tools import LogContents, read_log
 
 READER = Path(__file__).parent / "ts_reader"
-NPM_TIMEOUT_S = 180
 NODE_TIMEOUT_S = 60
 
 
 @pytest.fixture(scope="module")
 def node() -> str:
-    found = shutil.which("node")
-    if found is None:
-        pytest.skip("Node.js is not installed: the @mcap/core cross-check cannot run")
-    if not (READER / "node_modules" / "@mcap" / "core").is_dir():
-        npm = shutil.which("npm")
-        if npm is None:
-            pytest.skip("npm is not installed: cannot install @mcap/core for the cross-check")
-        done = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=READER,
-                              capture_output=True, text=True, timeout=NPM_TIMEOUT_S)
-        if done.returncode != 0:
-            pytest.skip(f"cannot install @mcap/core: {done.stderr.strip()[-300:]}")
-    return found
+    return node_with(READER, "@mcap/core")
 
 
 def ts_read(node: str, path: Path, stream: bool = False) -> dict:

@@ -11,7 +11,6 @@ committed lock file.
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 from pathlib import Path
 from typing import Any
@@ -19,12 +18,12 @@ from typing import Any
 import jsonschema
 import numpy as np
 import pytest
+from node_packages import node_with
 from twinarm.planner import preset
 from twinarm.service import scene
 from twinarm.service.log_tools import read_log
 
 PACKAGE = Path(__file__).parent / "foxglove_schemas"
-NPM_TIMEOUT_S = 180
 NODE_TIMEOUT_S = 60
 READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
 """A start of the default preset, both arms bent forward, apart."""
@@ -35,17 +34,7 @@ SWUNG_GOAL = np.array([0.5, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0, -0.5, 0.6, 0.0, -1.5
 @pytest.fixture(scope="module")
 def foxglove_schema() -> dict[str, Any]:
     """Foxglove's published JSON Schema for ``foxglove.SceneUpdate``."""
-    node = shutil.which("node")
-    if node is None:
-        pytest.skip("Node.js is not installed: Foxglove's published schema cannot be read")
-    if not (PACKAGE / "node_modules" / "@foxglove" / "schemas").is_dir():
-        npm = shutil.which("npm")
-        if npm is None:
-            pytest.skip("npm is not installed: cannot install @foxglove/schemas")
-        done = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=PACKAGE,
-                              capture_output=True, text=True, timeout=NPM_TIMEOUT_S)
-        if done.returncode != 0:
-            pytest.skip(f"cannot install @foxglove/schemas: {done.stderr.strip()[-300:]}")
+    node = node_with(PACKAGE, "@foxglove/schemas")
     done = subprocess.run([node, str(PACKAGE / "print_schema.mjs"), "SceneUpdate"],
                           capture_output=True, text=True, timeout=NODE_TIMEOUT_S)
     assert done.returncode == 0, done.stderr

@@ -4,7 +4,7 @@
 
 * wrists on the polygon of stage 1;
 * elbows at the strategy's point of their circle (stage 2, with its coincident-centres
-  case on the side :func:`~.elbows.over_side` takes where the wrists come closest), turned
+  case, when stage 1 pushes, on the side :func:`~.elbows.over_side` takes there), turned
   about the shoulder-wrist axis by an arm-angle offset that fades out from the start's own
   offset at ``t = 0`` to zero at the first intermediate point, and in from zero at the last
   intermediate point to the goal's offset at ``t = 1`` (with no push, both windows meet
@@ -251,14 +251,17 @@ class ArmPath:
     def _sides(self) -> tuple[float, tuple[float, float]]:
         """The elbows' coincident-centres side (:func:`over_side`) and eq. 23's side for each
         hand, all taken where the wrists come closest (stage 1's first push, or the closest
-        approach of the unpushed lines) and kept for the whole motion."""
+        approach of the unpushed lines) and kept for the whole motion. Without a push the
+        elbows keep eq. 17-18 (side 0): on the random half of the 3000-scenario evaluation
+        suite the case cost 25 plans and saved 12 there; the crossings, which all push, are
+        where it helps."""
         times, wrists = self.wrists.times, self.wrists.points
         if times.size > 2:
             instant = float(times[1])
         else:
             instant, _ = closest_approach(wrists[0, 0], wrists[1, 0], wrists[0, 1], wrists[1, 1])
         w = self.wrists.at(np.array([instant]))
-        over = over_side(self.arms, elbow_circles(self.arms, w))
+        over = over_side(self.arms, elbow_circles(self.arms, w)) if self.wrists.pushes else 0.0
         e = strategy_elbows(self.arms, w, over)
         hands = tuple(
             float(side_of(w[:, i], self.arms[1 - i].shoulder, e[:, 1 - i], w[:, 1 - i])[0])

@@ -7,8 +7,9 @@ import numpy as np
 import oracle
 import pytest
 from twinarm.planner import plan, preset
+from twinarm.planner.elbows import strategy_elbows
 from twinarm.planner.path import ArmPath
-from twinarm.planner.scenarios import random_scenarios
+from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner.wrists import plan_wrists
 
 MODEL = preset("dual-iiwa14")
@@ -22,21 +23,28 @@ ENDPOINT = 1e-9
 """rad: the path's ends against start and goal."""
 
 
-def path_of(index: int) -> tuple[ArmPath, np.ndarray, np.ndarray]:
-    """The first attempt's path of seeded random scenario ``index``, limits already repaired."""
-    scenario = random_scenarios(MODEL, 12, 0)[index]
-    ends = oracle.arm_points(DOCUMENT["arms"][0], np.stack([scenario.start[:7], scenario.goal[:7]]))
-    other = oracle.arm_points(
-        DOCUMENT["arms"][1], np.stack([scenario.start[7:], scenario.goal[7:]])
-    )
+def first_attempt(start: np.ndarray, goal: np.ndarray) -> ArmPath:
+    """The first attempt's path, before any repair."""
+    ends = [
+        oracle.arm_points(
+            DOCUMENT["arms"][i], np.stack([start[7 * i : 7 * i + 7], goal[7 * i : 7 * i + 7]])
+        )
+        for i in range(2)
+    ]
     wrists = plan_wrists(
-        np.stack([ends[0, 3], other[0, 3]]),
-        np.stack([ends[1, 3], other[1, 3]]),
+        np.stack([ends[0][0, 3], ends[1][0, 3]]),
+        np.stack([ends[0][1, 3], ends[1][1, 3]]),
         SAFETY,
         MODEL.arms[1].shoulder - MODEL.arms[0].shoulder,
         SAFETY * PUSH_MARGIN,
     )
-    path = ArmPath(MODEL, scenario.start, scenario.goal, wrists)
+    return ArmPath(MODEL, start, goal, wrists)
+
+
+def path_of(index: int) -> tuple[ArmPath, np.ndarray, np.ndarray]:
+    """The first attempt's path of seeded random scenario ``index``, limits already repaired."""
+    scenario = random_scenarios(MODEL, 12, 0)[index]
+    path = first_attempt(scenario.start, scenario.goal)
     path.respect_limits(MODEL.position_limits)
     return path, scenario.start, scenario.goal
 
@@ -97,3 +105,21 @@ def test_the_report_says_which_arm_left_the_strategy(
         )
         == []
     )
+
+
+def test_the_coincident_centres_case_is_used_exactly_when_stage_one_pushes() -> None:
+    """Where both fades are zero (the first intermediate point, or t = 1/2 without a push) the
+    path's elbows are stage 2's: eq. 17-18 alone without a push, with the coincident-centres
+    case on a side of +-1 with one."""
+    scenarios = random_scenarios(MODEL, 12, 0) + crossing_scenarios(MODEL, 6, 0)
+    seen = set()
+    for scenario in scenarios:
+        path = first_attempt(scenario.start, scenario.goal)
+        pushed = path.wrists.pushes > 0
+        assert (path.over in (1.0, -1.0)) if pushed else (path.over == 0.0)
+        seen.add(pushed)
+        t = np.array([path.wrists.times[1] if pushed else 0.5])
+        _, elbows, _ = path.geometry(t)
+        expected = strategy_elbows(MODEL.arms, path.wrists.at(t), path.over)
+        np.testing.assert_allclose(elbows, expected, atol=ENDPOINT)
+    assert seen == {True, False}

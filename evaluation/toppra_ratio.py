@@ -7,7 +7,10 @@ every :data:`WAYPOINT_STRIDE`-th sample plus the last, path parameter = cumulati
 chord (rad), ``toppra.SplineInterpolator`` through them, joint velocity and acceleration
 constraints (the model's limits), ``TOPPRA`` on :data:`GRIDPOINTS` uniform grid points,
 ``ParametrizeConstAccel``, rest to rest. TOPP-RA enforces the limits at its grid points only, so
-its figure is a lower bound of the time-optimal duration, slightly optimistic.
+its figure is a lower bound of the time-optimal duration, slightly optimistic. On a few paths
+TOPP-RA fails numerically at one grid and crawls (the 3000-scenario run's random-s0-1497:
+7897 s on 200 grid points, 8.5 s on 400, against twinarm's 10.1 s), so each piece takes the
+shorter duration of :data:`GRIDS`.
 
 toppra (the ``bench``/``eval`` extras) is imported when first needed; without it
 :class:`ToppraUnavailableError` says so.
@@ -25,7 +28,9 @@ import numpy as np
 WAYPOINT_STRIDE = 5
 """Every this-many-th sample of a piece is a TOPP-RA waypoint (plus the piece's last)."""
 GRIDPOINTS = 200
-"""TOPP-RA grid points per piece."""
+"""TOPP-RA grid points per piece (:func:`parameterise`'s default)."""
+GRIDS = (GRIDPOINTS, 2 * GRIDPOINTS)
+"""Grid sizes :func:`duration_along` runs per piece, keeping the shorter duration."""
 MIN_CHORD = 1e-9
 """rad: least joint-space step between waypoints; closer ones are merged."""
 
@@ -115,10 +120,12 @@ def duration_along(
     acceleration: np.ndarray,
 ) -> float:
     """TOPP-RA's total duration (s) along a sampled path (N,) s / (N, 14) rad that stops at the
-    ``corners`` (s)."""
+    ``corners`` (s): per piece the shorter of the :data:`GRIDS` parameterisations."""
     total = 0.0
     for piece in split(time_from_start, positions, corners):
         path = waypoints(piece)
         if path is not None:
-            total += float(parameterise(*path, velocity, acceleration).duration)
+            total += min(
+                float(parameterise(*path, velocity, acceleration, grid).duration) for grid in GRIDS
+            )
     return total

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 from twinarm.evaluation import toppra_ratio
+from twinarm.planner import plan, preset
+from twinarm.planner.scenarios import random_scenarios
 
 pytest.importorskip("toppra")
 
@@ -45,3 +47,22 @@ def test_a_stop_in_the_middle_makes_two_rest_to_rest_pieces() -> None:
 
 def test_a_path_that_stands_still_has_no_duration() -> None:
     assert toppra_ratio.waypoints(np.zeros((10, 14))) is None
+
+
+def test_a_grid_where_toppra_fails_numerically_does_not_set_the_duration() -> None:
+    """The 3000-scenario run's random-s0-1497: at 200 grid points TOPP-RA crawls through the end
+    of twinarm's path (7897 s against twinarm's 10.1 s); 400 points give 8.5 s. The duration
+    along the path is the shorter one, at most twinarm's own."""
+    model = preset("default")
+    scenario = random_scenarios(model, 1498, 0)[1497]
+    assert scenario.name == "dual-iiwa14-random-s0-1497"
+    result = plan(model, scenario.start, scenario.goal)
+    t, q = result.trajectory.time_from_start, result.trajectory.positions
+    corners = sorted({w.time for arm in result.report.intermediate_points for w in arm})
+    v, a = model.velocity_limits, model.acceleration_limits
+    one_grid = sum(
+        toppra_ratio.parameterise(*toppra_ratio.waypoints(piece), v, a).duration
+        for piece in toppra_ratio.split(t, q, corners)
+    )
+    assert one_grid > 100 * result.report.duration
+    assert toppra_ratio.duration_along(t, q, corners, v, a) < result.report.duration

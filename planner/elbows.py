@@ -130,7 +130,7 @@ def _towards_normal(
     ``|o perpendicular| / (COINCIDENT_CENTRES * radius)``); unchanged where the fade is 0 or the
     axes are parallel. Continuous except where eq. 17-18's direction passes through the
     opposite of the normal inside the fade: the turn then changes sides, a jump of the elbow
-    that the path's verification refuses rather than lets through."""
+    (the timed motion is still checked sample by sample against the limits and the links)."""
     target = perpendicular_part(normal, axis)
     offset = norm(perpendicular_part(o, axis))
     share = smoothstep(offset / (COINCIDENT_CENTRES * np.maximum(radius, ZERO_LENGTH)))

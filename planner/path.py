@@ -252,9 +252,9 @@ class ArmPath:
         """The elbows' coincident-centres side (:func:`over_side`) and eq. 23's side for each
         hand, all taken where the wrists come closest (stage 1's first push, or the closest
         approach of the unpushed lines) and kept for the whole motion. Without a push the
-        elbows keep eq. 17-18 (side 0): on the random half of the 3000-scenario evaluation
-        suite the case cost 25 plans and saved 12 there; the crossings, which all push, are
-        where it helps."""
+        elbows keep eq. 17-18 (side 0): applied to every motion, the case cost 25 plans of the
+        random half of the 3000-scenario evaluation suite and saved 12; the crossings, which
+        all push, are where it helps."""
         times, wrists = self.wrists.times, self.wrists.points
         if times.size > 2:
             instant = float(times[1])

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from twinarm.evaluation.report import package_version
 from twinarm.evaluation.toppra_ratio import (
     WAYPOINT_STRIDE,
     ToppraError,
@@ -180,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     model = preset(args.preset)
     print(machine_note())
     print(
-        f"toppra {_version('toppra')}, scipy {_version('scipy')}; waypoints every "
+        f"toppra {package_version('toppra')}, scipy {package_version('scipy')}; waypoints every "
         f"{WAYPOINT_STRIDE}th sample, {args.gridpoints} grid points per piece, "
         "ParametrizeConstAccel"
     )
@@ -230,15 +231,6 @@ def main(argv: list[str] | None = None) -> int:
             print(line)
     print(f"benchmark wall time: {fmt_time(time.perf_counter() - began)}")
     return 0
-
-
-def _version(package: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(package)
-    except PackageNotFoundError:
-        return "unknown"
 
 
 if __name__ == "__main__":

@@ -259,13 +259,13 @@ def evaluate(
     def ratio(mine: list[float], theirs: list[float]) -> float | None:
         return float(np.median(mine) / np.median(theirs)) if mine and theirs else None
 
-    from .report import distribution
+    from .report import distribution, package_version
 
     return {
         "method": "RRT-Connect in the 14-D joint space (joint limits as bounds), the checker's "
         "capsule distance and hand angle as state validity, edges every "
         f"{RESOLUTION:g} of the extent, simplified, TOPP-RA time law",
-        "ompl_version": _version("ompl"),
+        "ompl_version": package_version("ompl"),
         "scenarios": len(rows),
         "budget": budget,
         "seed": seed,
@@ -295,15 +295,6 @@ def evaluate(
         "notes": "; ".join(f"{n} x {why}" for why, n in sorted(notes.items())),
         "queries": rows,
     }
-
-
-def _version(package: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(package)
-    except PackageNotFoundError:
-        return "unknown"
 
 
 if __name__ == "__main__":

@@ -45,6 +45,16 @@ def machine_note() -> str:
     )
 
 
+def package_version(package: str) -> str:
+    """The installed version of a distribution (e.g. ``"toppra"``), or ``"unknown"``."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def summarise(
     outcomes: list[Outcome],
     suite: dict[str, Any],

@@ -19,16 +19,13 @@ import jsonschema
 import numpy as np
 import pytest
 from node_packages import node_with
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.planner import preset
 from twinarm.service import scene
 from twinarm.service.log_tools import read_log
 
 PACKAGE = Path(__file__).parent / "foxglove_schemas"
 NODE_TIMEOUT_S = 60
-READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
-"""A start of the default preset, both arms bent forward, apart."""
-SWUNG_GOAL = np.array([0.5, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0, -0.5, 0.6, 0.0, -1.5, 0.0, -0.6, 0.0])
-"""Both first joints swing by 0.9 rad, in opposite directions, and both elbows open."""
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +48,7 @@ def test_every_logged_scene_message_validates_against_foxglove_schema(
         tmp_path: Path) -> None:
     service = start_service(scene=True, log_dir=tmp_path / "logs")
     client = client_factory()
-    plans = [client.plan(READY.tolist(), goal.tolist()) for goal in (SWUNG_GOAL, READY)]
+    plans = [client.plan(SAMPLE_START, goal) for goal in (SAMPLE_GOAL, SAMPLE_START)]
     service.stop()
     contents = read_log(service.log_paths[0])
     messages = [m for c, m in contents.messages if c.topic == "scene"]
@@ -72,7 +69,7 @@ def test_foxglove_schema_rejects_what_the_app_could_not_read(
         foxglove_schema: dict[str, Any]) -> None:
     """The check can fail: a message with a malformed timestamp or a cylinder without a pose
     is refused by the published schema."""
-    [(_, data)] = scene.scene_messages(preset("default"), np.zeros(1), READY[None], 0)
+    [(_, data)] = scene.scene_messages(preset("default"), np.zeros(1), np.array([SAMPLE_START]), 0)
     update = json.loads(data)
     validator = jsonschema.Draft202012Validator(foxglove_schema)
     assert validator.is_valid(update)

@@ -12,14 +12,19 @@ The search:
 1. If the square's diagonal (both arms straight and synchronised) is valid, it is the answer.
 2. Grid: :data:`GRID` intervals per axis. A node is free if its configuration is valid (one batch
    of ``configurations``); a move between neighbouring free nodes (+s1, +s2 or both) is allowed if
-   its joint-space edge is valid (one batch of ``edges`` for every candidate move).
+   its joint-space edge is valid.
 3. Cheapest monotone path by dynamic programming over the grid's anti-diagonals, a move costing
    the time it takes with both arms moving concurrently, ``max(ds1 * T1, ds2 * T2)`` (``T_i``:
    arm i's own straight-line duration). Ties go to the diagonal move, then to the move of arm 1,
-   then to the move of arm 2.
-4. Simplification: collinear nodes dropped, then greedy shortcuts: from each kept vertex, the
-   farthest later vertex reachable by one valid straight edge of the square (one ``edges`` batch
-   per kept vertex). A shortcut never costs more than the moves it replaces (the cost of a
+   then to the move of arm 2. Edges are checked lazily: the cheapest path over all moves between
+   free nodes is the answer if its own moves are valid (one ``edges`` batch of about ``2 GRID``
+   edges); otherwise every move between free nodes that lie on some monotone path of free nodes
+   from corner to corner is checked (one batch) and the programme run again on the valid ones.
+   Either way the result is a cheapest path of valid moves.
+4. Simplification: greedy shortcuts over the path's corners (its ends and the nodes where its
+   direction changes, so collinear nodes are dropped): from each kept node, the farthest later
+   corner reachable by one valid straight edge of the square (one ``edges`` batch per kept node;
+   see :func:`shortcut`). A shortcut never costs more than the moves it replaces (the cost of a
    segment is a norm of ``(ds1, ds2)``, hence subadditive).
 
 An arm that does not move has no timing to coordinate: then the diagonal is the only motion.
@@ -27,6 +32,7 @@ An arm that does not move has no timing to coordinate: then the diagonal is the 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -65,7 +71,8 @@ class Coordination:
         grid: intervals per axis of the grid searched, 0 when none was needed or possible (the
             diagonal is valid, or an arm does not move).
         blocked_nodes: grid nodes whose configuration is invalid (of ``(grid + 1) ** 2``).
-        refused_moves: moves between free neighbouring nodes whose edge is invalid.
+        refused_moves: moves between free nodes found invalid when every candidate move was
+            checked (0 when the lazily found path was valid).
         checked_edges: edges given to the checker, shortcuts included.
         duration: s, ``sum max(ds1 * T1, ds2 * T2)`` over the path's segments (concurrent motion
             of the two arms at their own straight-line speeds), ``inf`` without a path.
@@ -125,36 +132,56 @@ def search(
         )
     if any(np.array_equal(start[arm], goal[arm]) for arm in _ARMS):
         return Coordination(None, None, 0, 0, 0, 1, math.inf)
-    s = np.arange(grid + 1) / grid
-    nodes = configurations_at(start, goal, np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1))
-    free = np.asarray(validity.configurations(nodes.reshape(-1, JOINT_COUNT)), dtype=bool)
-    free = free.reshape(grid + 1, grid + 1)
-    candidates = moves_between(free)
-    allowed, checked = _check_moves(nodes, candidates, validity)
-    base = Coordination(
-        None,
-        None,
-        grid,
-        int(free.size - np.count_nonzero(free)),
-        int(np.count_nonzero(candidates & ~allowed)),
-        1 + checked,
-        math.inf,
-    )
-    path = monotone_path(allowed, step_costs(times, grid))
+    nodes, free = _grid_nodes(start, goal, validity, grid)
+    blocked = int(free.size - np.count_nonzero(free))
+    path, refused, checked = _cheapest_valid_path(nodes, free, validity, step_costs(times, grid))
     if path is None:
-        return base
-    vertices = corner_nodes(path) / grid
-    kept, shortcut_checks = shortcut(vertices, start, goal, validity)
-    parameters = vertices[kept]
+        return Coordination(None, None, grid, blocked, refused, 1 + checked, math.inf)
+    points = path / grid
+    kept, shortcut_checks = shortcut(points, corner_indices(path), start, goal, validity)
+    parameters = points[kept]
     return Coordination(
         configurations_at(start, goal, parameters),
         parameters,
         grid,
-        base.blocked_nodes,
-        base.refused_moves,
-        base.checked_edges + shortcut_checks,
+        blocked,
+        refused,
+        1 + checked + shortcut_checks,
         segment_duration(parameters, times),
     )
+
+
+def _grid_nodes(
+    start: np.ndarray, goal: np.ndarray, validity: ValidityChecker, grid: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's configurations (n, n, 14), rad, and which are free (n, n) bool, one batch."""
+    s = np.arange(grid + 1) / grid
+    nodes = configurations_at(start, goal, np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1))
+    free = np.asarray(validity.configurations(nodes.reshape(-1, JOINT_COUNT)), dtype=bool)
+    return nodes, free.reshape(grid + 1, grid + 1)
+
+
+def _cheapest_valid_path(
+    nodes: np.ndarray, free: np.ndarray, validity: ValidityChecker, costs: np.ndarray
+) -> tuple[np.ndarray | None, int, int]:
+    """The cheapest monotone path (K, 2) int of valid moves between free nodes, or ``None``; the
+    number of moves found invalid, and of edges checked.
+
+    Lazily: the cheapest path assuming every move between free nodes valid is the answer if its
+    own moves are (one batch); otherwise every move between useful nodes is checked (one batch)
+    and the cheapest path of the valid ones found.
+    """
+    path = monotone_path(moves_between(free), costs)
+    if path is None:
+        return None, 0, 0
+    on_path = path_moves(path, len(free))
+    allowed, checked = _check_moves(nodes, on_path, validity)
+    if np.array_equal(allowed, on_path):
+        return path, 0, checked
+    candidates = moves_between(useful_nodes(free))
+    allowed, checked_all = _check_moves(nodes, candidates, validity)
+    refused = int(np.count_nonzero(candidates & ~allowed))
+    return monotone_path(allowed, costs), refused, checked + checked_all
 
 
 _ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
@@ -196,6 +223,22 @@ def moves_between(free: np.ndarray) -> np.ndarray:
     return moves
 
 
+def reachable(moves: np.ndarray) -> np.ndarray:
+    """Nodes (n, n) bool that some monotone path of allowed moves (3, n, n) reaches from (0, 0)."""
+    return np.isfinite(least_costs(moves, np.zeros(len(MOVES))))
+
+
+def useful_nodes(free: np.ndarray) -> np.ndarray:
+    """Free nodes (n, n) bool on some monotone path of free nodes from (0, 0) to (n - 1, n - 1).
+
+    Only moves between such nodes can be part of a motion, so only theirs are checked. The
+    backward sweep is the forward one on the square turned by half a turn.
+    """
+    forward = reachable(moves_between(free))
+    backward = reachable(moves_between(free[::-1, ::-1]))[::-1, ::-1]
+    return forward & backward
+
+
 def _check_moves(
     nodes: np.ndarray, candidates: np.ndarray, validity: ValidityChecker
 ) -> tuple[np.ndarray, int]:
@@ -212,86 +255,149 @@ def _check_moves(
     return allowed, int(m.size)
 
 
-def monotone_path(allowed: np.ndarray, costs: np.ndarray) -> np.ndarray | None:
-    """The cheapest monotone path from node (0, 0) to node (n - 1, n - 1).
+@functools.lru_cache(maxsize=4)
+def _anti_diagonals(n: int) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], ...]:
+    """Index arrays of the anti-diagonals i + j = k, k = 1 .. 2n - 2, of an (n, n) grid.
+
+    Each entry: the nodes' flat indices into an (n, n) array, into the padded (n + 1, n + 1)
+    array of :func:`least_costs` (node (i, j) at [i + 1, j + 1], a border of unreachable
+    entries), and their three predecessors' padded indices (3, L), in :data:`MOVES` order.
+    """
+    width = n + 1
+    out = []
+    for k in range(1, 2 * n - 1):
+        i = np.arange(max(0, k - n + 1), min(k, n - 1) + 1)
+        j = k - i
+        padded = (i + 1) * width + (j + 1)
+        before = np.stack([padded - (di * width + dj) for di, dj in MOVES.tolist()])
+        out.append((i * n + j, padded, before))
+    return tuple(out)
+
+
+def least_costs(allowed: np.ndarray, costs: np.ndarray) -> np.ndarray:
+    """Least cost (n, n) of a monotone path of allowed moves from node (0, 0) to each node.
 
     Dynamic programming over the anti-diagonals i + j = k (each depends only on the two before
-    it), vectorised along each. Among equally cheap arrivals the earlier kind of :data:`MOVES`
-    wins (diagonal, then arm 1 alone, then arm 2 alone).
+    it), vectorised along each; ``inf`` where no path arrives.
 
     Args:
         allowed: shape (3, n, n) bool, as returned by :func:`moves_between`.
-        costs: shape (3,), cost of one move of each kind (:func:`step_costs`), >= 0.
+        costs: shape (3,), cost of one move of each kind (:func:`step_costs`), finite, >= 0.
+    """
+    n = allowed.shape[1]
+    arrival = np.where(allowed, costs[:, None, None], np.inf).reshape(len(MOVES), -1)
+    total = np.full((n + 1) * (n + 1), np.inf)
+    total[n + 2] = 0.0  # node (0, 0)
+    for node, padded, before in _anti_diagonals(n):
+        best = total[before[0]] + arrival[0, node]
+        np.minimum(best, total[before[1]] + arrival[1, node], out=best)
+        np.minimum(best, total[before[2]] + arrival[2, node], out=best)
+        total[padded] = best
+    return total.reshape(n + 1, n + 1)[1:, 1:]
+
+
+def monotone_path(allowed: np.ndarray, costs: np.ndarray) -> np.ndarray | None:
+    """The cheapest monotone path from node (0, 0) to node (n - 1, n - 1).
+
+    :func:`least_costs`, then back from the last node: of the moves whose predecessor's cost
+    plus the move's equals the node's cost, the earliest kind of :data:`MOVES` is taken
+    (diagonal, then arm 1 alone, then arm 2 alone), so ties are broken the same way every time.
+
+    Args:
+        allowed: shape (3, n, n) bool, as returned by :func:`moves_between`.
+        costs: shape (3,), cost of one move of each kind (:func:`step_costs`), finite, >= 0.
 
     Returns:
         Shape (K, 2) int, the nodes (i, j) of the path from (0, 0) to (n - 1, n - 1), or ``None``
         when the last node cannot be reached.
     """
     n = allowed.shape[1]
-    cost = np.full((n + 1, n + 1), np.inf)  # cost[i + 1, j + 1] belongs to node (i, j)
-    cost[1, 1] = 0.0
-    arrival = np.full((n, n), -1, dtype=np.int8)
-    for k in range(1, 2 * n - 1):
-        i = np.arange(max(0, k - n + 1), min(k, n - 1) + 1)
-        j = k - i
-        # Padded predecessors: diagonal (i - 1, j - 1), arm 1 (i - 1, j), arm 2 (i, j - 1).
-        options = np.stack([cost[i, j], cost[i, j + 1], cost[i + 1, j]]) + costs[:, None]
-        options[~allowed[:, i, j]] = np.inf
-        kind = options.argmin(axis=0)
-        best = options[kind, np.arange(i.size)]
-        cost[i + 1, j + 1] = best
-        arrival[i, j] = np.where(np.isfinite(best), kind, -1)
-    if arrival[n - 1, n - 1] < 0 and n > 1:
+    total = least_costs(allowed, costs)
+    if not np.isfinite(total[n - 1, n - 1]):
         return None
     path = [(n - 1, n - 1)]
     while path[-1] != (0, 0):
         i, j = path[-1]
-        di, dj = MOVES[arrival[i, j]]
-        path.append((i - int(di), j - int(dj)))
+        for m, (di, dj) in enumerate(MOVES.tolist()):
+            came_from = (i - di, j - dj)
+            if min(came_from) < 0 or not allowed[m, i, j]:
+                continue
+            if total[came_from] + costs[m] == total[i, j]:
+                path.append(came_from)
+                break
     return np.array(path[::-1])
 
 
-def corner_nodes(path: np.ndarray) -> np.ndarray:
-    """The path's ends and the nodes where its direction changes: shape (L, 2) of (K, 2)."""
+def path_moves(path: np.ndarray, n: int) -> np.ndarray:
+    """The moves (3, n, n) bool, as in :func:`moves_between`, of a monotone path (K, 2) int."""
+    steps = np.diff(path, axis=0)
+    kinds = (1 - steps[:, 1]) + 2 * (1 - steps[:, 0])  # (1, 1) -> 0, (1, 0) -> 1, (0, 1) -> 2
+    moves = np.zeros((len(MOVES), n, n), dtype=bool)
+    moves[kinds, path[1:, 0], path[1:, 1]] = True
+    return moves
+
+
+def corner_indices(path: np.ndarray) -> np.ndarray:
+    """Indices (L,) int of a path's (K, 2) ends and of the nodes where its direction changes."""
     if len(path) < 3:
-        return path
+        return np.arange(len(path))
     steps = np.diff(path, axis=0)
     turns = np.flatnonzero(np.any(steps[1:] != steps[:-1], axis=1)) + 1
-    return path[np.concatenate([[0], turns, [len(path) - 1]])]
+    return np.concatenate([[0], turns, [len(path) - 1]])
 
 
 def shortcut(
-    vertices: np.ndarray, start: np.ndarray, goal: np.ndarray, validity: ValidityChecker
+    points: np.ndarray,
+    corners: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    validity: ValidityChecker,
 ) -> tuple[np.ndarray, int]:
-    """Greedy shortcuts of a valid monotone polyline in the square.
+    """Greedy shortcuts of a monotone grid path in the square.
 
-    From each kept vertex the farthest later vertex that one valid straight edge reaches is kept
-    next (all later vertices checked in one batch; the next vertex is reachable, the polyline
-    being valid).
+    From each kept point the next one kept is the farthest later corner that one valid straight
+    edge reaches (all later corners checked in one batch); failing that, the farthest point
+    before the next corner that one does (one more batch; the next point always does, the path's
+    moves being valid). So every segment of the result is an edge the checker accepted, or one of
+    the path's own moves.
 
     Args:
-        vertices: shape (L, 2), path parameters of the polyline's vertices, monotone.
+        points: shape (K, 2), path parameters of the path's nodes, consecutive ones joined by
+            valid moves.
+        corners: shape (L,) int, increasing indices into ``points`` of the path's ends and turns
+            (:func:`corner_indices`).
         start, goal: shape (14,), rad.
         validity: the checker.
 
     Returns:
-        Indices (M,) int of the kept vertices, first 0 and last L - 1; and the number of edges
-        checked.
+        Indices (M,) int into ``points`` of the kept points, first 0 and last K - 1; and the
+        number of edges checked.
     """
-    q = configurations_at(start, goal, vertices)
+    q = configurations_at(start, goal, points)
     kept = [0]
     checked = 0
-    while kept[-1] < len(vertices) - 1:
+    while kept[-1] < len(points) - 1:
         here = kept[-1]
-        later = np.arange(len(vertices) - 1, here + 1, -1)  # farthest first, next one excluded
-        reach = here + 1
-        if later.size:
-            ok = np.asarray(validity.edges(np.repeat(q[here][None], later.size, 0), q[later]))
-            checked += int(later.size)
-            if ok.any():
-                reach = int(later[int(np.argmax(ok))])
-        kept.append(reach)
+        later_corners = corners[corners > here][::-1]  # farthest first
+        reach, count = _farthest_valid(q, here, later_corners, validity)
+        checked += count
+        if reach is None:
+            before_corner = np.arange(later_corners[-1] - 1, here + 1, -1)
+            reach, count = _farthest_valid(q, here, before_corner, validity)
+            checked += count
+        kept.append(here + 1 if reach is None else reach)
     return np.array(kept), checked
+
+
+def _farthest_valid(
+    q: np.ndarray, here: int, candidates: np.ndarray, validity: ValidityChecker
+) -> tuple[int | None, int]:
+    """The first of ``candidates`` (indices into q (K, 14), farthest first) that one valid edge
+    from ``q[here]`` reaches, or ``None``; and the number of edges checked (one batch)."""
+    if candidates.size == 0:
+        return None, 0
+    ok = np.asarray(validity.edges(np.repeat(q[here][None], candidates.size, 0), q[candidates]))
+    return (int(candidates[int(np.argmax(ok))]) if ok.any() else None), int(candidates.size)
 
 
 def _joints(name: str, values: np.ndarray) -> np.ndarray:
@@ -319,11 +425,15 @@ __all__ = [
     "ValidityChecker",
     "configurations_at",
     "coordinate",
-    "corner_nodes",
+    "corner_indices",
+    "least_costs",
     "monotone_path",
     "moves_between",
+    "path_moves",
+    "reachable",
     "search",
     "segment_duration",
     "shortcut",
     "step_costs",
+    "useful_nodes",
 ]

@@ -9,13 +9,15 @@ with the planner's validity checker, each returned edge checked by the independe
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from twinarm.planner.coordination import (
     MOVES,
     configurations_at,
     coordinate,
-    corner_nodes,
+    corner_indices,
     monotone_path,
     moves_between,
     search,
@@ -217,10 +219,10 @@ def test_moves_between_needs_both_ends_free() -> None:
     assert moves[0, 1, 2] and moves[1, 2, 0] and moves[2, 0, 2]
 
 
-def test_corner_nodes_drop_collinear_nodes() -> None:
+def test_corner_indices_drop_collinear_nodes() -> None:
     path = np.array([[0, 0], [1, 1], [2, 2], [2, 3], [2, 4], [3, 4], [4, 4]])
-    assert corner_nodes(path).tolist() == [[0, 0], [2, 2], [2, 4], [4, 4]]
-    assert corner_nodes(path[:2]).tolist() == [[0, 0], [1, 1]]
+    assert corner_indices(path).tolist() == [0, 2, 4, 6]
+    assert corner_indices(path[:2]).tolist() == [0, 1]
 
 
 def test_step_costs_and_duration() -> None:
@@ -241,6 +243,7 @@ class RectangleChecker:
         self.rectangles = np.array(rectangles, dtype=float).reshape(-1, 2, 2)  # (R, lo/hi, s)
         self.configuration_calls: list[int] = []
         self.edge_calls: list[int] = []
+        self.accepted: set[tuple[bytes, bytes]] = set()
 
     @staticmethod
     def parameters(q: np.ndarray) -> np.ndarray:
@@ -265,7 +268,11 @@ class RectangleChecker:
         leave = np.where(moving, np.maximum(t_lo, t_hi), np.where((a >= lo) & (a <= hi), 1, -1))
         first = np.maximum(enter.max(axis=2), 0.0)
         last = np.minimum(leave.min(axis=2), 1.0)
-        return ~(first <= last).any(axis=1)
+        valid = ~(first <= last).any(axis=1)
+        self.accepted.update(
+            (a.tobytes(), b.tobytes()) for a, b, ok in zip(q0, q1, valid, strict=True) if ok
+        )
+        return valid
 
 
 def blocked_by(s: np.ndarray, rectangles: np.ndarray) -> np.ndarray:
@@ -276,6 +283,9 @@ def blocked_by(s: np.ndarray, rectangles: np.ndarray) -> np.ndarray:
 
 def assert_clear_monotone_motion(waypoints: np.ndarray, checker: RectangleChecker) -> None:
     assert np.array_equal(waypoints[0], START) and np.array_equal(waypoints[-1], GOAL)
+    # Every segment is an edge the checker accepted (a grid move or a shortcut).
+    for a, b in itertools.pairwise(waypoints):
+        assert (a.tobytes(), b.tobytes()) in checker.accepted
     # Both arms stay on their own straight joint lines: only joints 0 and 7 move.
     others = np.delete(waypoints, [0, 7], axis=1)
     assert not others.any()
@@ -328,6 +338,48 @@ def test_refused_moves_between_free_nodes_are_counted() -> None:
     assert result.refused_moves > 0
     assert result.waypoints is not None
     assert_clear_monotone_motion(result.waypoints, checker)
+    # The lazy search is still a cheapest one: no dearer than the brute-force cheapest grid
+    # path over every move the checker accepts.
+    s = np.arange(11) / 10
+    nodes = configurations_at(START, GOAL, np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1))
+    every = moves_between(np.ones((11, 11), dtype=bool))
+    m, i, j = np.nonzero(every)
+    accepted = np.zeros_like(every)
+    accepted[m, i, j] = checker.edges(nodes[i - MOVES[m, 0], j - MOVES[m, 1]], nodes[i, j])
+    best = brute_force_cost(accepted, step_costs(np.ones(2), 10))
+    assert result.duration <= best + COST_SLACK
+
+
+class ShortEdgeChecker(RectangleChecker):
+    """Every configuration valid, but only edges at most ``longest`` long in the square."""
+
+    def __init__(self, longest: float) -> None:
+        super().__init__()
+        self.longest = longest
+
+    def edges(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        self.edge_calls.append(len(q0))
+        length = np.linalg.norm(self.parameters(q1) - self.parameters(q0), axis=1)
+        valid = length <= self.longest
+        self.accepted.update(
+            (a.tobytes(), b.tobytes()) for a, b, ok in zip(q0, q1, valid, strict=True) if ok
+        )
+        return valid
+
+
+def test_refused_collinear_run_is_cut_into_accepted_edges() -> None:
+    # The grid path is the diagonal itself (all its moves are short), but the diagonal as one
+    # edge is refused: the result must consist of accepted edges, each at most 0.3 long; greedy
+    # from (0, 0) takes the farthest grid node within 0.3 (7 of 32 steps: 7 sqrt(2) / 32 =
+    # 0.309 > 0.3, so 6), which needs ceil(32 / 6) = 6 segments.
+    checker = ShortEdgeChecker(0.3)
+    result = search(START, GOAL, checker, (1.0, 1.0), grid=32)
+    assert result.waypoints is not None
+    assert_clear_monotone_motion(result.waypoints, checker)
+    s = result.waypoints[:, [0, 7]]
+    assert np.array_equal(s[:, 0], s[:, 1])
+    assert len(s) == 7
+    assert result.duration == pytest.approx(1.0, abs=COST_SLACK)
 
 
 def test_slower_arm_is_not_delayed() -> None:

@@ -43,6 +43,7 @@ GRID = 48
 """Intervals per axis of the grid over the square of path parameters (s1, s2)."""
 JOINTS_PER_ARM = 7
 JOINT_COUNT = 2 * JOINTS_PER_ARM
+_ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
 MOVES = np.array([[1, 1], [1, 0], [0, 1]])
 """Shape (3, 2): the grid steps (di, dj) of the three move kinds, in tie-break order: both arms
 (diagonal), arm 1 alone (+s1), arm 2 alone (+s2)."""
@@ -184,7 +185,38 @@ def _cheapest_valid_path(
     return monotone_path(allowed, costs), refused, checked + checked_all
 
 
-_ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
+def straight_line_durations(
+    start: np.ndarray,
+    goal: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+) -> np.ndarray:
+    """Shape (2,), s: each arm's least rest-to-rest time along its own straight joint line.
+
+    On the line ``start_i + u (goal_i - start_i)`` the path speed is bounded by
+    ``V = min_j v_j / |dq_j|`` and the path acceleration by ``A = min_j a_j / |dq_j|`` (joints
+    j of the arm, ``dq = goal - start``); the least time over ``u`` in [0, 1] is the trapezoid's
+    ``1 / V + V / A`` when ``V^2 / A <= 1``, else the triangle's ``2 / sqrt(A)``. An arm that does
+    not move takes 0 s. A jerk-limited or smoothed time law takes a little longer; the search
+    only compares the two arms' times.
+
+    Args:
+        start, goal: shape (14,), rad.
+        velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2, positive.
+    """
+    delta = np.abs(np.asarray(goal, dtype=float) - np.asarray(start, dtype=float))
+    durations = np.zeros(2)
+    for a, arm in enumerate(_ARMS):
+        moving = delta[arm] > 0
+        if not moving.any():
+            continue
+        speed = float(np.min(velocity_limits[arm][moving] / delta[arm][moving]))
+        acceleration = float(np.min(acceleration_limits[arm][moving] / delta[arm][moving]))
+        if speed * speed / acceleration <= 1.0:
+            durations[a] = 1.0 / speed + speed / acceleration
+        else:
+            durations[a] = 2.0 / math.sqrt(acceleration)
+    return durations
 
 
 def configurations_at(start: np.ndarray, goal: np.ndarray, parameters: np.ndarray) -> np.ndarray:
@@ -435,5 +467,6 @@ __all__ = [
     "segment_duration",
     "shortcut",
     "step_costs",
+    "straight_line_durations",
     "useful_nodes",
 ]

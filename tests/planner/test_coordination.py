@@ -23,6 +23,7 @@ from twinarm.planner.coordination import (
     search,
     segment_duration,
     step_costs,
+    straight_line_durations,
 )
 
 SQUARE_SAMPLES = 2001
@@ -230,6 +231,21 @@ def test_step_costs_and_duration() -> None:
     assert step_costs(times, 4).tolist() == [0.5, 0.5, 0.125]
     # (0,0) -> (0.5, 1) -> (1, 1): max(1, 0.5) + max(1, 0) = 2 s.
     assert segment_duration(np.array([[0, 0], [0.5, 1.0], [1.0, 1.0]]), times) == 2.0
+
+
+def test_straight_line_durations() -> None:
+    velocity = np.full(14, 2.0)
+    acceleration = np.full(14, 4.0)
+    start = np.zeros(14)
+    goal = np.zeros(14)
+    # Arm 1: joint 0 moves 3 rad at 2 rad/s, 4 rad/s^2: ramps of 0.5 s over 0.5 rad each, 2 rad
+    # coasting for 1 s: 2 s. Joint 1 moves 1 rad: slower path limits come from joint 0 alone.
+    goal[0], goal[1] = 3.0, 1.0
+    # Arm 2: joint 7 moves 0.25 rad: a triangle, 2 sqrt(0.25 / 4) = 0.5 s.
+    goal[7] = -0.25
+    durations = straight_line_durations(start, goal, velocity, acceleration)
+    assert durations == pytest.approx([2.0, 0.5], abs=COST_SLACK)
+    assert straight_line_durations(start, start, velocity, acceleration).tolist() == [0.0, 0.0]
 
 
 # --- the whole search against rectangle obstacles of the square ----------------------------------

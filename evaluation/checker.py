@@ -64,7 +64,8 @@ safety * (1 - this fraction); the subdivision stops once that is proved."""
 CLEARANCE_MAX_BISECTIONS = 40
 """Safety stop of the between-samples subdivision (never reached for finite inputs)."""
 HAND_ANGLE_TOLERANCE = 1e-9
-"""Dimensionless: dot(forearm, hand) may be as low as -this * |forearm| * |hand|."""
+"""Dimensionless: dot(forearm, hand) may be as low as -(cos(limit) + this) * |forearm| * |hand|,
+where limit is the arm's ``min_hand_forearm_angle``."""
 MAX_REPORTED = 3
 """How many occurrences of one kind of violation are spelled out (the count is always given)."""
 
@@ -188,6 +189,32 @@ def joint_reach(arm_doc: Mapping[str, Any]) -> np.ndarray:
     dh = np.asarray(arm_doc["dh"], dtype=float)
     lengths = np.abs(dh[:, 0]) + np.abs(dh[:, 2])
     return np.cumsum(lengths[::-1])[::-1]
+
+
+def hand_forearm_limit(arm_doc: Mapping[str, Any]) -> float | None:
+    """The arm's least allowed hand-forearm angle (rad), its document's optional
+    ``min_hand_forearm_angle``; ``None`` when absent (no limit beyond the joint limits)."""
+    limit = arm_doc.get("min_hand_forearm_angle")
+    return None if limit is None else float(limit)
+
+
+def hand_forearm_angle(arm_doc: Mapping[str, Any], q: np.ndarray) -> np.ndarray:
+    """Hand-forearm angle of one arm: pi minus the angle between the forearm direction (elbow to
+    wrist) and the hand direction (wrist to hand end), so pi is a straight wrist.
+
+    Args:
+        arm_doc: one entry of the model document's ``arms``.
+        q: shape (N, 7) or (7,), joint positions, rad.
+
+    Returns:
+        Shape (N,), rad, in [0, pi].
+    """
+    pts = arm_points(arm_doc, q)
+    forearm = pts[:, 3] - pts[:, 2]
+    hand = pts[:, 4] - pts[:, 3]
+    lengths = np.linalg.norm(forearm, axis=1) * np.linalg.norm(hand, axis=1)
+    cosine = np.einsum("nk,nk->n", forearm, hand) / np.maximum(lengths, np.finfo(float).tiny)
+    return np.pi - np.arccos(np.clip(cosine, -1.0, 1.0))
 
 
 # --- segment distance ---------------------------------------------------------------------------
@@ -535,18 +562,20 @@ def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_f
     if len(pos) > 1:
         v.extend(_continuous_clearance(model_doc, times, pos, safety))
 
-    # Hand-forearm angle.
+    # Hand-forearm angle, on the arms that set a limit.
     for m, arm in enumerate(arms):
+        limit = hand_forearm_limit(arm)
+        if limit is None:
+            continue
         pts = arm_points(arm, pos[:, m * JOINTS_PER_ARM:(m + 1) * JOINTS_PER_ARM])
         forearm = pts[:, 3] - pts[:, 2]
         hand = pts[:, 4] - pts[:, 3]
         dot = np.einsum("nk,nk->n", forearm, hand)
-        floor = -HAND_ANGLE_TOLERANCE * np.linalg.norm(forearm, axis=1) * np.linalg.norm(hand,
-                                                                                       axis=1)
-        angle = np.degrees(np.arccos(np.clip(
-            dot / np.maximum(np.linalg.norm(forearm, axis=1) * np.linalg.norm(hand, axis=1),
-                             np.finfo(float).tiny), -1.0, 1.0)))
+        lengths = np.linalg.norm(forearm, axis=1) * np.linalg.norm(hand, axis=1)
+        floor = -(np.cos(limit) + HAND_ANGLE_TOLERANCE) * lengths
+        angle = hand_forearm_angle(arm, pos[:, m * JOINTS_PER_ARM:(m + 1) * JOINTS_PER_ARM])
         _report(v, "hand-forearm angle", (dot < floor)[:, None],
-                lambda k, _, arm=arm, angle=angle: f"sample {k} of arm {arm['name']!r}: the hand "
-                f"turns {angle[k]:.6g} deg from the forearm direction (more than 90)")
+                lambda k, _, arm=arm, angle=angle, limit=limit: f"sample {k} of arm "
+                f"{arm['name']!r}: the hand-forearm angle {np.degrees(angle[k]):.6g} deg is "
+                f"below the arm's limit {np.degrees(limit):.6g} deg")
     return v

@@ -6,12 +6,18 @@ The model document (design section 3) is the single exchange format::
      "arms": [{"name", "base": {"xyz": [3], "rpy": [3]},
                "dh": [[a, alpha, d, theta_offset] x 7],
                "position_limits": [[lo, hi] x 7], "velocity_limits": [7],
-               "acceleration_limits": [7], "link_radius"} x 2]}
+               "acceleration_limits": [7], "link_radius",
+               "min_hand_forearm_angle" (optional)} x 2]}
 
 Lengths are in ``units`` (metres for real robots), angles in rad, velocities in rad/s and
 accelerations in rad/s^2. ``dh`` is standard (distal) DH: ``T_i = Rz(theta_i) Tz(d_i) Tx(a_i)
 Rx(alpha_i)`` with ``theta_i = q_i + theta_offset_i``. ``rpy`` is fixed-axis roll-pitch-yaw as in
 URDF (``R = Rz(yaw) Ry(pitch) Rx(roll)``).
+
+``min_hand_forearm_angle`` (rad, in (0, pi]) is an arm's least allowed angle between its forearm
+and its hand: pi minus the angle between the forearm direction (elbow -> wrist) and the hand
+direction (wrist -> hand end); pi is a straight wrist. The paper's rule for a human wrist is
+pi/2. Absent, the arm has no such limit beyond its joint limits.
 
 An S-R-S arm here has every ``a = 0``, ``d`` of rows 2, 4 and 6 zero (so joints 1-3 meet at the
 shoulder and joints 5-7 at the wrist), ``|alpha| = pi/2`` on rows 1-6, and positive upper-arm
@@ -56,6 +62,8 @@ class ArmModel:
         velocity_limits: shape (7,), rad/s.
         acceleration_limits: shape (7,), rad/s^2.
         link_radius: radius of the capsules around the links, model units.
+        min_hand_forearm_angle: least allowed hand-forearm angle, rad, in (0, pi]; ``None``:
+            no limit beyond the joint limits.
     """
 
     name: str
@@ -66,6 +74,7 @@ class ArmModel:
     velocity_limits: np.ndarray
     acceleration_limits: np.ndarray
     link_radius: float
+    min_hand_forearm_angle: float | None = None
 
     @cached_property
     def base_rotation(self) -> np.ndarray:
@@ -99,7 +108,7 @@ class ArmModel:
 
     def to_document(self) -> dict[str, Any]:
         """The arm's part of the model document (plain lists and floats)."""
-        return {
+        document: dict[str, Any] = {
             "name": self.name,
             "base": {"xyz": self.base_xyz.tolist(), "rpy": self.base_rpy.tolist()},
             "dh": self.dh.tolist(),
@@ -108,6 +117,9 @@ class ArmModel:
             "acceleration_limits": self.acceleration_limits.tolist(),
             "link_radius": self.link_radius,
         }
+        if self.min_hand_forearm_angle is not None:
+            document["min_hand_forearm_angle"] = self.min_hand_forearm_angle
+        return document
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,6 +246,7 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
         "velocity_limits",
         "acceleration_limits",
         "link_radius",
+        "min_hand_forearm_angle",
     }
     unknown = set(document) - allowed
     if unknown:
@@ -282,7 +295,20 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
         f"{label}.link_radius",
         f"{where}.link_radius",
     )
-    return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius)
+    hand_limit = _hand_forearm_limit(document, label, where)
+    return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius, hand_limit)
+
+
+def _hand_forearm_limit(document: dict[str, Any], label: str, where: str) -> float | None:
+    """The optional ``min_hand_forearm_angle`` of an arm document: rad in (0, pi], or ``None``."""
+    if "min_hand_forearm_angle" not in document:
+        return None
+    field = f"{label}.min_hand_forearm_angle"
+    path = f"{where}.min_hand_forearm_angle"
+    value = _number(document["min_hand_forearm_angle"], field, path)
+    if not 0.0 < value <= math.pi:
+        raise invalid_model(f"{field} must be in (0, pi] rad, got {value!r}", path=path)
+    return value
 
 
 def _check_srs(dh: np.ndarray, label: str, where: str) -> None:

@@ -6,14 +6,16 @@
     ``units`` is ``"paper"``. Its first joint axes point outward along the shoulder line (as a
     human shoulder's abduction axis would); the joint limits are human-like round figures chosen
     here (the paper gives none), and the wrist's second joint allows +-100 deg because the
-    paper's hand strategy needs +-90 deg.
+    paper's hand strategy needs +-90 deg. Both arms keep the paper's hand-forearm angle of at
+    least 90 deg (``min_hand_forearm_angle`` pi/2), the rule of a human wrist.
 ``dual-iiwa14`` (also ``default``)
     Two KUKA LBR iiwa 14 R820 side by side on a table, 0.70 m apart, both facing +x, so that
     their workspaces overlap in front of them. Figures from KUKA's LBR iiwa specification
     (axis ranges and speeds of the 14 R820) and the DH lengths of Faria et al. 2018 (d_bs 0.36,
     d_se 0.42, d_ew 0.40, d_wf 0.126 m). KUKA publishes no joint accelerations: the values here
     are an assumption (twice the speed limit per second). Link radius 0.06 m approximates the
-    iiwa's link housings; safety distance 0.14 m = two radii + 0.02 m margin.
+    iiwa's link housings; safety distance 0.14 m = two radii + 0.02 m margin. No hand-forearm
+    limit beyond joint 6's +-120 deg (the paper's 90 deg rule is a human wrist's).
 """
 
 from __future__ import annotations
@@ -47,9 +49,10 @@ def _arm(
     velocity: list[float],
     acceleration: list[float],
     radius: float,
+    min_hand_forearm_angle: float | None = None,
 ) -> dict[str, Any]:
     # Copies: both arms of a document are built from the same lists, and must not share them.
-    return {
+    arm: dict[str, Any] = {
         "name": name,
         "base": {"xyz": list(xyz), "rpy": list(rpy)},
         "dh": [list(row) for row in dh],
@@ -58,6 +61,9 @@ def _arm(
         "acceleration_limits": list(acceleration),
         "link_radius": radius,
     }
+    if min_hand_forearm_angle is not None:
+        arm["min_hand_forearm_angle"] = min_hand_forearm_angle
+    return arm
 
 
 def _joint_names(arms: tuple[str, str]) -> list[str]:
@@ -85,6 +91,7 @@ def paper_document() -> dict[str, Any]:
                 velocity,
                 acceleration,
                 5.0,
+                HALF_PI,
             ),
             _arm(
                 "second",
@@ -95,6 +102,7 @@ def paper_document() -> dict[str, Any]:
                 velocity,
                 acceleration,
                 5.0,
+                HALF_PI,
             ),
         ],
     }

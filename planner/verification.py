@@ -1,8 +1,9 @@
 """Independent check of a sampled plan before it is returned.
 
-Checks, at every sample: joint position, velocity and acceleration limits and the
-hand-forearm angle; and the distance between the axes of every link of one arm and every link
-of the other (16 pairs, base columns included), at every sample *and between samples*. Between
+Checks, at every sample: joint position, velocity and acceleration limits and, on the arms whose
+model sets ``min_hand_forearm_angle``, the hand-forearm angle; and the distance between the axes
+of every link of one arm and every link of the other (16 pairs, base columns included), at every
+sample *and between samples*. Between
 two samples the controller moves on the straight joint-space line; on it, no point of an arm
 moves farther than ``B = sum_j |dq_j| * reach_j`` (``reach_j``: the chain length beyond joint j),
 and a distance between two segments changes by at most the sum of their points' motions. So an
@@ -33,7 +34,8 @@ LIMIT_TOLERANCE = 1e-9
 POSITION_TOLERANCE = 1e-12
 """Slack (rad) on position limits."""
 HAND_ANGLE_TOLERANCE = 1e-9
-"""Least cos of the hand-forearm direction angle, negated: dot(forearm, hand) >= -this."""
+"""Slack (dimensionless) on the cosine of the forearm-hand direction angle: the cosine may fall
+this far below ``-cos(min_hand_forearm_angle)`` (rounding only)."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +62,7 @@ def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return segment_distance(a0, a1, b0, b1)
 
 
-def _reach(model: RobotModel) -> np.ndarray:
+def joint_reach(model: RobotModel) -> np.ndarray:
     """Shape (14,): chain length (model units) beyond each joint's frame origin."""
     reach = []
     for arm in model.arms:
@@ -76,7 +78,7 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
         PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
             at a sample, or between samples where the subdivision cannot certify it.
     """
-    reach = _reach(model)
+    reach = joint_reach(model)
     best: ClosestApproach | None = None
     index = np.arange(q.shape[0], dtype=float)
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
@@ -191,19 +193,44 @@ def check_limits(
             )
 
 
+def hand_direction_cosines(p: np.ndarray) -> np.ndarray:
+    """Shape (N, 2): cosine of the angle between each arm's forearm direction (elbow -> wrist)
+    and hand direction (wrist -> hand end), from points p (N, 2, 5, 3). The hand-forearm angle
+    is pi minus that angle."""
+    forearm = p[:, :, WRIST] - p[:, :, ELBOW]
+    hand = p[:, :, HAND] - p[:, :, WRIST]
+    return dot(forearm, hand) / (norm(forearm) * norm(hand))
+
+
+def least_hand_cosines(model: RobotModel) -> np.ndarray:
+    """Shape (2,): least allowed :func:`hand_direction_cosines` of each arm,
+    ``-cos(min_hand_forearm_angle) - HAND_ANGLE_TOLERANCE``; -inf where the arm sets no limit."""
+    return np.array(
+        [
+            -np.inf
+            if arm.min_hand_forearm_angle is None
+            else -np.cos(arm.min_hand_forearm_angle) - HAND_ANGLE_TOLERANCE
+            for arm in model.arms
+        ]
+    )
+
+
 def check_hands(model: RobotModel, time: np.ndarray, p: np.ndarray) -> None:
-    """Raise ``OUT_OF_LIMITS`` where a hand-forearm angle drops below 90 deg; p (N, 2, 5, 3)."""
+    """Raise ``OUT_OF_LIMITS`` where a hand-forearm angle drops below its arm's
+    ``min_hand_forearm_angle`` (arms without one are not checked); p (N, 2, 5, 3)."""
+    cosines = hand_direction_cosines(p)
+    least = least_hand_cosines(model)
     for i, arm in enumerate(model.arms):
-        forearm = p[:, i, WRIST] - p[:, i, ELBOW]
-        hand = p[:, i, HAND] - p[:, i, WRIST]
-        cosine = dot(forearm, hand) / (norm(forearm) * norm(hand))
-        bad = np.flatnonzero(cosine < -HAND_ANGLE_TOLERANCE)
+        if arm.min_hand_forearm_angle is None:
+            continue
+        bad = np.flatnonzero(cosines[:, i] < least[i])
         if bad.size:
             k = int(bad[0])
-            angle = np.degrees(np.pi - np.arccos(np.clip(cosine[k], -1, 1)))
+            angle = float(np.degrees(np.pi - np.arccos(np.clip(cosines[k, i], -1, 1))))
+            limit = float(np.degrees(arm.min_hand_forearm_angle))
             raise PlanningError(
                 OUT_OF_LIMITS,
                 f"arm {arm.name!r}: hand-forearm angle {angle:.3f} deg at t = {time[k]:.3f} s "
-                f"is below 90 deg",
-                {"arm": arm.name, "time": float(time[k]), "angle": angle},
+                f"is below {limit:.6g} deg",
+                {"arm": arm.name, "time": float(time[k]), "angle": angle, "limit": limit},
             )

@@ -12,6 +12,7 @@ model's ``units``.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any
 
 import msgspec
@@ -46,6 +47,8 @@ Joints = Annotated[list[JointPosition], Meta(min_length=JOINT_COUNT, max_length=
 JointRow = Annotated[list[Real], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
 JointNames = Annotated[list[Name], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
 Version = Annotated[int, Meta(ge=1, le=SCHEMA_VERSION)]
+HandForearmAngle = Annotated[float, Meta(gt=0.0, le=math.pi)]
+"""A least hand-forearm angle, rad, in (0, pi]."""
 
 
 class _Message(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
@@ -226,6 +229,9 @@ class Arm(_Message):
         velocity_limits: 7 values, rad/s.
         acceleration_limits: 7 values, rad/s^2.
         link_radius: model units.
+        min_hand_forearm_angle: least angle between forearm and hand, rad, in (0, pi] (pi minus
+            the angle between the elbow->wrist and wrist->hand-end directions); absent: no
+            limit beyond the joint limits (``UNSET``, never null).
     """
 
     name: Name
@@ -237,6 +243,7 @@ class Arm(_Message):
         list[Positive], Meta(min_length=ARM_JOINTS, max_length=ARM_JOINTS)
     ]
     link_radius: Positive
+    min_hand_forearm_angle: HandForearmAngle | msgspec.UnsetType = msgspec.UNSET
 
 
 class ModelDocument(_Message):

@@ -635,21 +635,54 @@ def test_between_samples_verdict_agrees_with_dense_sampling(iiwa, seed) -> None:
         assert ("clearance between samples" in kinds(found)) is reported
 
 
-def test_hand_forearm_angle(iiwa) -> None:
+def _with_hand_limit(doc: dict[str, Any], limit: float) -> dict[str, Any]:
+    """A copy of a model document whose arms both set ``min_hand_forearm_angle`` = limit (rad)."""
+    limited = copy.deepcopy(doc)
+    for arm in limited["arms"]:
+        arm["min_hand_forearm_angle"] = limit
+    return limited
+
+
+@pytest.mark.parametrize("limit", [HALF_PI, 1.2])
+def test_hand_forearm_angle(iiwa, limit) -> None:
     # The hand axis z6 in frame 5 is Rz(q6) (0, -1, 0) and the forearm axis z4 is (0, -1, 0)
-    # there, so the hand-forearm angle is |q6|: beyond pi/2 the interior wrist angle is below
-    # 90 deg. Drive the left q6 to 2.0 (inside the iiwa's +-120 deg).
+    # there, so the forearm-hand direction angle is |q6| and the hand-forearm angle pi - |q6|:
+    # below the limit where |q6| > pi - limit. Drive the left q6 to 2.0 (inside the iiwa's
+    # +-120 deg): past pi - limit for both limits.
     goal = np.zeros(14)
     goal[5] = 2.0
     trajectory = cycloid(iiwa, START, goal)
-    expected = int(np.sum(trajectory[1][:, 5] > HALF_PI))
-    found = check(iiwa, trajectory, goal=goal)
-    assert len(found) == 1 and found[0].startswith(f"hand-forearm angle: {expected} violation(s)")
-    first = int(np.argmax(trajectory[1][:, 5] > HALF_PI))
-    assert f"sample {first} of arm 'left': the hand turns " in found[0]
+    beyond = trajectory[1][:, 5] > math.pi - limit
+    found = check(_with_hand_limit(iiwa, limit), trajectory, goal=goal)
+    assert len(found) == 1
+    assert found[0].startswith(f"hand-forearm angle: {int(beyond.sum())} violation(s)")
+    first = int(np.argmax(beyond))
+    angle = math.degrees(math.pi - trajectory[1][first, 5])
+    assert (
+        f"sample {first} of arm 'left': the hand-forearm angle {angle:.6g} deg is below the "
+        f"arm's limit {math.degrees(limit):.6g} deg" in found[0]
+    )
+
+
+def test_hand_forearm_angle_is_free_without_a_limit(iiwa) -> None:
+    """The dual-iiwa14 document sets no hand-forearm limit: q6 = 2.0 rad (hand-forearm angle
+    65 deg) is only a joint position, within joint 6's +-120 deg."""
+    assert all("min_hand_forearm_angle" not in arm for arm in iiwa["arms"])
+    goal = np.zeros(14)
+    goal[5] = 2.0
+    assert check(iiwa, cycloid(iiwa, START, goal), goal=goal) == []
+
+
+def test_hand_forearm_angle_function(iiwa) -> None:
+    q = np.zeros((3, 7))
+    q[:, 5] = [0.0, 1.0, -2.0]
+    np.testing.assert_allclose(oracle.hand_forearm_angle(iiwa["arms"][0], q),
+                               [math.pi, math.pi - 1.0, math.pi - 2.0], atol=EXACT)
+    assert oracle.hand_forearm_limit(iiwa["arms"][0]) is None
+    assert oracle.hand_forearm_limit(_with_hand_limit(iiwa, 1.2)["arms"][1]) == 1.2
 
 
 def test_hand_at_right_angle_is_allowed(iiwa) -> None:
     goal = np.zeros(14)
     goal[5] = HALF_PI
-    assert check(iiwa, cycloid(iiwa, START, goal), goal=goal) == []
+    assert check(_with_hand_limit(iiwa, HALF_PI), cycloid(iiwa, START, goal), goal=goal) == []

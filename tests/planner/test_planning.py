@@ -13,6 +13,7 @@ import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.planner import Plan, PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH, OUT_OF_LIMITS
+from twinarm.planner.scenarios import READY_POSTURES
 
 ENDPOINT = 1e-9
 """rad: first and last samples vs start and goal."""
@@ -110,14 +111,33 @@ def test_start_in_collision_names_the_links() -> None:
         f"the safety distance 0.14")
 
 
-def test_start_with_the_hand_bent_below_ninety_degrees() -> None:
+def test_start_with_the_hand_bent_below_the_paper_limit() -> None:
     """Joint 6 turns the hand from the forearm direction by |q_6| (alpha_5 alpha_6 = -+pi/2), so
-    q_6 = 100 deg leaves 80 deg between hand and forearm."""
-    start = START.copy()
+    q_6 = 100 deg leaves 80 deg between hand and forearm: below the paper preset's 90 deg."""
+    model = preset("paper")
+    ready = np.array(READY_POSTURES["paper"])
+    start = ready.copy()
     start[5] = math.radians(100.0)
-    error = refusal(start=start)
-    assert (error.code, error.message) == (
-        OUT_OF_LIMITS, "start: arm 'left': hand-forearm angle 80.000 deg is below 90 deg")
+    angle = oracle.hand_forearm_angle(model.to_document()["arms"][0], start[None, :7])[0]
+    assert math.degrees(angle) == pytest.approx(80.0, abs=1e-9)
+    with pytest.raises(PlanningError) as caught:
+        plan(model, start, ready)
+    assert (caught.value.code, caught.value.message) == (
+        OUT_OF_LIMITS, "start: arm 'first': hand-forearm angle 80.000 deg is below 90 deg")
+    assert caught.value.detail["limit"] == 90.0
+
+
+def test_dual_iiwa14_plans_a_hand_bent_below_ninety_degrees() -> None:
+    """The iiwa sets no hand-forearm limit: q_6 = 100 deg (hand-forearm angle 80 deg, within
+    joint 6's +-120 deg) at start and goal is planned, and the oracle accepts the plan."""
+    assert all(arm.min_hand_forearm_angle is None for arm in MODEL.arms)
+    start, goal = START.copy(), GOAL.copy()
+    start[5] = goal[12] = math.radians(100.0)
+    angles = [oracle.hand_forearm_angle(DOCUMENT["arms"][0], start[None, :7])[0],
+              oracle.hand_forearm_angle(DOCUMENT["arms"][1], goal[None, 7:])[0]]
+    assert np.degrees(angles) == pytest.approx([80.0, 80.0], abs=1e-9)
+    result = plan(MODEL, start, goal)
+    assert oracle_violations(result, start, goal) == []
 
 
 # --- plans --------------------------------------------------------------------------------------

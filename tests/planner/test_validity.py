@@ -1,0 +1,275 @@
+"""Batched validity for search, judged by the independent oracle (FK and segment distances from
+the plain model document), not by the planner's own kinematics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import oracle
+import pytest
+from twinarm.planner import preset
+from twinarm.planner.errors import INVALID_INPUT, PlanningError
+from twinarm.planner.model import RobotModel
+from twinarm.planner.validity import MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, Validity
+
+PRESET_NAMES = ("dual-iiwa14", "paper")
+DRAWS = 3000
+"""Configurations drawn uniformly over the joint limits per preset."""
+EDGE_COUNT = 300
+"""Edges per preset and step length."""
+DENSE = 200
+"""Oracle points along each edge (both ends included: 201)."""
+DISTANCE_AGREEMENT = 1e-9
+"""Model units: allowed difference between the planner's and the oracle's link distance."""
+BOUNDARY = 1e-6
+"""Share of the clearance: configurations this close to it are left out of exact comparisons."""
+
+
+def _oracle_hands_ok(document: dict, q: np.ndarray) -> np.ndarray:
+    """Shape (N,) bool: both hand-forearm angles of q (N, 14) within the arms' limits (oracle)."""
+    ok = np.ones(len(q), dtype=bool)
+    for m, arm in enumerate(document["arms"]):
+        limit = oracle.hand_forearm_limit(arm)
+        if limit is not None:
+            angle = oracle.hand_forearm_angle(arm, q[:, 7 * m : 7 * m + 7])
+            ok &= angle >= limit - 1e-9
+    return ok
+
+
+def _oracle_in_limits(document: dict, q: np.ndarray) -> np.ndarray:
+    limits = np.vstack([np.asarray(arm["position_limits"]) for arm in document["arms"]])
+    return ((q >= limits[:, 0]) & (q <= limits[:, 1])).all(axis=1)
+
+
+def _uniform(model: RobotModel, count: int, seed: int) -> np.ndarray:
+    limits = model.position_limits
+    return np.random.default_rng(seed).uniform(limits[:, 0], limits[:, 1], (count, 14))
+
+
+def _edges(validity: Validity, step: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Shapes (EDGE_COUNT, 14) x 2: valid starts (uniform) and ends one random step away."""
+    rng = np.random.default_rng(seed)
+    limits = validity.model.position_limits
+    q = rng.uniform(limits[:, 0], limits[:, 1], (20 * EDGE_COUNT, 14))
+    starts = q[validity.configurations(q)][:EDGE_COUNT]
+    direction = rng.normal(size=starts.shape)
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    return starts, np.clip(starts + step * direction, limits[:, 0], limits[:, 1])
+
+
+def _dense(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """Shape (M, DENSE + 1, 14): points along each edge."""
+    lam = np.linspace(0.0, 1.0, DENSE + 1)[None, :, None]
+    return q0[:, None] + lam * (q1 - q0)[:, None]
+
+
+@pytest.fixture(params=PRESET_NAMES)
+def validity(request: pytest.FixtureRequest) -> Validity:
+    return Validity.for_request(preset(request.param))
+
+
+def test_distances_agree_with_the_oracle(validity: Validity) -> None:
+    q = _uniform(validity.model, DRAWS, 1)
+    expected, _ = oracle.link_distance(validity.model.to_document(), q)
+    np.testing.assert_allclose(validity.distances(q), expected, rtol=0, atol=DISTANCE_AGREEMENT)
+
+
+def test_configurations_agree_with_the_oracle(validity: Validity) -> None:
+    document = validity.model.to_document()
+    q = _uniform(validity.model, DRAWS, 2)
+    q[::7, 3] = validity.model.position_limits[3, 1] + 1e-6  # some just outside a limit
+    distance, _ = oracle.link_distance(document, q)
+    expected = (
+        _oracle_in_limits(document, q)
+        & _oracle_hands_ok(document, q)
+        & (distance >= validity.clearance)
+    )
+    clear_of_boundary = np.abs(distance - validity.clearance) > BOUNDARY * validity.clearance
+    got = validity.configurations(q)
+    np.testing.assert_array_equal(got[clear_of_boundary], expected[clear_of_boundary])
+    # The draw must exercise every reason: valid, too close, out of limits.
+    assert got.any() and (distance < validity.clearance).any() and (~got[::7]).all()
+
+
+@pytest.mark.parametrize("step", [0.3, 1.0])
+def test_valid_edges_keep_the_clearance_on_a_dense_oracle_resampling(
+    validity: Validity, step: float
+) -> None:
+    document = validity.model.to_document()
+    q0, q1 = _edges(validity, step, 3)
+    valid = validity.edges(q0, q1)
+    assert valid.any() and (~valid).any(), "the draw must give valid and refused edges"
+    dense = _dense(q0[valid], q1[valid]).reshape(-1, 14)
+    distance, _ = oracle.link_distance(document, dense)
+    assert distance.min() >= validity.clearance
+    assert _oracle_hands_ok(document, dense).all()
+    assert _oracle_in_limits(document, dense).all()
+
+
+def test_refused_edges_come_close_to_the_clearance(validity: Validity) -> None:
+    """An edge with valid ends is refused only where the true least distance is below the
+    clearance plus the certification's finest resolution; 201 oracle points see it within the
+    motion bound K / (2 DENSE)."""
+    document = validity.model.to_document()
+    q0, q1 = _edges(validity, 1.0, 4)
+    ends_ok = validity.configurations(q0) & validity.configurations(q1)
+    refused = ends_ok & ~validity.edges(q0, q1)
+    assert refused.any(), "the draw must give edges refused between valid ends"
+    count = int(refused.sum())
+    reach = np.concatenate([oracle.joint_reach(arm) for arm in document["arms"]])
+    motion = np.abs(q1 - q0)[refused] @ reach
+    dense = _dense(q0[refused], q1[refused]).reshape(-1, 14)
+    least = oracle.link_distance(document, dense)[0].reshape(count, DENSE + 1).min(axis=1)
+    finest = 1.0 / SUBDIVISIONS**MAX_SUBDIVISION_DEPTH
+    hands_broken = ~_oracle_hands_ok(document, dense).reshape(count, DENSE + 1).all(axis=1)
+    explained = least < validity.clearance + motion * (finest / 2 + 1 / (2 * DENSE))
+    assert (explained | hands_broken).all()
+
+
+def test_arms_swapping_places_collide_between_valid_ends() -> None:
+    """Left arm from high and outward to low and across, right arm the mirror image: both ends
+    are apart (0.70 and 0.22 m), and halfway the two arms meet in the plane y = 0."""
+    validity = Validity.for_request(preset("dual-iiwa14"))
+
+    def arm(q1: float, q2: float) -> list[float]:
+        return [q1, q2, 0.0, -1.0, 0.0, 0.5, 0.0]
+
+    start = np.array([arm(0.2, 0.7) + arm(-0.2, 1.4)])
+    goal = np.array([arm(-1.2, 1.4) + arm(1.2, 0.7)])
+    document = validity.model.to_document()
+    ends, _ = oracle.link_distance(document, np.concatenate([start, goal]))
+    middle, _ = oracle.link_distance(document, (start + goal) / 2)
+    assert ends.min() > validity.clearance and middle[0] < validity.clearance
+    assert validity.configurations(np.concatenate([start, goal])).all()
+    assert not validity.edges(start, goal)[0]
+    assert not validity.edges(goal, start)[0]
+
+
+def test_edge_with_an_end_out_of_limits_is_refused() -> None:
+    validity = Validity.for_request(preset("dual-iiwa14"))
+    q0, q1 = _edges(validity, 0.3, 5)
+    q1[0, 1] = validity.model.position_limits[1, 1] + 1e-6
+    q0[1, 8] = validity.model.position_limits[8, 0] - 1e-6
+    assert not validity.edges(q0[:2], q1[:2]).any()
+
+
+def test_hand_limit_comes_from_the_model() -> None:
+    """Joint 6 at 95 deg bends the hand past 90 deg from the forearm direction: refused by the
+    paper preset (limit 90 deg), accepted by dual-iiwa14 (no limit; joint 6 allows 120 deg)."""
+    bent = math.radians(95.0)
+    paper = Validity.for_request(preset("paper"))
+    iiwa = Validity.for_request(preset("dual-iiwa14"))
+    for validity in (paper, iiwa):
+        posture = _edges(validity, 0.3, 6)[0][:1].copy()
+        posture[0, 5] = bent
+        document = validity.model.to_document()
+        angle = math.degrees(oracle.hand_forearm_angle(document["arms"][0], posture[:, :7])[0])
+        assert angle == pytest.approx(85.0, abs=1e-9)
+        clear = oracle.link_distance(document, posture)[0][0] >= validity.clearance
+        assert bool(validity.configurations(posture)[0]) == (validity is iiwa and clear)
+    assert iiwa.configurations(posture)[0], "the iiwa posture must keep its clearance"
+
+
+SECOND_HAND = math.radians(150.0)
+"""Joint 6 of the second arm in the offset-hand tests: a hand-forearm angle of 150 deg there."""
+
+
+def _offset_hand_model() -> RobotModel:
+    """The paper preset with joint 6's zero turned by pi (the hand folded back onto the forearm
+    at q6 = 0) and joint 6 free over +-175 deg: its hand-forearm angle is below 90 deg for
+    |q6| < 90 deg, so an edge from q6 = -100 to +100 deg has valid ends and a bad middle."""
+    document = preset("paper").to_document()
+    for arm in document["arms"]:
+        arm["dh"][5][3] = math.pi
+        arm["position_limits"][5] = [-math.radians(175.0), math.radians(175.0)]
+    return RobotModel.from_document(document)
+
+
+def test_edge_through_a_bent_hand_is_refused_exactly() -> None:
+    model = _offset_hand_model()
+    validity = Validity.for_request(model)
+    document = model.to_document()
+    q0 = _edges(Validity.for_request(preset("paper")), 0.3, 7)[0][:1].copy()
+    q0[0, 12] = SECOND_HAND
+    q0[0, 5] = -math.radians(100.0)
+    q1 = q0.copy()
+    q1[0, 5] = math.radians(100.0)
+    assert validity.configurations(np.concatenate([q0, q1])).all()
+    middle = oracle.hand_forearm_angle(document["arms"][0], ((q0 + q1) / 2)[:, :7])[0]
+    assert math.degrees(middle) == pytest.approx(0.0, abs=1e-9)
+    assert not validity.edges(q0, q1)[0]
+    # The same motion within one valid range of joint 6 (100 -> 170 deg) is accepted.
+    q0[0, 5] = math.radians(170.0)
+    assert validity.edges(q0, q1)[0]
+
+
+def test_hand_checks_of_edges_agree_with_dense_oracle_sampling() -> None:
+    """Random edges of joint 6 only (steps up to 3.5 rad) on the offset-hand model: an edge is
+    accepted exactly when all 201 oracle points keep the hand limit. The clearance is small, so
+    that the link distance refuses none of them."""
+    model = _offset_hand_model()
+    validity = Validity(model, 0.01 * model.safety_distance)
+    document = model.to_document()
+    rng = np.random.default_rng(8)
+    base = _edges(Validity.for_request(preset("paper")), 0.3, 8)[0][:1].copy()
+    base[0, 12] = SECOND_HAND
+    q0 = np.repeat(base, 400, axis=0)
+    q1 = q0.copy()
+    limit = math.radians(175.0)
+    q0[:, 5] = rng.uniform(-limit, limit, 400)
+    q1[:, 5] = np.clip(q0[:, 5] + rng.uniform(-3.5, 3.5, 400), -limit, limit)
+    dense = _dense(q0, q1).reshape(-1, 14)
+    hands = _oracle_hands_ok(document, dense).reshape(-1, DENSE + 1).all(axis=1)
+    apart = oracle.link_distance(document, dense)[0].reshape(-1, DENSE + 1).min(axis=1)
+    assert (apart > 10 * validity.clearance).all()
+    got = validity.edges(q0, q1)
+    ends_ok = validity.configurations(q0) & validity.configurations(q1)
+    assert hands.any() and (ends_ok & ~hands).any(), "some edges must bend the hand mid-way"
+    np.testing.assert_array_equal(got, hands)
+
+
+def test_a_batch_answers_as_its_edges_one_by_one() -> None:
+    validity = Validity.for_request(preset("dual-iiwa14"))
+    q0, q1 = _edges(validity, 1.0, 9)
+    batch = validity.edges(q0[:60], q1[:60])
+    single = np.array([validity.edges(q0[k : k + 1], q1[k : k + 1])[0] for k in range(60)])
+    np.testing.assert_array_equal(batch, single)
+    assert batch.any() and (~batch).any()
+
+
+def test_zero_length_edge_is_its_configuration() -> None:
+    validity = Validity.for_request(preset("dual-iiwa14"))
+    q = _uniform(validity.model, 200, 10)
+    np.testing.assert_array_equal(validity.edges(q, q), validity.configurations(q))
+
+
+def test_for_request_takes_the_safety_distance_and_margin() -> None:
+    model = preset("dual-iiwa14")
+    assert Validity.for_request(model).clearance == model.safety_distance
+    assert Validity.for_request(model, 0.2).clearance == 0.2
+    assert Validity.for_request(model, 0.2, margin=0.5).clearance == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda v: v.distances(np.zeros(14)), "q must have shape (N, 14), got [14]"),
+        (lambda v: v.configurations(np.zeros((3, 7))), "q must have shape (N, 14), got [3, 7]"),
+        (
+            lambda v: v.edges(np.zeros((2, 14)), np.zeros((3, 14))),
+            "q0 and q1 must have the same shape, got [2, 14] and [3, 14]",
+        ),
+    ],
+)
+def test_bad_shapes_are_refused_with_their_name(call, message: str) -> None:
+    with pytest.raises(PlanningError) as error:
+        call(Validity.for_request(preset("dual-iiwa14")))
+    assert error.value.code == INVALID_INPUT and error.value.message == message
+
+
+@pytest.mark.parametrize("clearance", [0.0, -1.0, math.nan, math.inf])
+def test_clearance_must_be_positive_and_finite(clearance: float) -> None:
+    with pytest.raises(PlanningError) as error:
+        Validity(preset("dual-iiwa14"), clearance)
+    assert error.value.code == INVALID_INPUT

@@ -12,9 +12,12 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import oracle
 import pytest
+from twinarm.planner import RobotModel, preset
 from twinarm.planner.coordination import (
     MOVES,
+    Coordination,
     configurations_at,
     coordinate,
     corner_indices,
@@ -25,6 +28,8 @@ from twinarm.planner.coordination import (
     step_costs,
     straight_line_durations,
 )
+from twinarm.planner.scenarios import random_scenarios
+from twinarm.planner.validity import Validity
 
 SQUARE_SAMPLES = 2001
 """Points per returned segment at which the rectangle obstacles are checked."""
@@ -479,3 +484,93 @@ def test_bad_arguments_are_refused(arguments: tuple, message: str) -> None:
 def test_bad_grid_is_refused() -> None:
     with pytest.raises(ValueError, match="grid must be an integer >= 1, got 0"):
         search(START, GOAL, RectangleChecker(((0.4, 0.0), (0.6, 0.7))), (1.0, 1.0), grid=0)
+
+
+# --- the real dual-iiwa14 model ------------------------------------------------------------------
+
+ORACLE_SAMPLES = 200
+"""Points per edge at which the oracle measures the link distance."""
+ORACLE_SLACK = 1e-9
+"""Model units: rounding allowed between the planner's kinematics and the oracle's."""
+CROSSING_START = np.array(
+    [
+        *(-0.334, 0.387, -0.076, -1.61, -0.191, -0.414, -0.291),
+        *(0.633, 0.701, -0.182, -1.617, -0.309, -0.615, -0.245),
+    ]
+)
+CROSSING_GOAL = np.array(
+    [
+        *(-0.435, 0.707, -0.189, -2.066, -0.067, -0.711, -0.286),
+        *(0.456, 0.359, 0.12, -1.986, 0.309, -0.594, -0.276),
+    ]
+)
+"""A start and goal near the ready posture (a seeded random draw, rounded to mrad) whose
+straight joint line brings the arms within 0.105 m of each other (safety 0.14 m): the second arm
+has to get out of the first one's way before the first arrives."""
+
+
+@pytest.fixture(scope="module")
+def iiwa() -> RobotModel:
+    return preset("dual-iiwa14")
+
+
+def oracle_clearance(model: RobotModel, waypoints: np.ndarray) -> float:
+    """Least link distance (oracle) over the polyline through waypoints (K, 14), densely."""
+    fractions = np.linspace(0.0, 1.0, ORACLE_SAMPLES)[:, None, None]
+    q = (waypoints[:-1] + fractions * (waypoints[1:] - waypoints[:-1])).reshape(-1, 14)
+    distance, _ = oracle.link_distance(model.to_document(), q)
+    return float(distance.min())
+
+
+def assert_oracle_clear(
+    model: RobotModel, start: np.ndarray, goal: np.ndarray, result: Coordination
+) -> None:
+    """Ends exact, monotone, on the arms' lines, in limits, every edge clear by the oracle."""
+    waypoints = result.waypoints
+    assert waypoints is not None and result.parameters is not None
+    assert np.array_equal(waypoints[0], start) and np.array_equal(waypoints[-1], goal)
+    assert (np.diff(result.parameters, axis=0) >= 0).all()
+    assert np.array_equal(waypoints, configurations_at(start, goal, result.parameters))
+    limits = model.position_limits
+    assert ((waypoints >= limits[:, 0]) & (waypoints <= limits[:, 1])).all()
+    for a, b in itertools.pairwise(waypoints):
+        pair = np.stack([a, b])
+        assert oracle_clearance(model, pair) >= model.safety_distance - ORACLE_SLACK
+
+
+def durations_of(model: RobotModel, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    return straight_line_durations(start, goal, model.velocity_limits, model.acceleration_limits)
+
+
+def test_real_model_coordination_clears_a_colliding_straight_line(iiwa: RobotModel) -> None:
+    start, goal = CROSSING_START, CROSSING_GOAL
+    assert oracle_clearance(iiwa, np.stack([start, goal])) < iiwa.safety_distance
+    validity = Validity(iiwa, iiwa.safety_distance)
+    assert not validity.edges(start[None], goal[None])[0]
+    result = search(start, goal, validity, durations_of(iiwa, start, goal))
+    assert result.waypoints is not None
+    assert 3 <= len(result.waypoints) <= 6
+    assert_oracle_clear(iiwa, start, goal, result)
+    # The second arm goes ahead: somewhere its share of the way exceeds the first arm's.
+    assert (result.parameters[:, 1] > result.parameters[:, 0]).any()
+
+
+def test_real_model_seeded_draw_every_result_is_clear(iiwa: RobotModel) -> None:
+    # Every coordinated motion over a seeded draw is clear by the oracle; the draw contains
+    # straight lines the oracle sees collide, and coordination clears some of them.
+    validity = Validity(iiwa, iiwa.safety_distance)
+    colliding = cleared = 0
+    for scenario in random_scenarios(iiwa, 30, 0):
+        start, goal = scenario.start, scenario.goal
+        result = search(start, goal, validity, durations_of(iiwa, start, goal))
+        straight_clear = oracle_clearance(iiwa, np.stack([start, goal])) >= iiwa.safety_distance
+        colliding += not straight_clear
+        if validity.edges(start[None], goal[None])[0]:
+            assert result.waypoints is not None and len(result.waypoints) == 2
+        if result.waypoints is None:
+            assert not straight_clear
+            continue
+        assert_oracle_clear(iiwa, start, goal, result)
+        cleared += not straight_clear
+    assert colliding >= 3
+    assert cleared >= 2

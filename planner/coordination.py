@@ -16,11 +16,12 @@ The search:
 3. Cheapest monotone path by dynamic programming over the grid's anti-diagonals, a move costing
    the time it takes with both arms moving concurrently, ``max(ds1 * T1, ds2 * T2)`` (``T_i``:
    arm i's own straight-line duration). Ties go to the diagonal move, then to the move of arm 1,
-   then to the move of arm 2. Edges are checked lazily: the cheapest path over all moves between
-   free nodes is the answer if its own moves are valid (one ``edges`` batch of about ``2 GRID``
-   edges); otherwise every move between free nodes that lie on some monotone path of free nodes
-   from corner to corner is checked (one batch) and the programme run again on the valid ones.
-   Either way the result is a cheapest path of valid moves.
+   then to the move of arm 2. Edges are checked lazily: the cheapest path over the moves between
+   free nodes not known to be invalid is the answer once its own moves are valid (each round one
+   ``edges`` batch of at most ``2 GRID`` edges; invalid moves are dropped and the path found
+   again). After :data:`LAZY_ROUNDS` rounds every move still unchecked between free nodes that
+   lie on some monotone path of free nodes from corner to corner is checked in one batch. Either
+   way the result is a cheapest path of valid moves.
 4. Simplification: greedy shortcuts over the path's corners (its ends and the nodes where its
    direction changes, so collinear nodes are dropped): from each kept node, the farthest later
    corner reachable by one valid straight edge of the square (one ``edges`` batch per kept node;
@@ -44,6 +45,9 @@ GRID = 48
 JOINTS_PER_ARM = 7
 JOINT_COUNT = 2 * JOINTS_PER_ARM
 _ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
+LAZY_ROUNDS = 8
+"""Rounds of lazy edge checking (cheapest path, check its moves, drop the invalid ones) before
+every remaining candidate move is checked in one batch."""
 MOVES = np.array([[1, 1], [1, 0], [0, 1]])
 """Shape (3, 2): the grid steps (di, dj) of the three move kinds, in tie-break order: both arms
 (diagonal), arm 1 alone (+s1), arm 2 alone (+s2)."""
@@ -72,8 +76,8 @@ class Coordination:
         grid: intervals per axis of the grid searched, 0 when none was needed or possible (the
             diagonal is valid, or an arm does not move).
         blocked_nodes: grid nodes whose configuration is invalid (of ``(grid + 1) ** 2``).
-        refused_moves: moves between free nodes found invalid when every candidate move was
-            checked (0 when the lazily found path was valid).
+        refused_moves: moves between free nodes found invalid (only checked moves count: the
+            lazy search checks few besides the path's).
         checked_edges: edges given to the checker, shortcuts included.
         duration: s, ``sum max(ds1 * T1, ds2 * T2)`` over the path's segments (concurrent motion
             of the two arms at their own straight-line speeds), ``inf`` without a path.
@@ -168,21 +172,30 @@ def _cheapest_valid_path(
     """The cheapest monotone path (K, 2) int of valid moves between free nodes, or ``None``; the
     number of moves found invalid, and of edges checked.
 
-    Lazily: the cheapest path assuming every move between free nodes valid is the answer if its
-    own moves are (one batch); otherwise every move between useful nodes is checked (one batch)
-    and the cheapest path of the valid ones found.
+    Lazily: the cheapest path over the moves not known to be invalid is the answer once its own
+    moves are all valid (each round checks its unchecked moves in one batch and drops the invalid
+    ones). After :data:`LAZY_ROUNDS` rounds, every move still unchecked between useful nodes is
+    checked in one batch and the path found once more over the valid ones.
     """
-    path = monotone_path(moves_between(free), costs)
-    if path is None:
-        return None, 0, 0
-    on_path = path_moves(path, len(free))
-    allowed, checked = _check_moves(nodes, on_path, validity)
-    if np.array_equal(allowed, on_path):
-        return path, 0, checked
-    candidates = moves_between(useful_nodes(free))
-    allowed, checked_all = _check_moves(nodes, candidates, validity)
-    refused = int(np.count_nonzero(candidates & ~allowed))
-    return monotone_path(allowed, costs), refused, checked + checked_all
+    allowed = moves_between(free)
+    valid = np.zeros_like(allowed)
+    checked = 0
+    for _ in range(LAZY_ROUNDS):
+        path = monotone_path(allowed, costs)
+        if path is None:
+            return None, int(np.count_nonzero(moves_between(free) & ~allowed)), checked
+        unchecked = path_moves(path, len(free)) & ~valid
+        accepted, count = _check_moves(nodes, unchecked, validity)
+        checked += count
+        valid |= accepted
+        if np.array_equal(accepted, unchecked):
+            return path, int(np.count_nonzero(moves_between(free) & ~allowed)), checked
+        allowed &= ~(unchecked & ~accepted)
+    unchecked = moves_between(useful_nodes(free)) & allowed & ~valid
+    accepted, count = _check_moves(nodes, unchecked, validity)
+    allowed &= valid | accepted
+    refused = int(np.count_nonzero(moves_between(free) & ~allowed))
+    return monotone_path(allowed, costs), refused, checked + count
 
 
 def straight_line_durations(

@@ -14,7 +14,7 @@ import itertools
 import numpy as np
 import oracle
 import pytest
-from twinarm.planner import RobotModel, preset
+from twinarm.planner import RobotModel, coordination, preset
 from twinarm.planner.coordination import (
     MOVES,
     Coordination,
@@ -351,10 +351,17 @@ def test_obstacle_forces_arm_1_to_wait() -> None:
     assert len(checker.edge_calls) <= 2 + len(result.waypoints)
 
 
-def test_refused_moves_between_free_nodes_are_counted() -> None:
+@pytest.mark.parametrize("lazy_rounds", [0, 1, 4, 5, 8])
+def test_refused_moves_between_free_nodes_are_counted(
+    lazy_rounds: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
     # A thin obstacle between grid nodes: no node is blocked, but the moves crossing it are.
+    # Whether found by lazy rounds or by the one batch of every candidate move after them
+    # (0 rounds: at once), the result is as cheap as the cheapest path of accepted moves.
+    monkeypatch.setattr(coordination, "LAZY_ROUNDS", lazy_rounds)
     checker = RectangleChecker(((0.51, 0.0), (0.52, 0.6)))
     result = search(START, GOAL, checker, (1.0, 1.0), grid=10)
+    batches = list(checker.edge_calls)
     assert result.blocked_nodes == 0
     assert result.refused_moves > 0
     assert result.waypoints is not None
@@ -369,6 +376,10 @@ def test_refused_moves_between_free_nodes_are_counted() -> None:
     accepted[m, i, j] = checker.edges(nodes[i - MOVES[m, 0], j - MOVES[m, 1]], nodes[i, j])
     best = brute_force_cost(accepted, step_costs(np.ones(2), 10))
     assert result.duration <= best + COST_SLACK
+    # Five lazy rounds find it here (the paths' moves are checked in batches of 10, 7, 7, 1, 2);
+    # with fewer, the last batch checks every candidate move left (about 300).
+    all_lazy = max(batches[1:]) <= 2 * 10
+    assert all_lazy == (lazy_rounds >= 5)
 
 
 class ShortEdgeChecker(RectangleChecker):

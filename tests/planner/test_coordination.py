@@ -564,6 +564,9 @@ def test_real_model_coordination_clears_a_colliding_straight_line(iiwa: RobotMod
     assert_oracle_clear(iiwa, start, goal, result)
     # The second arm goes ahead: somewhere its share of the way exceeds the first arm's.
     assert (result.parameters[:, 1] > result.parameters[:, 0]).any()
+    again = search(start, goal, validity, durations_of(iiwa, start, goal))
+    assert again.waypoints is not None
+    assert again.waypoints.tobytes() == result.waypoints.tobytes()
 
 
 def test_real_model_seeded_draw_every_result_is_clear(iiwa: RobotModel) -> None:

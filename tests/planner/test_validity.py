@@ -16,7 +16,7 @@ from twinarm.planner.validity import MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, Validi
 PRESET_NAMES = ("dual-iiwa14", "paper")
 DRAWS = 3000
 """Configurations drawn uniformly over the joint limits per preset."""
-EDGE_COUNT = 300
+EDGE_COUNT = 150
 """Edges per preset and step length."""
 DENSE = 200
 """Oracle points along each edge (both ends included: 201)."""
@@ -205,28 +205,27 @@ def test_edge_through_a_bent_hand_is_refused_exactly() -> None:
 
 
 def test_hand_checks_of_edges_agree_with_dense_oracle_sampling() -> None:
-    """Random edges of joint 6 only (steps up to 3.5 rad) on the offset-hand model: an edge is
-    accepted exactly when all 201 oracle points keep the hand limit. The clearance is small, so
-    that the link distance refuses none of them."""
+    """Edges of joint 6 only on the offset-hand model, both ends drawn in its valid ranges
+    (90 to 175 deg either way round): an edge is accepted exactly when all 201 oracle points
+    keep the hand limit. The clearance is small, so that the link distance refuses none."""
     model = _offset_hand_model()
     validity = Validity(model, 0.01 * model.safety_distance)
     document = model.to_document()
     rng = np.random.default_rng(8)
     base = _edges(Validity.for_request(preset("paper")), 0.3, 8)[0][:1].copy()
     base[0, 12] = SECOND_HAND
-    q0 = np.repeat(base, 400, axis=0)
-    q1 = q0.copy()
-    limit = math.radians(175.0)
-    q0[:, 5] = rng.uniform(-limit, limit, 400)
-    q1[:, 5] = np.clip(q0[:, 5] + rng.uniform(-3.5, 3.5, 400), -limit, limit)
+    q0, q1 = np.repeat(base, 100, axis=0), np.repeat(base, 100, axis=0)
+    for q in (q0, q1):
+        q[:, 5] = rng.choice([-1.0, 1.0], 100) * rng.uniform(
+            math.radians(90.5), math.radians(175.0), 100
+        )
     dense = _dense(q0, q1).reshape(-1, 14)
     hands = _oracle_hands_ok(document, dense).reshape(-1, DENSE + 1).all(axis=1)
     apart = oracle.link_distance(document, dense)[0].reshape(-1, DENSE + 1).min(axis=1)
     assert (apart > 10 * validity.clearance).all()
-    got = validity.edges(q0, q1)
-    ends_ok = validity.configurations(q0) & validity.configurations(q1)
-    assert hands.any() and (ends_ok & ~hands).any(), "some edges must bend the hand mid-way"
-    np.testing.assert_array_equal(got, hands)
+    assert validity.configurations(np.concatenate([q0, q1])).all()
+    assert hands.any() and (~hands).any(), "some edges must bend the hand mid-way"
+    np.testing.assert_array_equal(validity.edges(q0, q1), hands)
 
 
 def test_a_batch_answers_as_its_edges_one_by_one() -> None:

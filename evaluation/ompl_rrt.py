@@ -3,7 +3,8 @@
 Each query: RRT-Connect (``ompl.geometric.RRTConnect``, default range) in the 14-D joint space,
 bounded by the joint position limits, with :func:`valid` as the state validity checker (the
 independent :mod:`.checker`'s capsule model: every link pair of the two arms at least the safety
-distance apart, and both hand-forearm angles >= 90 deg); edges are checked every
+distance apart, and on each arm whose model document sets ``min_hand_forearm_angle`` a
+hand-forearm angle of at least that, read as the checker reads it); edges are checked every
 :data:`RESOLUTION` of the space's extent. A solution found within the time budget is simplified
 (``simplifySolution()`` to convergence, not timed against the budget but included in the
 planning time), densified to :data:`DENSIFY_STEP` rad and time-parameterised by TOPP-RA
@@ -46,12 +47,19 @@ PERIOD = 0.01
 
 
 def valid(model_doc: dict[str, Any], q: np.ndarray, safety: float) -> bool:
-    """Configuration q (14,) rad keeps ``safety`` between the arms and both hand angles."""
+    """Configuration q (14,) rad keeps ``safety`` between the arms and, on each arm whose
+    document sets one, the hand-forearm limit (:func:`.checker.hand_forearm_limit`):
+    ``dot(forearm, hand) >= -cos(limit) |forearm| |hand|``."""
     if float(checker.link_distance(model_doc, q)[0][0]) < safety:
         return False
     for m, arm in enumerate(model_doc["arms"]):
+        limit = checker.hand_forearm_limit(arm)
+        if limit is None:
+            continue
         p = checker.arm_points(arm, q[7 * m : 7 * m + 7])[0]
-        if float(np.dot(p[3] - p[2], p[4] - p[3])) < 0.0:
+        forearm, hand = p[3] - p[2], p[4] - p[3]
+        lengths = float(np.linalg.norm(forearm) * np.linalg.norm(hand))
+        if float(np.dot(forearm, hand)) < -math.cos(limit) * lengths:
             return False
     return True
 

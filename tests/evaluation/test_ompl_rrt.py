@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -22,8 +24,17 @@ def test_validity_is_the_checkers_capsule_distance_and_hand_angle() -> None:
     assert ompl_rrt.valid(doc, READY, least - 1e-9)
     assert not ompl_rrt.valid(doc, READY, least + 1e-9)
     bent = READY.copy()
-    bent[5] = 2.0  # the hand bent back over the forearm: angle above 90 deg
-    assert not ompl_rrt.valid(doc, bent, 0.14)
+    bent[5] = 2.0  # the hand bent back: a hand-forearm angle of pi - 2.0 rad (65 deg)
+    assert math.degrees(checker.hand_forearm_angle(doc["arms"][0], bent[:7])[0]) == (
+        pytest.approx(math.degrees(math.pi - 2.0)))
+    # dual-iiwa14 sets no hand-forearm limit: only its joint limits (joint 6 +-120 deg) apply.
+    assert ompl_rrt.valid(doc, bent, 0.14)
+    # With the paper's 90 deg limit on the left arm the bent hand is refused, and 60 deg allows it.
+    for limit, expected in ((math.pi / 2, False), (math.radians(60.0), True)):
+        limited = copy.deepcopy(doc)
+        limited["arms"][0]["min_hand_forearm_angle"] = limit
+        assert ompl_rrt.valid(limited, READY, 0.14)
+        assert ompl_rrt.valid(limited, bent, 0.14) is expected
 
 
 @pytest.mark.skipif(ompl_rrt.available() is not None, reason="OMPL is not installed")

@@ -240,6 +240,31 @@ FIELD_CASES = [
     (setter("arms", 0, "mass", value=30.0), "$.arms[0]: unknown field(s) ['mass']", "$.arms[0]"),
     (setter("arms", 1, "base", "quat", value=[0, 0, 0, 1]),
      f"{RIGHT}.base must be {{'xyz': [3], 'rpy': [3]}}", "$.arms[1].base"),
+    # The optional hand-forearm limit: rad in (0, pi].
+    (setter("arms", 0, "min_hand_forearm_angle", value=0.0),
+     f"{LEFT}.min_hand_forearm_angle must be in (0, pi] rad, got 0.0",
+     "$.arms[0].min_hand_forearm_angle"),
+    (setter("arms", 1, "min_hand_forearm_angle", value=-0.5),
+     f"{RIGHT}.min_hand_forearm_angle must be in (0, pi] rad, got -0.5",
+     "$.arms[1].min_hand_forearm_angle"),
+    (setter("arms", 1, "min_hand_forearm_angle", value=3.2),
+     f"{RIGHT}.min_hand_forearm_angle must be in (0, pi] rad, got 3.2",
+     "$.arms[1].min_hand_forearm_angle"),
+    (setter("arms", 0, "min_hand_forearm_angle", value=90),
+     f"{LEFT}.min_hand_forearm_angle must be in (0, pi] rad, got 90.0",
+     "$.arms[0].min_hand_forearm_angle"),
+    (setter("arms", 0, "min_hand_forearm_angle", value=math.nan),
+     f"{LEFT}.min_hand_forearm_angle must be finite, got nan",
+     "$.arms[0].min_hand_forearm_angle"),
+    (setter("arms", 1, "min_hand_forearm_angle", value="1.57"),
+     f"{RIGHT}.min_hand_forearm_angle must be a number, got '1.57'",
+     "$.arms[1].min_hand_forearm_angle"),
+    (setter("arms", 0, "min_hand_forearm_angle", value=None),
+     f"{LEFT}.min_hand_forearm_angle must be a number, got None",
+     "$.arms[0].min_hand_forearm_angle"),
+    (setter("arms", 0, "min_hand_forearm_angle", value=True),
+     f"{LEFT}.min_hand_forearm_angle must be a number, got True",
+     "$.arms[0].min_hand_forearm_angle"),
 ]
 
 
@@ -267,6 +292,25 @@ def test_document_round_trip(name: str) -> None:
     again = RobotModel.from_document(document).to_document()
     assert again == document
     assert json.loads(json.dumps(again)) == again  # plain JSON values only
+
+
+@pytest.mark.parametrize("limit", [1e-6, 1.2, math.pi])
+def test_hand_forearm_limit_is_read_per_arm_and_written_back(limit: float) -> None:
+    document = iiwa()
+    document["arms"][1]["min_hand_forearm_angle"] = limit
+    model = RobotModel.from_document(document)
+    assert (model.arms[0].min_hand_forearm_angle, model.arms[1].min_hand_forearm_angle) == (
+        None, limit)
+    again = model.to_document()
+    assert "min_hand_forearm_angle" not in again["arms"][0]
+    assert again["arms"][1]["min_hand_forearm_angle"] == limit
+    assert again == document
+
+
+def test_absent_hand_forearm_limit_stays_absent() -> None:
+    model = RobotModel.from_document(iiwa())
+    assert [arm.min_hand_forearm_angle for arm in model.arms] == [None, None]
+    assert all("min_hand_forearm_angle" not in arm for arm in model.to_document()["arms"])
 
 
 def test_integers_are_accepted_and_become_floats() -> None:

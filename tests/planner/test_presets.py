@@ -80,6 +80,8 @@ def test_paper_geometry_is_table_i() -> None:
     # The wrist's second joint (joint 6) allows +-100 deg, enough for the +-90 deg the hand
     # strategy needs.
     np.testing.assert_allclose(first.position_limits[5], np.radians([-100, 100]), atol=EXACT)
+    # The paper's hand-forearm rule (a human wrist's): at least 90 deg on both arms.
+    assert [arm.min_hand_forearm_angle for arm in model.arms] == [math.pi / 2] * 2
 
 
 def test_paper_first_joint_axes_point_outward_along_the_shoulder_line() -> None:
@@ -114,6 +116,8 @@ def test_dual_iiwa14_figures() -> None:
         # Assumed accelerations: twice the speed limit per second.
         np.testing.assert_allclose(arm.acceleration_limits, 2 * arm.velocity_limits, atol=EXACT)
         assert arm.link_radius == 0.06
+        # No hand-forearm limit beyond joint 6's +-120 deg.
+        assert arm.min_hand_forearm_angle is None
     # Two radii plus a 0.02 m margin.
     assert model.safety_distance == pytest.approx(2 * 0.06 + 0.02, abs=EXACT)
 

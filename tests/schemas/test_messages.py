@@ -128,6 +128,38 @@ def test_the_model_document_of_every_preset_fits_the_struct() -> None:
         assert msgspec.to_builtins(msgspec.convert(document, messages.ModelDocument)) == document
 
 
+def test_the_hand_forearm_limit_round_trips_through_the_struct() -> None:
+    """Set on one arm it survives convert and encode in both encodings; absent it stays absent
+    (never written as null)."""
+    from twinarm.planner import RobotModel, preset
+
+    document = preset("dual-iiwa14").to_document()
+    document["arms"][0]["min_hand_forearm_angle"] = 1.2
+    struct = msgspec.convert(document, messages.ModelDocument)
+    assert struct.arms[0].min_hand_forearm_angle == 1.2
+    assert struct.arms[1].min_hand_forearm_angle is msgspec.UNSET
+    for to_bytes, from_bytes in ((msgspec.json.encode, msgspec.json.decode),
+                                 (msgspec.msgpack.encode, msgspec.msgpack.decode)):
+        plain = from_bytes(to_bytes(struct))
+        assert plain == document
+        assert RobotModel.from_document(plain).to_document() == document
+
+
+@pytest.mark.parametrize(("value", "text"), [
+    (0.0, "Expected `float` > 0.0"),
+    (3.5, "Expected `float` <= 3.141592653589793"),
+    (None, "Expected `float`, got `null`"),
+])
+def test_a_bad_hand_forearm_limit_is_refused_by_the_struct(value: object, text: str) -> None:
+    from twinarm.planner import preset
+
+    document = preset("paper").to_document()
+    document["arms"][1]["min_hand_forearm_angle"] = value
+    with pytest.raises(msgspec.ValidationError) as error:
+        msgspec.convert(document, messages.ModelDocument)
+    assert str(error.value) == f"{text} - at `$.arms[1].min_hand_forearm_angle`"
+
+
 def test_an_error_code_must_be_an_upper_case_word() -> None:
     with pytest.raises(msgspec.ValidationError) as error:
         msgspec.convert({"code": "bad code", "message": "m"}, messages.ErrorReply)

@@ -4,13 +4,15 @@ A scenario is a start and a goal of both arms (14 joint positions each, rad, in 
 ``joint_names`` order). Every configuration a generator returns is *valid*:
 
 * every joint within its position limits;
-* each hand-forearm angle at least 90 deg: ``dot(wrist - elbow, hand - wrist) >= 0``;
+* on each arm whose model sets ``min_hand_forearm_angle``, a hand-forearm angle of at least that
+  (:func:`~twinarm.planner.verification.least_hand_cosines`; for the paper's 90 deg:
+  ``dot(wrist - elbow, hand - wrist) >= 0``);
 * no link of one arm closer than the model's safety distance to a link of the other (the 16
   axis-to-axis distances of :func:`~twinarm.planner.verification.link_distances`);
 * both wrists inside the shared workspace: each within :data:`REACH_SHARE` of the reach
-  (upper arm + forearm) of *both* shoulders.
+  (upper arm + forearm) of *both* shoulders (not for ``uniform_scenarios``).
 
-Two families:
+Three families:
 
 ``random_scenarios``
     Start and goal drawn independently around the model's ready posture (:data:`READY_POSTURES`):
@@ -24,6 +26,10 @@ Two families:
     start's wrists at an instant ``u`` near 1/2, so each wrist ends roughly where the other
     began; the goal's elbows (arm angle), hand directions and joint 7 come from another draw
     around the ready posture, by closed-form inverse kinematics.
+``uniform_scenarios``
+    Start and goal each drawn uniformly over the whole joint position limits, rejected until
+    valid, without the shared-workspace condition: the point is the whole joint ranges, where
+    the arms may be far apart, folded or reaching behind.
 
 Sampling is bounded: a generator makes at most ``max_tries`` draws (default
 :data:`TRIES_PER_SCENARIO` per scenario asked for) and raises :class:`ScenarioError`, with the
@@ -42,11 +48,16 @@ from typing import Any
 import numpy as np
 
 from .errors import PlanningError
-from .geometry import dot, norm, unit
+from .geometry import norm, unit
 from .inverse_kinematics import arm_angle, branches_of, elbow_at_arm_angle, solve
-from .kinematics import ELBOW, HAND, WRIST
+from .kinematics import HAND, WRIST
 from .model import RobotModel
-from .verification import arm_points, link_distances
+from .verification import (
+    arm_points,
+    hand_direction_cosines,
+    least_hand_cosines,
+    link_distances,
+)
 
 JOINT_COUNT = 14
 
@@ -160,17 +171,20 @@ def ready_posture(model: RobotModel) -> np.ndarray:
     return np.array(READY_POSTURES[model.name], dtype=float)
 
 
-def rejection(model: RobotModel, q: np.ndarray) -> str | None:
-    """Why configurations q (14,), rad, are not valid (see the module docstring), or ``None``."""
+def rejection(model: RobotModel, q: np.ndarray, *, shared_workspace: bool = True) -> str | None:
+    """Why configurations q (14,), rad, are not valid (see the module docstring), or ``None``;
+    ``shared_workspace=False`` leaves out the shared-workspace condition."""
     limits = model.position_limits
     outside = np.flatnonzero((q < limits[:, 0]) | (q > limits[:, 1]))
     if outside.size:
         return "joint outside its limits"
     p = arm_points(model, q[None])[0]
-    for i, arm in enumerate(model.arms):
-        if float(dot(p[i, WRIST] - p[i, ELBOW], p[i, HAND] - p[i, WRIST])) < 0.0:
-            return f"arm {arm.name!r}: hand-forearm angle below 90 deg"
-    for arm in model.arms:
+    cosines = hand_direction_cosines(p[None])[0]
+    for arm, cosine, least in zip(model.arms, cosines, least_hand_cosines(model), strict=True):
+        if cosine < least:
+            limit = math.degrees(arm.min_hand_forearm_angle or 0.0)
+            return f"arm {arm.name!r}: hand-forearm angle below {limit:.6g} deg"
+    for arm in model.arms if shared_workspace else ():
         reach = REACH_SHARE * (arm.upper_arm + arm.forearm)
         if np.any(norm(p[:, WRIST] - arm.shoulder) > reach):
             return "wrist outside the shared workspace"
@@ -215,7 +229,7 @@ def random_scenarios(
     Raises:
         ScenarioError: if the draws run out first (the message counts the rejection reasons).
     """
-    sampler = _Sampler(model, seed, spread, ready, max_tries, count, "random")
+    sampler = _Sampler.around_ready(model, seed, spread, ready, max_tries, count, "random")
     scenarios = []
     for k in range(count):
         start = sampler.configuration()
@@ -238,7 +252,7 @@ def crossing_scenarios(
     Args and raises: as :func:`random_scenarios`. Every scenario returned has
     ``wrist_closest_approach(model, start, goal) < model.safety_distance``.
     """
-    sampler = _Sampler(model, seed, spread, ready, max_tries, count, "crossing")
+    sampler = _Sampler.around_ready(model, seed, spread, ready, max_tries, count, "crossing")
     scenarios = []
     while len(scenarios) < count:
         start = sampler.configuration()
@@ -253,11 +267,80 @@ def crossing_scenarios(
     return scenarios
 
 
+def uniform_scenarios(
+    model: RobotModel,
+    count: int,
+    seed: int,
+    *,
+    max_tries: int | None = None,
+) -> list[Scenario]:
+    """``count`` scenarios with start and goal each drawn uniformly over the joint position
+    limits and kept when valid (limits, the model's hand-forearm limits, links at least the
+    model's safety distance apart; no shared-workspace condition). Named
+    ``"<model>-uniform-s<seed>-<index>"``.
+
+    Args:
+        model: the robot.
+        count: number of scenarios.
+        seed: seed of the generator.
+        max_tries: bound on configuration draws (default ``TRIES_PER_SCENARIO * count``).
+
+    Raises:
+        ScenarioError: if the draws run out first (the message counts the rejection reasons).
+    """
+    limits = model.position_limits
+    sampler = _Sampler(
+        model,
+        seed,
+        (limits[:, 0], limits[:, 1]),
+        max_tries,
+        count,
+        "uniform",
+        "over the joint limits",
+        shared_workspace=False,
+    )
+    scenarios = []
+    for k in range(count):
+        start = sampler.configuration()
+        goal = sampler.configuration()
+        scenarios.append(Scenario(f"{model.name}-uniform-s{seed}-{k:04d}", start, goal))
+    return scenarios
+
+
 class _Sampler:
-    """Bounded rejection sampling of valid configurations around a ready posture."""
+    """Bounded rejection sampling of valid configurations in a box of joint positions."""
 
     def __init__(
         self,
+        model: RobotModel,
+        seed: int,
+        box: tuple[np.ndarray, np.ndarray],
+        max_tries: int | None,
+        count: int,
+        family: str,
+        setting: str,
+        *,
+        shared_workspace: bool = True,
+    ) -> None:
+        """``box``: lower and upper bounds (14,) each, rad, of the uniform draw; ``setting``
+        describes the draw in the exhaustion message."""
+        if count < 0:
+            raise ValueError(f"count must be >= 0, got {count}")
+        self.model = model
+        self.low, self.high = box
+        self.rng = np.random.default_rng(seed)
+        self.budget = TRIES_PER_SCENARIO * max(count, 1) if max_tries is None else max_tries
+        self.tries = 0
+        self.reasons: Counter[str] = Counter()
+        self.count = count
+        self.family = family
+        self.setting = setting
+        self.seed = seed
+        self.shared_workspace = shared_workspace
+
+    @classmethod
+    def around_ready(
+        cls,
         model: RobotModel,
         seed: int,
         spread: float,
@@ -265,32 +348,23 @@ class _Sampler:
         max_tries: int | None,
         count: int,
         family: str,
-    ) -> None:
-        if count < 0:
-            raise ValueError(f"count must be >= 0, got {count}")
+    ) -> _Sampler:
+        """Draws within +-``spread`` rad of ``ready`` (default the model's ready posture)."""
         if not (math.isfinite(spread) and spread >= 0.0):
             raise ValueError(f"spread must be a finite angle >= 0 (rad), got {spread!r}")
-        self.model = model
-        self.ready = ready_posture(model) if ready is None else np.asarray(ready, dtype=float)
-        if self.ready.shape != (JOINT_COUNT,):
+        ready = ready_posture(model) if ready is None else np.asarray(ready, dtype=float)
+        if ready.shape != (JOINT_COUNT,):
             raise ValueError(f"ready must have {JOINT_COUNT} joint positions (rad)")
-        self.spread = spread
         limits = model.position_limits
-        self.low = np.maximum(self.ready - spread, limits[:, 0])
-        self.high = np.minimum(self.ready + spread, limits[:, 1])
-        if np.any(self.low > self.high):
-            j = int(np.flatnonzero(self.low > self.high)[0])
+        low = np.maximum(ready - spread, limits[:, 0])
+        high = np.minimum(ready + spread, limits[:, 1])
+        if np.any(low > high):
+            j = int(np.flatnonzero(low > high)[0])
             raise ScenarioError(
-                f"ready posture: joint {model.joint_names[j]} = {self.ready[j]:.6g} rad is more "
+                f"ready posture: joint {model.joint_names[j]} = {ready[j]:.6g} rad is more "
                 f"than the spread {spread:g} rad outside its limits {limits[j].tolist()}"
             )
-        self.rng = np.random.default_rng(seed)
-        self.budget = TRIES_PER_SCENARIO * max(count, 1) if max_tries is None else max_tries
-        self.tries = 0
-        self.reasons: Counter[str] = Counter()
-        self.count = count
-        self.family = family
-        self.seed = seed
+        return cls(model, seed, (low, high), max_tries, count, family, f"spread {spread:g} rad")
 
     def _draw(self) -> np.ndarray:
         if self.tries >= self.budget:
@@ -305,7 +379,7 @@ class _Sampler:
         """A valid configuration (14,), rad."""
         while True:
             q = self._draw()
-            reason = rejection(self.model, q)
+            reason = rejection(self.model, q, shared_workspace=self.shared_workspace)
             if reason is None:
                 return q
             self.reject(reason)
@@ -353,8 +427,8 @@ class _Sampler:
         reasons = ", ".join(f"{why} ({n})" for why, n in self.reasons.most_common())
         return ScenarioError(
             f"{self.family}_scenarios: model {self.model.name!r}, seed {self.seed}: "
-            f"{self.budget} draws exhausted before {self.count} scenarios (spread "
-            f"{self.spread:g} rad); rejected: {reasons or 'none'}"
+            f"{self.budget} draws exhausted before {self.count} scenarios ({self.setting}); "
+            f"rejected: {reasons or 'none'}"
         )
 
 
@@ -376,5 +450,6 @@ __all__ = [
     "rejection",
     "suite_document",
     "suite_from_document",
+    "uniform_scenarios",
     "wrist_closest_approach",
 ]

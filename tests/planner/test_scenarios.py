@@ -7,6 +7,7 @@ the plain model document), not with the planner's own kinematics.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import oracle
@@ -20,6 +21,7 @@ from twinarm.planner.scenarios import (
     random_scenarios,
     suite_document,
     suite_from_document,
+    uniform_scenarios,
 )
 
 PRESET_NAMES = ("default", "paper")
@@ -30,7 +32,11 @@ REACH_SHARE = 0.95
 """Largest shoulder-wrist distance of the shared workspace, share of upper arm + forearm
 (the module's documented figure, typed in again)."""
 
-GENERATORS = {"random": random_scenarios, "crossing": crossing_scenarios}
+AROUND_READY = {"random": random_scenarios, "crossing": crossing_scenarios}
+"""The families drawn around the ready posture, with the shared-workspace condition."""
+GENERATORS = {**AROUND_READY, "uniform": uniform_scenarios}
+UNIFORM_COUNT = 200
+"""Scenarios of the uniform family where its spread over the joint ranges is checked."""
 
 
 @pytest.fixture(scope="module", params=[(p, f) for p in PRESET_NAMES for f in GENERATORS])
@@ -38,6 +44,28 @@ def suite(request: pytest.FixtureRequest) -> tuple[dict, list[Scenario]]:
     name, family = request.param
     model = preset(name)
     return model.to_document(), GENERATORS[family](model, COUNT, SEED)
+
+
+@pytest.fixture(scope="module", params=[(p, f) for p in PRESET_NAMES for f in AROUND_READY])
+def workspace_suite(request: pytest.FixtureRequest) -> tuple[dict, list[Scenario]]:
+    name, family = request.param
+    model = preset(name)
+    return model.to_document(), AROUND_READY[family](model, COUNT, SEED)
+
+
+@pytest.fixture(scope="module", params=PRESET_NAMES)
+def uniform(request: pytest.FixtureRequest) -> tuple[dict, list[Scenario]]:
+    model = preset(request.param)
+    return model.to_document(), uniform_scenarios(model, UNIFORM_COUNT, SEED)
+
+
+def _hand_angles(document: dict, q: np.ndarray) -> np.ndarray:
+    """Shape (N, 2), rad: the oracle's hand-forearm angle of both arms for q (N, 14)."""
+    return np.stack(
+        [oracle.hand_forearm_angle(arm, q[:, 7 * m : 7 * m + 7])
+         for m, arm in enumerate(document["arms"])],
+        axis=1,
+    )
 
 
 def _oracle_points(document: dict, q: np.ndarray) -> np.ndarray:
@@ -83,18 +111,20 @@ def test_collision_free_at_start_and_goal(suite: tuple[dict, list[Scenario]]) ->
     assert np.all(distance >= document["safety_distance"]), distance.min()
 
 
-def test_hands_at_least_90_deg_from_forearms(suite: tuple[dict, list[Scenario]]) -> None:
+def test_hands_within_the_models_limit(suite: tuple[dict, list[Scenario]]) -> None:
+    """The paper preset's arms keep the hand-forearm angle >= 90 deg; dual-iiwa14 sets no limit
+    (its joint limits only)."""
     document, scenarios = suite
-    for s in scenarios:
-        for q in (s.start, s.goal):
-            p = _oracle_points(document, q)
-            for arm in range(2):
-                elbow, wrist, hand = p[arm, 2], p[arm, 3], p[arm, 4]
-                assert np.dot(wrist - elbow, hand - wrist) >= 0.0, s.name
+    q = np.array([q for s in scenarios for q in (s.start, s.goal)])
+    angles = _hand_angles(document, q)
+    for m, arm in enumerate(document["arms"]):
+        limit = oracle.hand_forearm_limit(arm)
+        if limit is not None:
+            assert np.all(angles[:, m] >= limit), arm["name"]
 
 
-def test_wrists_in_the_shared_workspace(suite: tuple[dict, list[Scenario]]) -> None:
-    document, scenarios = suite
+def test_wrists_in_the_shared_workspace(workspace_suite: tuple[dict, list[Scenario]]) -> None:
+    document, scenarios = workspace_suite
     reach = [arm["dh"][2][2] + arm["dh"][4][2] for arm in document["arms"]]
     for s in scenarios:
         for q in (s.start, s.goal):
@@ -152,6 +182,54 @@ def test_bad_documents_are_refused_saying_where(document: object, message: str) 
     with pytest.raises(ValueError) as caught:
         Scenario.from_document(document)  # type: ignore[arg-type]
     assert message in str(caught.value)
+
+
+def test_uniform_names() -> None:
+    scenarios = uniform_scenarios(preset("paper"), 3, 42)
+    assert [s.name for s in scenarios] == [f"paper-uniform-s42-{k:04d}" for k in range(3)]
+
+
+def test_uniform_scenarios_span_the_joint_ranges(uniform: tuple[dict, list[Scenario]]) -> None:
+    """Every joint's drawn values cover at least 80 % of its range (the paper's joint 6 is kept
+    within +-90 deg of its +-100 by the hand limit), far beyond the ready family's +-0.35 rad."""
+    document, scenarios = uniform
+    limits = np.vstack([np.array(arm["position_limits"]) for arm in document["arms"]])
+    q = np.array([q for s in scenarios for q in (s.start, s.goal)])
+    span = (q.max(axis=0) - q.min(axis=0)) / (limits[:, 1] - limits[:, 0])
+    assert np.all(span >= 0.8), span
+
+
+def test_uniform_scenarios_have_no_shared_workspace_condition() -> None:
+    """Drawn over the whole ranges, some wrists of dual-iiwa14 lie beyond the other shoulder's
+    shared-workspace reach: those configurations are kept (they are valid)."""
+    document = preset("dual-iiwa14").to_document()
+    scenarios = uniform_scenarios(preset("dual-iiwa14"), UNIFORM_COUNT, SEED)
+    reach = REACH_SHARE * (document["arms"][1]["dh"][2][2] + document["arms"][1]["dh"][4][2])
+    outside = 0
+    for s in scenarios:
+        p = _oracle_points(document, s.start)
+        outside += int(np.linalg.norm(p[0, 3] - p[1, 1]) > reach)
+    assert outside > 0
+
+
+def test_uniform_dual_iiwa14_keeps_hands_bent_below_90_deg() -> None:
+    """dual-iiwa14 sets no hand-forearm limit, so the uniform family keeps configurations whose
+    hand-forearm angle is below 90 deg (joint 6 beyond +-90 deg, within its +-120); the paper
+    preset's 90 deg limit keeps none."""
+    for name, below_expected in (("dual-iiwa14", True), ("paper", False)):
+        document = preset(name).to_document()
+        scenarios = uniform_scenarios(preset(name), UNIFORM_COUNT, SEED)
+        q = np.array([q for s in scenarios for q in (s.start, s.goal)])
+        below = _hand_angles(document, q) < math.pi / 2
+        assert bool(below.any()) is below_expected, name
+
+
+def test_uniform_exhausted_sampling_says_so() -> None:
+    with pytest.raises(ScenarioError) as caught:
+        uniform_scenarios(preset(), 50, SEED, max_tries=20)
+    text = str(caught.value)
+    assert text.startswith("uniform_scenarios: model 'dual-iiwa14', seed 20240611: 20 draws")
+    assert "exhausted before 50 scenarios (over the joint limits); rejected:" in text
 
 
 def test_exhausted_sampling_says_so() -> None:

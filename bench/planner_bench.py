@@ -1,10 +1,12 @@
 """Benchmark (not a test): wall time, stage breakdown and success rate of ``plan()``.
 
-    python bench/planner_bench.py [--count 200] [--crossing 100] [--seed 0] [--preset default]
+    python bench/planner_bench.py [--count 200] [--crossing 100] [--uniform 100] [--seed 0]
+                                  [--preset default]
 
-Plans a seeded suite of :mod:`twinarm.planner.scenarios` (``--count`` random and ``--crossing``
-crossing scenarios of ``--preset``), one plan each after one warm-up plan, in this process, and
-prints per family (random, crossing):
+Plans a seeded suite of :mod:`twinarm.planner.scenarios` (``--count`` random, ``--crossing``
+crossing and ``--uniform`` uniform scenarios of ``--preset``, the last drawn over the whole
+joint ranges), one plan each after one warm-up plan, in this process, and prints per family
+(random, crossing, uniform):
 
 - the wall time per plan (``time.perf_counter`` around ``plan()``): median and p99, over the
   successful plans and over all (failures included);
@@ -36,7 +38,12 @@ from pathlib import Path
 
 import numpy as np
 from twinarm.planner import PLANNER_VERSION, PlanningError, RobotModel, plan, preset
-from twinarm.planner.scenarios import Scenario, crossing_scenarios, random_scenarios
+from twinarm.planner.scenarios import (
+    Scenario,
+    crossing_scenarios,
+    random_scenarios,
+    uniform_scenarios,
+)
 
 AIM_MEDIAN_S = 300e-6
 """The issue's aim for the median wall time per plan, s."""
@@ -200,6 +207,12 @@ def suite_arguments(description: str) -> argparse.ArgumentParser:
     parser.add_argument(
         "--crossing", type=int, default=None, help="crossing scenarios (default count / 2)"
     )
+    parser.add_argument(
+        "--uniform",
+        type=int,
+        default=None,
+        help="scenarios drawn over the whole joint ranges (default count / 2)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the suite (default 0)")
     parser.add_argument("--preset", default="default", help="model preset (default 'default')")
     parser.add_argument(
@@ -208,20 +221,33 @@ def suite_arguments(description: str) -> argparse.ArgumentParser:
     return parser
 
 
+def seeded_suites(model: RobotModel, args: argparse.Namespace) -> dict[str, list[Scenario]]:
+    """The scenarios of each family that :func:`suite_arguments`' options ask for."""
+    half = args.count // 2
+    crossing = half if args.crossing is None else args.crossing
+    uniform = half if args.uniform is None else args.uniform
+    return {
+        "random": random_scenarios(model, args.count, args.seed),
+        "crossing": crossing_scenarios(model, crossing, args.seed),
+        "uniform": uniform_scenarios(model, uniform, args.seed),
+    }
+
+
+def describe_suites(suites: dict[str, list[Scenario]]) -> str:
+    """E.g. ``"200 random + 100 crossing + 100 uniform scenarios"``."""
+    return " + ".join(f"{len(s)} {family}" for family, s in suites.items()) + " scenarios"
+
+
 def main(argv: list[str] | None = None) -> int:
     args = suite_arguments(__doc__.split("\n\n")[0]).parse_args(argv)
-    crossing = args.count // 2 if args.crossing is None else args.crossing
     cap_memory(args.memory_gb)
     model = preset(args.preset)
     print(machine_note())
     began = time.perf_counter()
-    suites = {
-        "random": random_scenarios(model, args.count, args.seed),
-        "crossing": crossing_scenarios(model, crossing, args.seed),
-    }
+    suites = seeded_suites(model, args)
     print(
         f"suite: model {model.name!r} (preset {args.preset!r}), seed {args.seed}, "
-        f"{args.count} random + {crossing} crossing scenarios, generated in "
+        f"{describe_suites(suites)}, generated in "
         f"{fmt_time(time.perf_counter() - began)} (not timed below)"
     )
     warm = next((s for family in suites.values() for s in family), None)

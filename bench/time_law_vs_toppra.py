@@ -1,6 +1,7 @@
 """Benchmark (not a test): twinarm's time law against TOPP-RA's time-optimal one, same path.
 
-    python bench/time_law_vs_toppra.py [--count 200] [--crossing 100] [--seed 0] [--preset default]
+    python bench/time_law_vs_toppra.py [--count 200] [--crossing 100] [--uniform 100] [--seed 0]
+                                       [--preset default]
 
 Needs the ``bench`` extra (``pip install '.[bench]'``: toppra, which brings scipy).
 
@@ -48,10 +49,17 @@ from twinarm.evaluation.toppra_ratio import (
     waypoints,
 )
 from twinarm.planner import Plan, PlanningError, plan, preset
-from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from planner_bench import cap_memory, fmt_time, machine_note, percentile, suite_arguments
+from planner_bench import (
+    cap_memory,
+    describe_suites,
+    fmt_time,
+    machine_note,
+    percentile,
+    seeded_suites,
+    suite_arguments,
+)
 
 try:
     import toppra  # noqa: F401 - fail early with the install hint
@@ -174,7 +182,6 @@ def main(argv: list[str] | None = None) -> int:
         help=f"TOPP-RA grid points per piece (default {GRIDPOINTS})",
     )
     args = parser.parse_args(argv)
-    crossing = args.count // 2 if args.crossing is None else args.crossing
     logging.getLogger("toppra").setLevel(logging.ERROR)
     warnings.filterwarnings("ignore", module="toppra")
     cap_memory(args.memory_gb)
@@ -185,13 +192,10 @@ def main(argv: list[str] | None = None) -> int:
         f"{WAYPOINT_STRIDE}th sample, {args.gridpoints} grid points per piece, "
         "ParametrizeConstAccel"
     )
-    suites = {
-        "random": random_scenarios(model, args.count, args.seed),
-        "crossing": crossing_scenarios(model, crossing, args.seed),
-    }
+    suites = seeded_suites(model, args)
     print(
-        f"suite: model {model.name!r}, seed {args.seed}, {args.count} random + {crossing} "
-        f"crossing scenarios; limits: the model's (scale 1)"
+        f"suite: model {model.name!r}, seed {args.seed}, {describe_suites(suites)}; limits: "
+        "the model's (scale 1)"
     )
     began = time.perf_counter()
     rows: list[Comparison] = []

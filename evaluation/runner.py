@@ -40,7 +40,7 @@ class Outcome:
     """What happened to one scenario.
 
     Attributes:
-        scenario, family: the scenario's name and family (random, crossing).
+        scenario, family: the scenario's name and family (random, crossing, uniform).
         start, goal: shape (14,) as lists, rad (so a report can show the scenario).
         code, message: the planner's error (``None``, ``""`` on success).
         wall: s, wall time of ``plan()``.

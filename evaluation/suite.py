@@ -7,8 +7,9 @@ A suite file (``twinarm evaluate --write-suite FILE.json``) holds everything a r
 
 The model document is stored, not only the preset's name, so a suite replays exactly even after
 a preset changes. A bare list of scenario documents (``suite_document``'s output) is accepted
-too; the model then comes from the preset given. The family of a scenario (``random`` or
-``crossing``) is read from its name (``<model>-<family>-s<seed>-<k>``).
+too; the model then comes from the preset given. The family of a scenario (``random``,
+``crossing`` or ``uniform``, see :mod:`twinarm.planner.scenarios`) is read from its name
+(``<model>-<family>-s<seed>-<k>``).
 """
 
 from __future__ import annotations
@@ -25,13 +26,14 @@ from twinarm.planner.scenarios import (
     random_scenarios,
     suite_document,
     suite_from_document,
+    uniform_scenarios,
 )
 
 FORMAT = "twinarm.suite"
 VERSION = 1
 DEFAULT_COUNT = 3000
-"""Scenarios of a default evaluation: half random, half crossing."""
-FAMILIES = ("random", "crossing")
+"""Scenarios of a default evaluation: a third each random, crossing and uniform."""
+FAMILIES = ("random", "crossing", "uniform")
 
 
 @dataclass(frozen=True)
@@ -63,21 +65,30 @@ class Suite:
 
 
 def family(scenario: Scenario) -> str:
-    """``"random"``, ``"crossing"`` or ``"other"``, from the scenario's name."""
+    """``"random"``, ``"crossing"``, ``"uniform"`` or ``"other"``, from the scenario's name."""
     for name in FAMILIES:
         if f"-{name}-" in scenario.name:
             return name
     return "other"
 
 
+def family_counts(count: int) -> dict[str, int]:
+    """How :func:`generate` splits ``count`` scenarios: ``count // 3`` crossing, ``count // 3``
+    uniform, the rest random."""
+    third = count // 3
+    return {"random": count - 2 * third, "crossing": third, "uniform": third}
+
+
 def generate(preset_name: str, count: int, seed: int) -> Suite:
-    """``count`` scenarios of a preset: ``count - count // 2`` random, ``count // 2`` crossing."""
+    """``count`` scenarios of a preset, split by :func:`family_counts`: random, then crossing,
+    then uniform."""
     if count < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     model = preset(preset_name)
-    crossing = count // 2
-    scenarios = random_scenarios(model, count - crossing, seed)
-    scenarios += crossing_scenarios(model, crossing, seed)
+    counts = family_counts(count)
+    scenarios = random_scenarios(model, counts["random"], seed)
+    scenarios += crossing_scenarios(model, counts["crossing"], seed)
+    scenarios += uniform_scenarios(model, counts["uniform"], seed)
     return Suite(model, scenarios, preset_name, seed)
 
 

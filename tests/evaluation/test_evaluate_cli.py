@@ -20,7 +20,8 @@ from twinarm.planner import PlanningError
 def tiny_suite(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Two random scenarios of the default preset, stored."""
     path = tmp_path_factory.mktemp("suite") / "suite.json"
-    made = suite.generate("default", 3, seed=5)
+    made = suite.generate("default", 4, seed=5)  # 2 random, 1 crossing, 1 uniform
+    assert [suite.family(s) for s in made.scenarios[:2]] == ["random", "random"]
     suite.store(suite.Suite(made.model, made.scenarios[:2], "default", 5), path)
     return path
 

@@ -5,13 +5,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+import oracle
 import pytest
 from twinarm.evaluation import suite
+from twinarm.planner.scenarios import READY_POSTURES
 
 
 def test_generated_suite_round_trips_exactly(tmp_path: Path) -> None:
     made = suite.generate("default", 3, seed=4)
-    assert [suite.family(s) for s in made.scenarios] == ["random", "random", "crossing"]
+    assert [suite.family(s) for s in made.scenarios] == ["random", "crossing", "uniform"]
     path = tmp_path / "suite.json"
     suite.store(made, path)
     back = suite.load(path)
@@ -20,6 +23,52 @@ def test_generated_suite_round_trips_exactly(tmp_path: Path) -> None:
     assert [s.name for s in back.scenarios] == [s.name for s in made.scenarios]
     for a, b in zip(back.scenarios, made.scenarios, strict=True):
         assert a.start.tobytes() == b.start.tobytes() and a.goal.tobytes() == b.goal.tobytes()
+
+
+@pytest.mark.parametrize(
+    ("count", "expected"),
+    [
+        (1, {"random": 1, "crossing": 0, "uniform": 0}),
+        (2, {"random": 2, "crossing": 0, "uniform": 0}),
+        (5, {"random": 3, "crossing": 1, "uniform": 1}),
+        (3000, {"random": 1000, "crossing": 1000, "uniform": 1000}),
+    ],
+)
+def test_family_split(count: int, expected: dict[str, int]) -> None:
+    assert suite.family_counts(count) == expected
+
+
+def test_the_default_suite_includes_the_uniform_family() -> None:
+    """Generated suites end with ``count // 3`` uniform scenarios, named by the family, the
+    same for the same seed, valid by the independent oracle (limits, links apart; dual-iiwa14
+    sets no hand-forearm limit), and spread beyond the ready family's +-0.35 rad."""
+    made, again = suite.generate("default", 9, seed=3), suite.generate("default", 9, seed=3)
+    uniform = [s for s in made.scenarios if suite.family(s) == "uniform"]
+    assert [s.name for s in uniform] == [f"dual-iiwa14-uniform-s3-{k:04d}" for k in range(3)]
+    assert made.scenarios[-3:] == uniform
+    for a, b in zip(made.scenarios, again.scenarios, strict=True):
+        assert a.start.tobytes() == b.start.tobytes() and a.goal.tobytes() == b.goal.tobytes()
+    document = made.model.to_document()
+    assert all("min_hand_forearm_angle" not in arm for arm in document["arms"])
+    limits = np.vstack([np.array(arm["position_limits"]) for arm in document["arms"]])
+    q = np.array([q for s in uniform for q in (s.start, s.goal)])
+    assert np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1])
+    distance, _ = oracle.link_distance(document, q)
+    assert np.all(distance >= document["safety_distance"])
+    ready = np.array(READY_POSTURES["dual-iiwa14"])
+    assert np.abs(q - ready).max() > 1.0
+
+
+def test_the_paper_uniform_family_keeps_its_hand_limit() -> None:
+    made = suite.generate("paper", 30, seed=1)
+    document = made.model.to_document()
+    for s in made.scenarios:
+        if suite.family(s) != "uniform":
+            continue
+        for m, arm in enumerate(document["arms"]):
+            for q in (s.start, s.goal):
+                angle = oracle.hand_forearm_angle(arm, q[7 * m : 7 * m + 7])[0]
+                assert angle >= oracle.hand_forearm_limit(arm), s.name
 
 
 def test_same_seed_same_suite_other_seed_other_suite() -> None:

@@ -12,7 +12,8 @@ prints:
 - how many straight joint lines (both arms synchronised) the checker refuses, and how many of
   those coordination solves;
 - the wall time per call (``time.perf_counter`` around ``search``): median and p99 over all
-  calls, and over the calls whose straight line was refused;
+  calls, and over the calls whose straight line was refused; and the same for the process's CPU
+  time (``time.process_time``), which other processes on a shared machine disturb less;
 - for the solved ones: the median number of waypoints, of blocked grid nodes, and the median
   ratio of the coordinated duration estimate to the slower arm's straight-line duration;
 - how many solved motions the independent checker (:mod:`twinarm.evaluation.checker`) confirms
@@ -75,7 +76,7 @@ def run_family(
 ) -> None:
     document = model.to_document()
     safety = model.safety_distance
-    walls, refused_walls = [], []
+    walls, refused_walls, cpus, refused_cpus = [], [], [], []
     refused = solved = oracle_ok = 0
     corners, blocked, ratios = [], [], []
     for scenario in suite:
@@ -83,14 +84,16 @@ def run_family(
             scenario.start, scenario.goal, model.velocity_limits, model.acceleration_limits
         )
         straight = bool(validity.edges(scenario.start[None], scenario.goal[None])[0])
-        tick = time.perf_counter()
+        tick, cpu_tick = time.perf_counter(), time.process_time()
         result = search(scenario.start, scenario.goal, validity, times, grid)
-        wall = time.perf_counter() - tick
+        wall, cpu = time.perf_counter() - tick, time.process_time() - cpu_tick
         walls.append(wall)
+        cpus.append(cpu)
         if straight:
             continue
         refused += 1
         refused_walls.append(wall)
+        refused_cpus.append(cpu)
         if result.waypoints is None:
             continue
         solved += 1
@@ -100,12 +103,13 @@ def run_family(
         oracle_ok += confirmed(document, result.waypoints, safety)
     print(f"\n{name}: {len(suite)} scenarios, grid {grid}")
     print(f"  straight line refused: {refused}; solved by coordination: {solved}")
-    print(
-        f"  wall per call: median {statistics.median(walls) * 1e3:.2f} ms, "
-        f"p99 {percentile(walls, 99) * 1e3:.2f} ms (all); "
-        f"median {percentile(refused_walls, 50) * 1e3:.2f} ms, "
-        f"p99 {percentile(refused_walls, 99) * 1e3:.2f} ms (straight line refused)"
-    )
+    for clock, every, refused_only in (("wall", walls, refused_walls), ("CPU", cpus, refused_cpus)):
+        print(
+            f"  {clock} per call: median {percentile(every, 50) * 1e3:.2f} ms, "
+            f"p99 {percentile(every, 99) * 1e3:.2f} ms (all); "
+            f"median {percentile(refused_only, 50) * 1e3:.2f} ms, "
+            f"p99 {percentile(refused_only, 99) * 1e3:.2f} ms (straight line refused)"
+        )
     if solved:
         print(
             f"  solved: median waypoints {statistics.median(corners):g}, blocked nodes "

@@ -179,22 +179,24 @@ def _cheapest_valid_path(
     """
     allowed = moves_between(free)
     valid = np.zeros_like(allowed)
+    refused = 0
     checked = 0
     for _ in range(LAZY_ROUNDS):
         path = monotone_path(allowed, costs)
         if path is None:
-            return None, int(np.count_nonzero(moves_between(free) & ~allowed)), checked
+            return None, refused, checked
         unchecked = path_moves(path, len(free)) & ~valid
         accepted, count = _check_moves(nodes, unchecked, validity)
         checked += count
-        valid |= accepted
         if np.array_equal(accepted, unchecked):
-            return path, int(np.count_nonzero(moves_between(free) & ~allowed)), checked
+            return path, refused, checked
+        valid |= accepted
         allowed &= ~(unchecked & ~accepted)
+        refused += int(np.count_nonzero(unchecked & ~accepted))
     unchecked = moves_between(useful_nodes(free)) & allowed & ~valid
     accepted, count = _check_moves(nodes, unchecked, validity)
+    refused += int(np.count_nonzero(unchecked & ~accepted))
     allowed &= valid | accepted
-    refused = int(np.count_nonzero(moves_between(free) & ~allowed))
     return monotone_path(allowed, costs), refused, checked + count
 
 

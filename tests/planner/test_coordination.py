@@ -380,6 +380,10 @@ def test_refused_moves_between_free_nodes_are_counted(
     # with fewer, the last batch checks every candidate move left (about 300).
     all_lazy = max(batches[1:]) <= 2 * 10
     assert all_lazy == (lazy_rounds >= 5)
+    if lazy_rounds == 0:  # every move was checked: all the checker's refusals are counted
+        assert result.refused_moves == np.count_nonzero(every & ~accepted)
+    else:
+        assert 0 < result.refused_moves <= np.count_nonzero(every & ~accepted)
 
 
 class ShortEdgeChecker(RectangleChecker):

@@ -24,9 +24,9 @@ The search:
    way the result is a cheapest path of valid moves.
 4. Simplification: greedy shortcuts over the path's corners (its ends and the nodes where its
    direction changes, so collinear nodes are dropped): from each kept node, the farthest later
-   corner reachable by one valid straight edge of the square (one ``edges`` batch per kept node;
-   see :func:`shortcut`). A shortcut never costs more than the moves it replaces (the cost of a
-   segment is a norm of ``(ds1, ds2)``, hence subadditive).
+   corner reachable by one valid straight edge of the square (farthest first, in batches that
+   double in size; see :func:`shortcut`). A shortcut never costs more than the moves it
+   replaces (the cost of a segment is a norm of ``(ds1, ds2)``, hence subadditive).
 
 An arm that does not move has no timing to coordinate: then the diagonal is the only motion.
 """
@@ -45,6 +45,8 @@ GRID = 48
 JOINTS_PER_ARM = 7
 JOINT_COUNT = 2 * JOINTS_PER_ARM
 _ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
+FIRST_SHORTCUT_BATCH = 1
+"""Shortcut candidates checked in the first batch from a kept node (then 2x more each batch)."""
 LAZY_ROUNDS = 8
 """Rounds of lazy edge checking (cheapest path, check its moves, drop the invalid ones) before
 every remaining candidate move is checked in one batch."""
@@ -403,10 +405,11 @@ def shortcut(
     """Greedy shortcuts of a monotone grid path in the square.
 
     From each kept point the next one kept is the farthest later corner that one valid straight
-    edge reaches (all later corners checked in one batch); failing that, the farthest point
-    before the next corner that one does (one more batch; the next point always does, the path's
+    edge reaches (later corners checked farthest first, in growing batches); failing that, the
+    farthest point before the next corner that one does (the next point always does, the path's
     moves being valid). So every segment of the result is an edge the checker accepted, or one of
-    the path's own moves.
+    the path's own moves. The edge from the first point to the last is not tried: it is the
+    square's diagonal, which :func:`search` tries first.
 
     Args:
         points: shape (K, 2), path parameters of the path's nodes, consecutive ones joined by
@@ -423,13 +426,17 @@ def shortcut(
     q = configurations_at(start, goal, points)
     kept = [0]
     checked = 0
-    while kept[-1] < len(points) - 1:
+    last = len(points) - 1
+    while kept[-1] < last:
         here = kept[-1]
         later_corners = corners[corners > here][::-1]  # farthest first
+        if here == 0 and last > 1:
+            later_corners = later_corners[1:]  # the whole diagonal, refused before the search
         reach, count = _farthest_valid(q, here, later_corners, validity)
         checked += count
         if reach is None:
-            before_corner = np.arange(later_corners[-1] - 1, here + 1, -1)
+            next_corner = int(corners[corners > here][0])
+            before_corner = np.arange(next_corner - 1, here + 1, -1)
             reach, count = _farthest_valid(q, here, before_corner, validity)
             checked += count
         kept.append(here + 1 if reach is None else reach)
@@ -440,11 +447,23 @@ def _farthest_valid(
     q: np.ndarray, here: int, candidates: np.ndarray, validity: ValidityChecker
 ) -> tuple[int | None, int]:
     """The first of ``candidates`` (indices into q (K, 14), farthest first) that one valid edge
-    from ``q[here]`` reaches, or ``None``; and the number of edges checked (one batch)."""
-    if candidates.size == 0:
-        return None, 0
-    ok = np.asarray(validity.edges(np.repeat(q[here][None], candidates.size, 0), q[candidates]))
-    return (int(candidates[int(np.argmax(ok))]) if ok.any() else None), int(candidates.size)
+    from ``q[here]`` reaches, or ``None``; and the number of edges checked.
+
+    Checked in batches of :data:`FIRST_SHORTCUT_BATCH`, then twice as many each time, stopping
+    at the first batch with a valid edge: the answer is the same as with one batch of all, but
+    the nearer candidates, valid and costly to certify when they skim an obstacle, are mostly
+    left unchecked.
+    """
+    checked = 0
+    size = FIRST_SHORTCUT_BATCH
+    while checked < candidates.size:
+        batch = candidates[checked : checked + size]
+        ok = np.asarray(validity.edges(np.repeat(q[here][None], batch.size, 0), q[batch]))
+        checked += batch.size
+        if ok.any():
+            return int(batch[int(np.argmax(ok))]), checked
+        size *= 2
+    return None, checked
 
 
 def _joints(name: str, values: np.ndarray) -> np.ndarray:

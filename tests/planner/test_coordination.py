@@ -344,11 +344,13 @@ def test_obstacle_forces_arm_1_to_wait() -> None:
     assert len(result.waypoints) <= 5
     # Node (i, j) at (i, j) / 40 is blocked for i in 16..24 and j in 0..28: 9 * 29 nodes.
     assert result.blocked_nodes == 9 * 29
-    # One batch of configurations for every node, one batch of candidate moves after the
-    # diagonal's single edge, then one batch per kept vertex.
+    # One batch of configurations for every node; after the diagonal's single edge, one batch
+    # of the path's moves (they are all valid: the rectangle is closed, the grid path keeps to
+    # free nodes and no move between two free nodes crosses it), then the shortcuts.
     assert checker.configuration_calls == [41 * 41]
     assert checker.edge_calls[0] == 1
-    assert len(checker.edge_calls) <= 2 + len(result.waypoints)
+    assert 40 <= checker.edge_calls[1] <= 2 * 40
+    assert result.refused_moves == 0
 
 
 @pytest.mark.parametrize("lazy_rounds", [0, 1, 4, 5, 8])

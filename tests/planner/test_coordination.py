@@ -28,7 +28,7 @@ from twinarm.planner.coordination import (
     step_costs,
     straight_line_durations,
 )
-from twinarm.planner.scenarios import random_scenarios
+from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner.validity import Validity
 
 SQUARE_SAMPLES = 2001
@@ -594,3 +594,34 @@ def test_real_model_seeded_draw_every_result_is_clear(iiwa: RobotModel) -> None:
         cleared += not straight_clear
     assert colliding >= 3
     assert cleared >= 2
+
+
+HAND_SLACK = 1e-9
+"""rad: rounding allowed on the oracle's hand-forearm angle against the model's limit."""
+
+
+def test_paper_model_results_keep_distance_and_hand_limit() -> None:
+    # The paper model limits the hand-forearm angle to 90 deg on both arms. Every coordinated
+    # motion over a seeded crossing draw keeps it and the safety distance by the oracle, densely;
+    # the draw's straight lines all collide, and coordination clears some of them.
+    paper = preset("paper")
+    document = paper.to_document()
+    validity = Validity(paper, paper.safety_distance)
+    solved = 0
+    for scenario in crossing_scenarios(paper, 10, 0):
+        start, goal = scenario.start, scenario.goal
+        assert oracle_clearance(paper, np.stack([start, goal])) < paper.safety_distance
+        result = search(start, goal, validity, durations_of(paper, start, goal))
+        if result.waypoints is None:
+            continue
+        solved += 1
+        assert_oracle_clear(paper, start, goal, result)
+        fractions = np.linspace(0.0, 1.0, ORACLE_SAMPLES)[:, None, None]
+        w = result.waypoints
+        q = (w[:-1] + fractions * (w[1:] - w[:-1])).reshape(-1, 14)
+        for i, arm in enumerate(document["arms"]):
+            limit = oracle.hand_forearm_limit(arm)
+            assert limit == pytest.approx(np.pi / 2)
+            angle = oracle.hand_forearm_angle(arm, q[:, 7 * i : 7 * i + 7])
+            assert angle.min() >= limit - HAND_SLACK
+    assert solved >= 3  # 5 of these 10 when written

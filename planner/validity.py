@@ -41,10 +41,10 @@ from functools import cached_property
 import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
+from .kinematics import POINT_FRAMES, base_transform
 from .model import JOINTS_PER_ARM, RobotModel
 from .verification import (
     POSITION_TOLERANCE,
-    arm_points,
     hand_direction_cosines,
     joint_reach,
     least_hand_cosines,
@@ -95,6 +95,46 @@ class Validity:
         return cls(model, float(safety) * (1.0 + margin))
 
     @cached_property
+    def _dh(self) -> np.ndarray:
+        """Shape (2, 7, 4): both arms' DH rows ``[a, alpha, d, theta_offset]``."""
+        return np.stack([arm.dh for arm in self.model.arms])
+
+    @cached_property
+    def _bases(self) -> np.ndarray:
+        """Shape (2, 4, 4): both arms' base frames in the world frame."""
+        return np.stack([base_transform(arm) for arm in self.model.arms])
+
+    def _points(self, q: np.ndarray) -> np.ndarray:
+        """Characteristic points (N, 2, 5, 3) of q (N, 14), both arms in one batch: the same
+        standard DH chain, in the same order of operations, as
+        :func:`~twinarm.planner.kinematics.points` (bit-identical results, half the calls)."""
+        a, alpha, d, offsets = np.moveaxis(self._dh, -1, 0)
+        theta = q.reshape(-1, 2, JOINTS_PER_ARM) + offsets
+        ct, st = np.cos(theta), np.sin(theta)
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        T = np.zeros((*theta.shape, 4, 4))
+        T[..., 0, 0] = ct
+        T[..., 0, 1] = -st * ca
+        T[..., 0, 2] = st * sa
+        T[..., 0, 3] = a * ct
+        T[..., 1, 0] = st
+        T[..., 1, 1] = ct * ca
+        T[..., 1, 2] = -ct * sa
+        T[..., 1, 3] = a * st
+        T[..., 2, 1] = sa
+        T[..., 2, 2] = ca
+        T[..., 2, 3] = d
+        T[..., 3, 3] = 1.0
+        out = np.empty((theta.shape[0], 2, len(POINT_FRAMES), 3))
+        frame = np.broadcast_to(self._bases, (theta.shape[0], 2, 4, 4))
+        out[:, :, 0] = frame[..., :3, 3]
+        for i in range(JOINTS_PER_ARM):
+            frame = frame @ T[:, :, i]
+            if i + 1 in POINT_FRAMES:
+                out[:, :, POINT_FRAMES.index(i + 1)] = frame[..., :3, 3]
+        return out
+
+    @cached_property
     def _reach(self) -> np.ndarray:
         """Shape (14,), model units: chain length beyond each joint."""
         return joint_reach(self.model)
@@ -128,13 +168,13 @@ class Validity:
     def distances(self, q: np.ndarray) -> np.ndarray:
         """Least inter-arm link distance, shape (N,), model units, of configurations q (N, 14),
         rad."""
-        return self._distances(arm_points(self.model, _configurations(q, "q")))
+        return self._distances(self._points(_configurations(q, "q")))
 
     def configurations(self, q: np.ndarray) -> np.ndarray:
         """Shape (N,) bool: configurations q (N, 14), rad, within limits, hand-forearm limits
         and at least ``clearance`` apart."""
         q = _configurations(q, "q")
-        p = arm_points(self.model, q)
+        p = self._points(q)
         return self._in_limits(q) & self._hands_ok(p) & (self._distances(p) >= self.clearance)
 
     def edges(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
@@ -148,7 +188,7 @@ class Validity:
             )
         count = q0.shape[0]
         ends = np.concatenate([q0, q1])
-        p = arm_points(self.model, ends)
+        p = self._points(ends)
         distances = self._distances(p)
         ends_ok = self._in_limits(ends) & self._hands_ok(p) & (distances >= self.clearance)
         valid = ends_ok[:count] & ends_ok[count:] & self._hand_path_ok(q0, q1)
@@ -182,7 +222,7 @@ class Validity:
                 return
             lam = start[:, None] + width * cuts[None, :]
             q = (q0[edge][:, None] + lam[:, :, None] * step[edge][:, None]).reshape(-1, JOINT_COUNT)
-            inner = self._distances(arm_points(self.model, q)).reshape(edge.size, -1)
+            inner = self._distances(self._points(q)).reshape(edge.size, -1)
             valid[edge[(inner < self.clearance).any(axis=1)]] = False
             ends = np.concatenate([d_start[:, None], inner, d_end[:, None]], axis=1)
             width /= SUBDIVISIONS
@@ -203,6 +243,8 @@ class Validity:
 
     def _hands_ok(self, p: np.ndarray) -> np.ndarray:
         """Shape (N,) bool: both hand-forearm angles of points p (N, 2, 5, 3) within limits."""
+        if np.all(np.isneginf(self._least_hand_cosines)):
+            return np.ones(p.shape[0], dtype=bool)
         return (hand_direction_cosines(p) >= self._least_hand_cosines).all(axis=1)
 
     def _hand_path_ok(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ from twinarm.planner import preset
 from twinarm.planner.errors import INVALID_INPUT, PlanningError
 from twinarm.planner.model import RobotModel
 from twinarm.planner.validity import MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, Validity
+from twinarm.planner.verification import arm_points, link_distances
 
 PRESET_NAMES = ("dual-iiwa14", "paper")
 DRAWS = 3000
@@ -73,6 +74,14 @@ def test_distances_agree_with_the_oracle(validity: Validity) -> None:
     q = _uniform(validity.model, DRAWS, 1)
     expected, _ = oracle.link_distance(validity.model.to_document(), q)
     np.testing.assert_allclose(validity.distances(q), expected, rtol=0, atol=DISTANCE_AGREEMENT)
+
+
+def test_distances_are_the_verifications_bit_for_bit(validity: Validity) -> None:
+    """Search and the final verification must see the same numbers: a configuration search
+    accepts at the clearance is one the verification accepts."""
+    q = _uniform(validity.model, 500, 11)
+    distances = link_distances(arm_points(validity.model, q))[0].reshape(len(q), -1).min(axis=1)
+    assert validity.distances(q).tobytes() == distances.tobytes()
 
 
 def test_configurations_agree_with_the_oracle(validity: Validity) -> None:

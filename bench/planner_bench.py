@@ -222,14 +222,18 @@ def suite_arguments(description: str) -> argparse.ArgumentParser:
 
 
 def seeded_suites(model: RobotModel, args: argparse.Namespace) -> dict[str, list[Scenario]]:
-    """The scenarios of each family that :func:`suite_arguments`' options ask for."""
+    """The scenarios of each family that :func:`suite_arguments`' options ask for (families
+    asked for 0 scenarios are left out)."""
     half = args.count // 2
-    crossing = half if args.crossing is None else args.crossing
-    uniform = half if args.uniform is None else args.uniform
+    counts = {
+        "random": (random_scenarios, args.count),
+        "crossing": (crossing_scenarios, half if args.crossing is None else args.crossing),
+        "uniform": (uniform_scenarios, half if args.uniform is None else args.uniform),
+    }
     return {
-        "random": random_scenarios(model, args.count, args.seed),
-        "crossing": crossing_scenarios(model, crossing, args.seed),
-        "uniform": uniform_scenarios(model, uniform, args.seed),
+        family: make(model, count, args.seed)
+        for family, (make, count) in counts.items()
+        if count > 0
     }
 
 

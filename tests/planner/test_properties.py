@@ -1,7 +1,8 @@
 """Property tests: random valid requests of both presets; every returned plan passes the oracle.
 
-A request is valid when start and goal are inside the position limits, each hand is at least
-90 deg from its forearm and the arms keep the safety distance (all judged by the oracle). The
+A request is valid when start and goal are inside the position limits, each hand keeps its
+arm's hand-forearm limit where the model sets one (the paper preset: 90 deg; dual-iiwa14: none)
+and the arms keep the safety distance (all judged by the oracle). The
 planner may refuse (a PlanningError with one of CODES), but whatever it returns must satisfy the
 contract (oracle.check_trajectory() == []).
 
@@ -54,8 +55,9 @@ def valid(name: str, q: np.ndarray) -> np.ndarray:
     limits = model.position_limits
     ok = np.all((q >= limits[:, 0]) & (q <= limits[:, 1]), axis=1)
     for i, arm in enumerate(document["arms"]):
-        p = oracle.arm_points(arm, q[:, 7 * i : 7 * i + 7])
-        ok &= np.einsum("nk,nk->n", p[:, 3] - p[:, 2], p[:, 4] - p[:, 3]) >= 0.0
+        limit = oracle.hand_forearm_limit(arm)
+        if limit is not None:
+            ok &= oracle.hand_forearm_angle(arm, q[:, 7 * i : 7 * i + 7]) >= limit
     distance, _ = oracle.link_distance(document, q)
     return ok & (distance >= model.safety_distance)
 

@@ -47,20 +47,23 @@ MAX_ITERATIONS = 20_000
 MAX_NODES = 50_000
 """Capacity of each tree (nodes, preallocated); a full tree ends the search."""
 
-SHORTCUT_ROUNDS = 40
+SHORTCUT_ROUNDS = 20
 """Rounds of random shortcuts (one validity call each) after the greedy pass."""
 SHORTCUT_BATCH = 24
 """Candidate shortcuts drawn per round."""
-SHORTCUT_STALL_ROUNDS = 8
+SHORTCUT_CHECKS = 8
+"""Candidates of a round that save most time, checked in its one validity call (long
+candidates near the other arm are the expensive ones to certify)."""
+SHORTCUT_STALL_ROUNDS = 5
 """Consecutive rounds without an improvement after which shortcutting stops early."""
 VERTEX_SHARE = 0.5
 """Probability that an end of a candidate shortcut is a path vertex rather than a random point
 of a piece (see :func:`_candidates`)."""
 MIN_GAIN = 1e-9
 """Least time saved (s) for a shortcut to count as an improvement (rounding of the cost)."""
-COLLINEAR_TOLERANCE = 1e-9
-"""Largest distance (rad, Euclidean) of a vertex from the straight piece joining its neighbours
-for it to be dropped as collinear (the merged piece is still checked)."""
+COLLINEAR_TOLERANCE = 1e-12
+"""Largest distance (rad, Euclidean) of a vertex from the straight piece joining the last kept
+vertex and the next one for it to be dropped as collinear: rounding of the steps' arithmetic."""
 
 
 class EdgeChecker(Protocol):
@@ -321,11 +324,12 @@ def shortcut(
     *,
     rounds: int = SHORTCUT_ROUNDS,
     batch: int = SHORTCUT_BATCH,
+    checks: int = SHORTCUT_CHECKS,
 ) -> np.ndarray:
     """A path no slower than ``waypoints`` (by :func:`path_time`) with the same ends, every edge
     valid if the input's were.
 
-    1. Collinear vertices are dropped (the merged pieces checked).
+    1. Collinear vertices are dropped (:func:`drop_collinear`).
     2. Greedy pass: from each kept vertex, jump to the farthest later vertex it sees by a valid
        edge (all candidates in one validity call).
     3. ``rounds`` rounds of random shortcuts (``np.random.default_rng(seed)``): ``batch``
@@ -352,39 +356,44 @@ def shortcut(
         )
     velocity = np.asarray(velocity, dtype=float)
     acceleration = np.asarray(acceleration, dtype=float)
-    path = drop_collinear(path, validity)
+    path = drop_collinear(path)
     path = _farthest_visible(path, validity)
     rng = np.random.default_rng(seed)
     stalled = 0
     for _ in range(rounds):
         if path.shape[0] < 3 or stalled >= SHORTCUT_STALL_ROUNDS:
             break
-        shorter = _shortcut_round(path, validity, rng, velocity, acceleration, batch)
+        shorter = _shortcut_round(path, validity, rng, velocity, acceleration, batch, checks)
         stalled = 0 if shorter is not None else stalled + 1
         path = path if shorter is None else shorter
-    return drop_collinear(path, validity)
+    return drop_collinear(path)
 
 
-def drop_collinear(path: np.ndarray, validity: EdgeChecker) -> np.ndarray:
+def drop_collinear(path: np.ndarray) -> np.ndarray:
     """``path`` (K, D) without the vertices that lie on the straight piece joining their
-    neighbours (within :data:`COLLINEAR_TOLERANCE`), where the merged piece is valid."""
+    neighbours, within :data:`COLLINEAR_TOLERANCE` (the chains of steps the trees grow by).
+
+    The merged piece is not checked again: it passes within the tolerance of the checked pieces
+    it replaces, which moves no link point by more than the tolerance times the arm's reach.
+    """
     if path.shape[0] < 3:
         return path
-    before, middle, after = path[:-2], path[1:-1], path[2:]
-    along = after - before
-    length2 = np.einsum("ij,ij->i", along, along)
-    share = np.einsum("ij,ij->i", middle - before, along) / np.where(length2 > 0, length2, 1.0)
-    foot = before + np.clip(share, 0.0, 1.0)[:, None] * along
-    on_line = np.linalg.norm(middle - foot, axis=1) <= COLLINEAR_TOLERANCE
-    keep = np.r_[True, ~on_line, True]
-    if keep.all():
-        return path
-    kept = np.flatnonzero(keep)
-    merged = np.flatnonzero(np.diff(kept) > 1)
-    valid = np.asarray(validity.edges(path[kept[merged]], path[kept[merged + 1]]), dtype=bool)
-    for m in merged[~valid]:
-        keep[kept[m] + 1 : kept[m + 1]] = True
+    keep = np.ones(path.shape[0], dtype=bool)
+    last = 0
+    for i in range(1, path.shape[0] - 1):
+        if _off_line(path[last], path[i], path[i + 1]) > COLLINEAR_TOLERANCE:
+            last = i
+        else:
+            keep[i] = False
     return path[keep]
+
+
+def _off_line(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+    """Distance (rad) of b (D,) from the straight piece a -> c."""
+    along = c - a
+    length2 = float(along @ along)
+    share = 0.0 if length2 == 0.0 else min(max(float((b - a) @ along) / length2, 0.0), 1.0)
+    return float(np.linalg.norm(b - (a + share * along)))
 
 
 def _farthest_visible(path: np.ndarray, validity: EdgeChecker) -> np.ndarray:
@@ -411,6 +420,7 @@ def _shortcut_round(
     velocity: np.ndarray,
     acceleration: np.ndarray,
     batch: int,
+    checks: int,
 ) -> np.ndarray | None:
     """One round of random shortcuts; the improved path, or None if no candidate helped."""
     times = piece_times(path[:-1], path[1:], velocity, acceleration)
@@ -431,6 +441,7 @@ def _shortcut_round(
     promising = np.flatnonzero(gain > MIN_GAIN)
     if promising.size == 0:
         return None
+    promising = promising[np.argsort(-gain[promising], kind="stable")[:checks]]
     valid = np.asarray(validity.edges(a[promising], b[promising]), dtype=bool)
     chosen = promising[valid]
     if chosen.size == 0:

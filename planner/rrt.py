@@ -31,13 +31,13 @@ import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
 
-STEP = 0.25
+STEP = 0.5
 """Largest weighted length of one tree edge (rad of the slowest joint, see the module
 docstring): the resolution at which the trees grow."""
 EXTEND_STEPS = 4
 """Steps the growing tree takes towards a sample in one batched extension (classic RRT-Connect
 takes 1); the other tree then connects greedily, with no step limit."""
-CONNECT_CHUNK = 16
+CONNECT_CHUNK = 8
 """Steps of a greedy connection checked in one validity call; the next chunk is checked only
 when the whole chunk is valid."""
 GOAL_BIAS = 0.05
@@ -51,7 +51,7 @@ SHORTCUT_ROUNDS = 20
 """Rounds of random shortcuts (one validity call each) after the greedy pass."""
 SHORTCUT_BATCH = 24
 """Candidate shortcuts drawn per round."""
-SHORTCUT_CHECKS = 8
+SHORTCUT_CHECKS = 12
 """Candidates of a round that save most time, checked in its one validity call (long
 candidates near the other arm are the expensive ones to certify)."""
 SHORTCUT_STALL_ROUNDS = 5

@@ -1,14 +1,21 @@
-"""RRT-Connect and shortcutting (planner/rrt.py): toy 2-D problems through an exact checker."""
+"""RRT-Connect and shortcutting (planner/rrt.py): toy 2-D problems through an exact checker, and
+crossing scenarios of the embedded models judged by the independent oracle."""
 
 from __future__ import annotations
 
 import itertools
 import time
+from dataclasses import dataclass
 
 import numpy as np
+import oracle
 import pytest
+from twinarm.planner import preset
 from twinarm.planner.errors import INVALID_INPUT, PlanningError
+from twinarm.planner.model import RobotModel
 from twinarm.planner.rrt import connect, path_time, piece_times, shortcut
+from twinarm.planner.scenarios import Scenario, crossing_scenarios
+from twinarm.planner.validity import Validity
 
 UNIT_BOX = np.array([[0.0, 1.0], [0.0, 1.0]])
 WALL_WITH_GAP = np.array([[0.45, 0.0, 0.55, 0.45], [0.45, 0.55, 0.55, 1.0]])
@@ -249,3 +256,110 @@ def test_collinear_vertices_are_dropped() -> None:
     checker = Rectangles(WALL_WITH_GAP)
     line = np.array([[0.1, 0.5], [0.3, 0.5], [0.6, 0.5], [0.9, 0.5]])
     assert shortcut(line, checker, 0, *UNIT_LIMITS).tolist() == [[0.1, 0.5], [0.9, 0.5]]
+
+
+# --- the real models, judged by the oracle ------------------------------------------------------
+
+PRESET_NAMES = ("dual-iiwa14", "paper")
+DENSE = 200
+"""Oracle points per edge (both ends included: 201)."""
+REAL_BUDGET_S = 60.0
+"""Budget (s) of the real searches: generous, so that the iteration cap, not the machine's
+speed, decides (they take milliseconds)."""
+HAND_SLACK = 1e-9
+"""rad: rounding allowed on the oracle's hand-forearm angle."""
+LIMIT_SLACK = 1e-12
+"""rad: rounding allowed on the joint position limits."""
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """A crossing scenario whose straight line collides by the oracle, and the path found."""
+
+    model: RobotModel
+    validity: Validity
+    scenario: Scenario
+    path: np.ndarray | None
+
+
+def _dense(path: np.ndarray) -> np.ndarray:
+    """Shape (pieces * (DENSE + 1), 14): DENSE + 1 points along each edge of path (K, 14)."""
+    lam = np.linspace(0.0, 1.0, DENSE + 1)[None, :, None]
+    q0, q1 = path[:-1], path[1:]
+    return (q0[:, None] + lam * (q1 - q0)[:, None]).reshape(-1, path.shape[1])
+
+
+def oracle_least_distance(model: RobotModel, path: np.ndarray) -> float:
+    return float(oracle.link_distance(model.to_document(), _dense(path))[0].min())
+
+
+def oracle_valid(model: RobotModel, path: np.ndarray) -> bool:
+    """Every densely resampled point of every edge within the joint limits, the arms' hand limits
+    and at least the safety distance apart (the oracle's FK and segment distances)."""
+    document = model.to_document()
+    q = _dense(path)
+    limits = model.position_limits
+    if np.any((q < limits[:, 0] - LIMIT_SLACK) | (q > limits[:, 1] + LIMIT_SLACK)):
+        return False
+    for m, arm in enumerate(document["arms"]):
+        limit = oracle.hand_forearm_limit(arm)
+        angle = oracle.hand_forearm_angle(arm, q[:, 7 * m : 7 * m + 7])
+        if limit is not None and np.any(angle < limit - HAND_SLACK):
+            return False
+    return oracle_least_distance(model, path) >= model.safety_distance
+
+
+@pytest.fixture(scope="module", params=PRESET_NAMES)
+def crossing(request: pytest.FixtureRequest) -> Crossing:
+    model = preset(request.param)
+    validity = Validity.for_request(model)
+    scenario = next(
+        s
+        for s in crossing_scenarios(model, 10, 0)
+        if oracle_least_distance(model, np.stack([s.start, s.goal])) < model.safety_distance
+    )
+    path = connect(
+        scenario.start,
+        scenario.goal,
+        validity,
+        model.position_limits,
+        0,
+        REAL_BUDGET_S,
+        weights=1.0 / model.velocity_limits,
+    )
+    return Crossing(model, validity, scenario, path)
+
+
+def test_crossing_path_is_valid_by_the_oracle(crossing: Crossing) -> None:
+    path = crossing.path
+    assert path is not None
+    assert np.array_equal(path[0], crossing.scenario.start)
+    assert np.array_equal(path[-1], crossing.scenario.goal)
+    assert path.shape[0] > 2
+    assert oracle_valid(crossing.model, path)
+
+
+def test_crossing_shortcut_never_lengthens_and_stays_valid(crossing: Crossing) -> None:
+    model, path = crossing.model, crossing.path
+    assert path is not None
+    velocity, acceleration = model.velocity_limits, model.acceleration_limits
+    short = shortcut(path, crossing.validity, 0, velocity, acceleration)
+    assert np.array_equal(short[0], path[0]) and np.array_equal(short[-1], path[-1])
+    assert 2 < short.shape[0] <= path.shape[0]
+    assert path_time(short, velocity, acceleration) <= path_time(path, velocity, acceleration)
+    assert oracle_valid(model, short)
+
+
+def test_crossing_same_seed_same_bits(crossing: Crossing) -> None:
+    model, scenario = crossing.model, crossing.scenario
+    again = connect(
+        scenario.start,
+        scenario.goal,
+        Validity.for_request(model),
+        model.position_limits,
+        0,
+        REAL_BUDGET_S,
+        weights=1.0 / model.velocity_limits,
+    )
+    assert again is not None and crossing.path is not None
+    assert again.tobytes() == crossing.path.tobytes()

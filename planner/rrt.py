@@ -356,7 +356,7 @@ def shortcut(
         )
     velocity = np.asarray(velocity, dtype=float)
     acceleration = np.asarray(acceleration, dtype=float)
-    path = drop_collinear(path)
+    path = drop_collinear(path, validity)
     path = _farthest_visible(path, validity)
     rng = np.random.default_rng(seed)
     stalled = 0
@@ -366,16 +366,15 @@ def shortcut(
         shorter = _shortcut_round(path, validity, rng, velocity, acceleration, batch, checks)
         stalled = 0 if shorter is not None else stalled + 1
         path = path if shorter is None else shorter
-    return drop_collinear(path)
+    return drop_collinear(path, validity)
 
 
-def drop_collinear(path: np.ndarray) -> np.ndarray:
+def drop_collinear(path: np.ndarray, validity: EdgeChecker) -> np.ndarray:
     """``path`` (K, D) without the vertices that lie on the straight piece joining their
-    neighbours, within :data:`COLLINEAR_TOLERANCE` (the chains of steps the trees grow by).
-
-    The merged piece is not checked again: it passes within the tolerance of the checked pieces
-    it replaces, which moves no link point by more than the tolerance times the arm's reach.
-    """
+    neighbours, within :data:`COLLINEAR_TOLERANCE` (the chains of steps the trees grow by),
+    where the merged piece is valid: a long piece can fail to be certified where its short
+    pieces were, so all merged pieces are checked in one validity call and a run whose merged
+    piece is refused keeps its vertices."""
     if path.shape[0] < 3:
         return path
     keep = np.ones(path.shape[0], dtype=bool)
@@ -385,6 +384,13 @@ def drop_collinear(path: np.ndarray) -> np.ndarray:
             last = i
         else:
             keep[i] = False
+    kept = np.flatnonzero(keep)
+    merged = np.flatnonzero(np.diff(kept) > 1)
+    if merged.size == 0:
+        return path
+    valid = np.asarray(validity.edges(path[kept[merged]], path[kept[merged + 1]]), dtype=bool)
+    for m in merged[~valid]:
+        keep[kept[m] + 1 : kept[m + 1]] = True
     return path[keep]
 
 

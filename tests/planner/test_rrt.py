@@ -3,6 +3,7 @@ crossing scenarios of the embedded models judged by the independent oracle."""
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import time
 from dataclasses import dataclass
@@ -363,3 +364,32 @@ def test_crossing_same_seed_same_bits(crossing: Crossing) -> None:
     )
     assert again is not None and crossing.path is not None
     assert again.tobytes() == crossing.path.tobytes()
+
+
+def request_seed(scenario: Scenario) -> int:
+    """A seed from the bytes of the scenario's start and goal, as a caller derives it."""
+    digest = hashlib.blake2b(scenario.start.tobytes() + scenario.goal.tobytes(), digest_size=8)
+    return int.from_bytes(digest.digest(), "little")
+
+
+def test_every_edge_of_a_shortened_path_passes_the_same_validity() -> None:
+    """Merging a chain of short valid steps into one long piece can leave a piece the validity
+    cannot certify (its subdivision depth is capped); shortcut() must not return one."""
+    model = preset("dual-iiwa14")
+    validity = Validity.for_request(model)
+    velocity, acceleration = model.velocity_limits, model.acceleration_limits
+    for scenario in crossing_scenarios(model, 12, 0):
+        seed = request_seed(scenario)
+        path = connect(
+            scenario.start,
+            scenario.goal,
+            validity,
+            model.position_limits,
+            seed,
+            REAL_BUDGET_S,
+            weights=1.0 / velocity,
+        )
+        assert path is not None
+        assert validity.edges(path[:-1], path[1:]).all()
+        short = shortcut(path, validity, seed, velocity, acceleration)
+        assert validity.edges(short[:-1], short[1:]).all(), scenario.name

@@ -47,14 +47,14 @@ MAX_ITERATIONS = 20_000
 MAX_NODES = 50_000
 """Capacity of each tree (nodes, preallocated); a full tree ends the search."""
 
-SHORTCUT_ROUNDS = 20
+SHORTCUT_ROUNDS = 10
 """Rounds of random shortcuts (one validity call each) after the greedy pass."""
 SHORTCUT_BATCH = 24
 """Candidate shortcuts drawn per round."""
 SHORTCUT_CHECKS = 12
 """Candidates of a round that save most time, checked in its one validity call (long
 candidates near the other arm are the expensive ones to certify)."""
-SHORTCUT_STALL_ROUNDS = 5
+SHORTCUT_STALL_ROUNDS = 3
 """Consecutive rounds without an improvement after which shortcutting stops early."""
 VERTEX_SHARE = 0.5
 """Probability that an end of a candidate shortcut is a path vertex rather than a random point

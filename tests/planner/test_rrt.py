@@ -234,7 +234,8 @@ def best_one_turn_time(checker: Rectangles) -> float:
 
 def test_shortcut_comes_near_the_best_one_turn_path() -> None:
     """Rest to rest, the fastest path through the gap turns once in it (each turn is a stop);
-    shortcutting the tree's path (5 to 9 times slower) comes within 30 % of it."""
+    shortcutting the tree's path (5 to 8 times slower) comes within 30 % of it (seeds 0-4:
+    1.00 to 1.22 times the best)."""
     checker = Rectangles(WALL_WITH_GAP)
     best = best_one_turn_time(checker)
     for seed in range(5):

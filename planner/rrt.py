@@ -37,6 +37,12 @@ docstring): the resolution at which the trees grow."""
 EXTEND_STEPS = 4
 """Steps the growing tree takes towards a sample in one batched extension (classic RRT-Connect
 takes 1); the other tree then connects greedily, with no step limit."""
+STUCK_ROOT_FAILURES = 8
+"""Extensions refused in a row from a tree's root after which the root counts as stuck."""
+STEP_SHRINKS = (1 / 4, 1 / 16, 1 / 64)
+"""Shares of a refused first step from a stuck root tried instead (one validity call), the
+longest valid one taken: a configuration barely clear of the other arm can only be left by
+edges short enough to certify (the certified bound grows with the edge's length)."""
 CONNECT_CHUNK = 8
 """Steps of a greedy connection checked in one validity call; the next chunk is checked only
 when the whole chunk is valid."""
@@ -105,11 +111,13 @@ def path_time(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndar
 @dataclass
 class _Tree:
     """A search tree in a preallocated array: ``nodes`` (capacity, D) rad, ``parents``
-    (capacity,) index of each node's parent (-1 for the root), ``count`` nodes used."""
+    (capacity,) index of each node's parent (-1 for the root), ``count`` nodes used,
+    ``root_failures`` extensions from the root refused in a row."""
 
     nodes: np.ndarray
     parents: np.ndarray
     count: int
+    root_failures: int = 0
 
     @classmethod
     def rooted_at(cls, root: np.ndarray, capacity: int) -> _Tree:
@@ -258,13 +266,30 @@ def _extend(
     extend_steps: int,
 ) -> int | None:
     """Grow ``tree`` from its node nearest ``target`` by up to ``extend_steps`` valid steps
-    towards it; the index of the last node added, or None if not even one step is valid."""
+    towards it; the index of the last node added, or None if not even one step is valid.
+
+    A tree whose root (the request's start or goal, which may be barely clear of the other arm)
+    has been refused :data:`STUCK_ROOT_FAILURES` times in a row is stuck: from then on, a first
+    step refused from the root is retried at the shares :data:`STEP_SHRINKS` of its length (one
+    validity call) and the longest valid one is taken."""
     near = tree.nearest(target, metric)
-    chain = _steps(tree.nodes[near], target, metric, step)[:extend_steps]
-    keep = _valid_prefix(checker, tree.nodes[near], chain, None)
-    if keep == 0:
+    origin = tree.nodes[near]
+    chain = _steps(origin, target, metric, step)[:extend_steps]
+    keep = _valid_prefix(checker, origin, chain, None)
+    if keep > 0:
+        tree.root_failures = 0 if near == 0 else tree.root_failures
+        return tree.add_chain(near, chain[:keep])
+    if near != 0:
         return None
-    return tree.add_chain(near, chain[:keep])
+    tree.root_failures += 1
+    if tree.root_failures < STUCK_ROOT_FAILURES:
+        return None
+    shorter = origin + np.array(STEP_SHRINKS)[:, None] * (chain[0] - origin)
+    starts = np.broadcast_to(origin, shorter.shape)
+    valid = np.asarray(checker.edges(starts, shorter), dtype=bool)
+    if not valid.any():
+        return None
+    return tree.add_chain(near, shorter[int(valid.argmax())][None])
 
 
 def _connect_tree(

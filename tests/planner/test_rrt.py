@@ -158,6 +158,30 @@ def test_metric_weights_change_the_search() -> None:
     assert plain.tobytes() != weighted.tobytes()
 
 
+class BarelyClearStart(Rectangles):
+    """Like :class:`Rectangles`, but an edge touching START is valid only if it is at most
+    SHORT_EDGE long: as a configuration barely clear of the other arm, which only short edges
+    can be certified to leave."""
+
+    SHORT_EDGE = 0.002
+
+    def edges(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        valid = super().edges(q0, q1)
+        touches = np.all(q0 == START, axis=1) | np.all(q1 == START, axis=1)
+        short = np.linalg.norm(np.asarray(q1) - np.asarray(q0), axis=1) <= self.SHORT_EDGE
+        return valid & (~touches | short)
+
+
+def test_a_stuck_root_is_left_by_shorter_steps() -> None:
+    """Every step (0.05) from START is refused; a 64th of one (0.00078) is not."""
+    checker = BarelyClearStart(WALL_WITH_GAP)
+    path = connect(START, GOAL, checker, UNIT_BOX, 0, 5.0, step=TOY_STEP)
+    assert path is not None
+    assert np.array_equal(path[0], START) and np.array_equal(path[-1], GOAL)
+    assert all_edges_valid(checker, path)
+    assert np.linalg.norm(path[1] - path[0]) <= BarelyClearStart.SHORT_EDGE
+
+
 @pytest.mark.parametrize(
     ("arguments", "fragment"),
     [
@@ -365,6 +389,27 @@ def test_crossing_same_seed_same_bits(crossing: Crossing) -> None:
     )
     assert again is not None and crossing.path is not None
     assert again.tobytes() == crossing.path.tobytes()
+
+
+def test_a_goal_barely_clear_is_left() -> None:
+    """dual-iiwa14-crossing-s1-0022: the goal's links are 0.14004 m apart for a safety distance
+    of 0.14 m, so no edge of 0.5 rad from it can be certified."""
+    model = preset("dual-iiwa14")
+    validity = Validity.for_request(model)
+    scenario = crossing_scenarios(model, 23, 1)[22]
+    clear = float(validity.distances(scenario.goal[None])[0])
+    assert 0.0 < clear - model.safety_distance < 1e-4
+    path = connect(
+        scenario.start,
+        scenario.goal,
+        validity,
+        model.position_limits,
+        request_seed(scenario),
+        REAL_BUDGET_S,
+        weights=1.0 / model.velocity_limits,
+    )
+    assert path is not None
+    assert oracle_valid(model, path)
 
 
 def request_seed(scenario: Scenario) -> int:

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import OUT_OF_LIMITS, PlanningError
+from .errors import INVALID_INPUT, OUT_OF_LIMITS, PlanningError
 
 KNOTS_PER_SEGMENT = 24
 """Knots of the path spline on each segment."""
@@ -535,6 +535,13 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
     """
     ends = np.cumsum([0.0] + [s.duration for s in segments])
     total = float(ends[-1])
+    if not np.isfinite(total):
+        raise PlanningError(
+            INVALID_INPUT,
+            f"the time law finds no finite duration ({total} s): a joint moves by a subnormal "
+            f"amount, or a limit or its scale is subnormal",
+            {"duration": str(total), "sample_period": period},
+        )
     if total / period > MAX_SAMPLES:
         raise PlanningError(
             OUT_OF_LIMITS,

@@ -27,12 +27,16 @@ UNSUPPORTED_ENCODING = "UNSUPPORTED_ENCODING"
 """The query declared an encoding other than JSON or MessagePack."""
 PAYLOAD_TOO_LARGE = "PAYLOAD_TOO_LARGE"
 """The payload is larger than the service's limit."""
+REPLY_TOO_LARGE = "REPLY_TOO_LARGE"
+"""The plan's reply would be larger than the service's reply limit: the message says how many
+samples it needs and which option to change."""
 BUSY = "BUSY"
 """Too many queries are waiting for a worker; retry later."""
 INTERNAL = "INTERNAL"
 """An unexpected failure inside the service (a bug): the message says what."""
 
-SERVICE_CODES = (MALFORMED, UNSUPPORTED_ENCODING, PAYLOAD_TOO_LARGE, BUSY, INTERNAL)
+SERVICE_CODES = (MALFORMED, UNSUPPORTED_ENCODING, PAYLOAD_TOO_LARGE, REPLY_TOO_LARGE, BUSY,
+                 INTERNAL)
 
 # --- from the client --------------------------------------------------------------------------
 UNAVAILABLE = "UNAVAILABLE"

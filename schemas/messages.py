@@ -33,10 +33,18 @@ DISTANCE_BOUND = 1e6
 """Largest length (model units) admitted in a request option."""
 TEXT_LIMIT = 256
 """Longest request id or name, characters."""
+SCALE_MIN = 1e-3
+"""Least velocity or acceleration scale: a thousandth of the limits. Slower motions last hours
+(and exceed any reply bound); smaller values, subnormal ones above all, only make the time law's
+arithmetic overflow."""
+SAMPLE_PERIOD_MIN = 1e-3
+"""Least output sample period, s (1 kHz, a joint controller's rate). Shorter periods multiply a
+reply's size without describing the motion any better."""
 
 Real = Annotated[float, Meta(ge=-FLOAT_BOUND, le=FLOAT_BOUND)]
 JointPosition = Annotated[float, Meta(ge=-JOINT_POSITION_BOUND, le=JOINT_POSITION_BOUND)]
-Fraction = Annotated[float, Meta(gt=0.0, le=1.0)]
+Scale = Annotated[float, Meta(ge=SCALE_MIN, le=1.0)]
+SamplePeriod = Annotated[float, Meta(ge=SAMPLE_PERIOD_MIN, le=1.0)]
 Positive = Annotated[float, Meta(gt=0.0, le=FLOAT_BOUND)]
 Distance = Annotated[float, Meta(ge=0.0, le=DISTANCE_BOUND)]
 Text = Annotated[str, Meta(max_length=TEXT_LIMIT)]
@@ -61,15 +69,15 @@ class PlanOptions(_Message, omit_defaults=True):
     Attributes:
         safety_distance: least axis-to-axis distance between the arms' links, model units;
             absent: the model's.
-        velocity_scale: fraction in (0, 1] of every joint velocity limit.
-        acceleration_scale: fraction in (0, 1] of every joint acceleration limit.
-        sample_period: output sample period, s, in (0, 1].
+        velocity_scale: fraction in [0.001, 1] of every joint velocity limit.
+        acceleration_scale: fraction in [0.001, 1] of every joint acceleration limit.
+        sample_period: output sample period, s, in [0.001, 1].
     """
 
     safety_distance: Distance | None = None
-    velocity_scale: Fraction | None = None
-    acceleration_scale: Fraction | None = None
-    sample_period: Fraction | None = None
+    velocity_scale: Scale | None = None
+    acceleration_scale: Scale | None = None
+    sample_period: SamplePeriod | None = None
 
 
 class PlanRequest(_Message, omit_defaults=True, kw_only=True):

@@ -11,6 +11,8 @@ A configuration file holds the same settings as the ``twinarm serve`` flags, wit
     log = true
     scene = false                         # foxglove.SceneUpdate channel of every plan
     rotate_mb = 64
+    log_max_mb = 1024                     # cap of the log folder; at it logging stops
+    max_reply_mb = 8                      # largest plan reply
     workers = 4
 
 Relative paths in a file are taken from the file's folder. Unknown keys are refused.
@@ -34,6 +36,12 @@ DEFAULT_MAX_PENDING = 256
 DEFAULT_ROTATE_MB = 64.0
 DEFAULT_MAX_PAYLOAD = 64 * 1024
 """Largest accepted request payload, bytes (a plan request is ~0.5 KB in JSON)."""
+DEFAULT_MAX_REPLY_MB = 8.0
+"""Largest plan reply, MiB: 21,500 samples in MessagePack, 7,700 in JSON (77 s at the default
+10 ms; the README's 3000-scenario evaluation has a p99 duration of 16.6 s)."""
+DEFAULT_LOG_MAX_MB = 1024.0
+"""Cap of the log folder, MiB (every ``twinarm-*.mcap`` file in it, earlier runs included)."""
+MIB = 1024 * 1024
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-.]+$")
 
@@ -58,6 +66,11 @@ class ServiceConfig:
         scene: also log a ``foxglove.SceneUpdate`` channel of both arms moving through every
             plan (``twinarm.service.scene``).
         rotate_mb: size (MiB) past which the log starts a new file.
+        log_max_mb: cap (MiB) of the log folder's ``twinarm-*.mcap`` files, earlier runs
+            included; when the next query would pass it, logging stops and the service keeps
+            serving (``twinarm.service.server``).
+        max_reply_mb: largest plan reply (MiB); a longer motion is refused with
+            ``REPLY_TOO_LARGE``.
         workers: worker threads answering queries.
         max_pending: queries waiting for a worker beyond which new ones get ``BUSY``.
         max_payload: largest request payload, bytes.
@@ -73,6 +86,8 @@ class ServiceConfig:
     log_dir: Path = DEFAULT_LOG_DIR
     scene: bool = False
     rotate_mb: float = DEFAULT_ROTATE_MB
+    log_max_mb: float = DEFAULT_LOG_MAX_MB
+    max_reply_mb: float = DEFAULT_MAX_REPLY_MB
     workers: int = DEFAULT_WORKERS
     max_pending: int = DEFAULT_MAX_PENDING
     max_payload: int = DEFAULT_MAX_PAYLOAD
@@ -83,14 +98,25 @@ class ServiceConfig:
         for name in ("workers", "max_pending", "max_payload"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
-        if not self.rotate_mb > 0:
-            raise ConfigError(f"rotate_mb must be positive, got {self.rotate_mb}")
+        for name in ("rotate_mb", "log_max_mb", "max_reply_mb"):
+            if not getattr(self, name) > 0:
+                raise ConfigError(f"{name} must be positive, got {getattr(self, name)}")
         return self
 
     @property
     def rotate_bytes(self) -> int:
         """The rotation size in bytes."""
-        return int(self.rotate_mb * 1024 * 1024)
+        return int(self.rotate_mb * MIB)
+
+    @property
+    def log_max_bytes(self) -> int:
+        """The log folder's cap in bytes."""
+        return int(self.log_max_mb * MIB)
+
+    @property
+    def max_reply(self) -> int:
+        """The plan reply limit in bytes."""
+        return int(self.max_reply_mb * MIB)
 
 
 class _File(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
@@ -106,6 +132,8 @@ class _File(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     log_dir: str | None = None
     scene: bool | None = None
     rotate_mb: Annotated[float, Meta(gt=0, le=1e6)] | None = None
+    log_max_mb: Annotated[float, Meta(gt=0, le=1e9)] | None = None
+    max_reply_mb: Annotated[float, Meta(gt=0, le=1e4)] | None = None
     workers: Annotated[int, Meta(ge=1, le=256)] | None = None
     max_pending: Annotated[int, Meta(ge=1)] | None = None
     max_payload: Annotated[int, Meta(ge=1)] | None = None

@@ -4,13 +4,20 @@
 request's encoding. It never raises: every failure becomes an :class:`Outcome` with a stable
 code (``twinarm.schemas.codes``) and a message that names the field. The Zenoh server and the
 local replay both use it, so a replayed request goes through exactly the code that served it.
+
+Beyond what the Structs check, a request is refused when a map holds a key twice (decoders keep
+the last one), when it nests deeper than the decoder's recursion limit, or when a number is
+subnormal; a plan whose reply would exceed ``max_reply`` bytes is refused before it is encoded.
+Messages have their control characters escaped (``twinarm.schemas.text``).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import re
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,9 +25,17 @@ import msgspec
 from twinarm.planner import PlanningError, RobotModel
 from twinarm.planner.result import Plan, PlanOptions
 from twinarm.schemas import codes, messages
-from twinarm.schemas.codec import JSON, MSGPACK, UnsupportedEncodingError, codec, resolve_encoding
+from twinarm.schemas.codec import (
+    JSON,
+    MSGPACK,
+    UnsupportedEncodingError,
+    codec,
+    duplicate_key,
+    resolve_encoding,
+)
+from twinarm.schemas.text import printable
 
-from .config import DEFAULT_MAX_PAYLOAD
+from .config import DEFAULT_MAX_PAYLOAD, DEFAULT_MAX_REPLY_MB, MIB
 from .convert import plan_options, plan_reply
 
 LOG = logging.getLogger("twinarm.service")
@@ -28,6 +43,15 @@ LOG = logging.getLogger("twinarm.service")
 
 PlanFunction = Callable[[RobotModel, Sequence[float], Sequence[float], PlanOptions], Plan]
 _PATH = re.compile(r" - at `(\$[^`]*)`$")
+
+SMALLEST_NORMAL = sys.float_info.min
+"""Least positive normal float64 (2.2e-308): a nonzero number closer to 0 is subnormal."""
+REPLY_SAMPLE_BYTES = {MSGPACK: 390, JSON: 1081}
+"""Most bytes one trajectory sample adds to a plan reply: 43 float64 (time, then 14 positions,
+velocities and accelerations) of 9 bytes and 3 row headers in MessagePack; 43 numbers of at
+most 24 characters and a comma, and the brackets of 3 rows, in JSON."""
+REPLY_OVERHEAD_BYTES = 64 * 1024
+"""Allowance, bytes, for the rest of a plan reply (joint names, report, waypoints)."""
 
 
 @dataclass(frozen=True)
@@ -55,13 +79,17 @@ class Handler:
     Args:
         model: the robot model served.
         max_payload: largest request payload accepted, bytes.
+        max_reply: largest plan reply, bytes (bounded before encoding, see
+            :data:`REPLY_SAMPLE_BYTES`).
         planner: the planning function; ``None`` uses ``twinarm.planner.plan``.
     """
 
     def __init__(self, model: RobotModel, *, max_payload: int = DEFAULT_MAX_PAYLOAD,
+                 max_reply: int = int(DEFAULT_MAX_REPLY_MB * MIB),
                  planner: PlanFunction | None = None) -> None:
         self.model = model
         self.max_payload = max_payload
+        self.max_reply = max_reply
         self._planner = planner
         document = msgspec.convert(model.to_document(), messages.ModelDocument)
         self._model_payloads = {enc: codec(enc).encode(document) for enc in (JSON, MSGPACK)}
@@ -70,42 +98,85 @@ class Handler:
 
     def plan(self, payload: bytes | None, declared: str | None) -> Outcome:
         """Answer a ``<ns>/plan`` query carrying ``payload`` in the ``declared`` encoding."""
-        data = payload or b""
+        try:
+            return self._plan(payload or b"", declared)
+        except Exception as error:  # a bug: report it, keep serving
+            LOG.exception("internal error on a plan query")
+            return error_outcome(JSON, None, codes.INTERNAL,
+                                 f"internal error: {type(error).__name__}: {error}", {})
+
+    def _plan(self, data: bytes, declared: str | None) -> Outcome:
         try:
             encoding = resolve_encoding(declared, data)
         except UnsupportedEncodingError as error:
             return error_outcome(JSON, None, codes.UNSUPPORTED_ENCODING, str(error),
-                          {"encoding": error.declared})
+                                 {"encoding": error.declared})
         if not data:
             return error_outcome(encoding, None, codes.MALFORMED,
-                          "empty payload: a plan query carries a PlanRequest in JSON or "
-                          "MessagePack", {})
+                                 "empty payload: a plan query carries a PlanRequest in JSON or "
+                                 "MessagePack", {})
         if len(data) > self.max_payload:
             return error_outcome(encoding, None, codes.PAYLOAD_TOO_LARGE,
-                          f"payload of {len(data)} bytes exceeds the limit of "
-                          f"{self.max_payload} bytes", {"size": len(data),
-                                                        "limit": self.max_payload})
+                                 f"payload of {len(data)} bytes exceeds the limit of "
+                                 f"{self.max_payload} bytes", {"size": len(data),
+                                                               "limit": self.max_payload})
         try:
             request = codec(encoding).decode(data, messages.PlanRequest)
         except msgspec.ValidationError as error:
             return _invalid_request(encoding, data, error)
         except msgspec.DecodeError as error:
             return error_outcome(encoding, None, codes.MALFORMED,
-                          f"payload is not valid {_label(encoding)}: {error}", {})
-        return self._answer(encoding, request)
+                                 f"payload is not valid {_label(encoding)}: {error}", {})
+        except RecursionError:
+            return error_outcome(encoding, None, codes.INVALID_INPUT,
+                                 "invalid plan request: arrays or maps nest deeper than the "
+                                 "decoder's recursion limit (a plan request nests 2 levels)",
+                                 {"path": "$"})
+        refusal = _refusal(encoding, data, request)
+        return refusal or self._answer(encoding, request)
 
     def _answer(self, encoding: str, request: messages.PlanRequest) -> Outcome:
+        options = plan_options(request.options)
         try:
-            plan = self.planner()(self.model, request.start, request.goal,
-                                  plan_options(request.options))
+            plan = self.planner()(self.model, request.start, request.goal, options)
+            too_large = self._reply_too_large(encoding, request, plan, options)
+            if too_large is not None:
+                return too_large
             reply = codec(encoding).encode(plan_reply(plan, request.id, encoding))
         except PlanningError as error:
             return error_outcome(encoding, request.id, error.code, error.message, error.detail)
         except Exception as error:  # a bug: report it, keep serving
             LOG.exception("internal error on request %r", request.id)
             return error_outcome(encoding, request.id, codes.INTERNAL,
-                          f"internal error: {type(error).__name__}: {error}", {})
+                                 f"internal error: {type(error).__name__}: {error}", {})
         return Outcome(True, reply, encoding, request.id)
+
+    def _reply_too_large(self, encoding: str, request: messages.PlanRequest, plan: Plan,
+                         options: PlanOptions) -> Outcome | None:
+        """A ``REPLY_TOO_LARGE`` error if the plan's reply could exceed :attr:`max_reply`."""
+        samples = len(plan.trajectory.time_from_start)
+        size = reply_bytes(samples, encoding)
+        if size <= self.max_reply:
+            return None
+        allowed = max_reply_samples(self.max_reply, encoding)
+        duration = float(plan.report.duration)
+        period = float(options.sample_period)
+        needed = _round_up(duration / max(allowed - 1, 1))
+        fixes = [f"set options.sample_period to at least {needed:g} s" if needed <= 1.0 else
+                 "no sample period of the contract (<= 1 s) is long enough"]
+        if encoding == JSON:
+            fixes.append(f"send MessagePack (up to "
+                         f"{max_reply_samples(self.max_reply, MSGPACK)} samples)")
+        if options.velocity_scale < 1.0 or options.acceleration_scale < 1.0:
+            fixes.append("raise options.velocity_scale or options.acceleration_scale")
+        message = (f"the motion needs {samples} samples ({duration:.6g} s at sample_period "
+                   f"{period:g} s), a reply of up to {size / MIB:.1f} MiB in "
+                   f"{_label(encoding)}: over the service's reply limit of "
+                   f"{self.max_reply / MIB:g} MiB ({allowed} samples); " + ", or ".join(fixes))
+        return error_outcome(encoding, request.id, codes.REPLY_TOO_LARGE, message, {
+            "path": "$.options.sample_period", "samples": samples, "max_samples": allowed,
+            "reply_bytes": size, "max_reply_bytes": self.max_reply, "duration": duration,
+            "sample_period": period, "min_sample_period": needed})
 
     def planner(self) -> PlanFunction:
         """The planning function (imported on first use)."""
@@ -127,8 +198,54 @@ class Handler:
         return Outcome(True, self._model_payloads[encoding], encoding)
 
 
+def reply_bytes(samples: int, encoding: str) -> int:
+    """Most bytes a plan reply of ``samples`` samples takes in ``encoding``."""
+    return samples * REPLY_SAMPLE_BYTES[encoding] + REPLY_OVERHEAD_BYTES
+
+
+def max_reply_samples(max_reply: int, encoding: str) -> int:
+    """Most samples whose reply fits in ``max_reply`` bytes in ``encoding``."""
+    return max((max_reply - REPLY_OVERHEAD_BYTES) // REPLY_SAMPLE_BYTES[encoding], 0)
+
+
+def _round_up(value: float, digits: int = 2) -> float:
+    """``value`` > 0 rounded up to ``digits`` significant digits."""
+    scale = 10.0 ** (math.floor(math.log10(value)) - digits + 1)
+    return math.ceil(value / scale * (1 - 1e-12)) * scale
+
+
 def _label(encoding: str) -> str:
     return "JSON" if encoding == JSON else "MessagePack"
+
+
+def _refusal(encoding: str, data: bytes, request: messages.PlanRequest) -> Outcome | None:
+    """An ``INVALID_INPUT`` error for a decoded request with a duplicated key or a subnormal
+    number, else ``None``."""
+    duplicate = duplicate_key(data, encoding)
+    if duplicate is not None:
+        path, key = duplicate
+        return error_outcome(encoding, request.id, codes.INVALID_INPUT,
+                             f"invalid plan request: key `{key}` given twice - at `{path}`",
+                             {"path": path, "key": key})
+    for path, value in _numbers(request):
+        if 0.0 < abs(value) < SMALLEST_NORMAL:
+            return error_outcome(encoding, request.id, codes.INVALID_INPUT,
+                                 f"invalid plan request: {value!r} is subnormal (nonzero and "
+                                 f"smaller than {SMALLEST_NORMAL!r} in magnitude): send 0 or a "
+                                 f"normal number - at `{path}`", {"path": path})
+    return None
+
+
+def _numbers(request: messages.PlanRequest) -> Iterator[tuple[str, float]]:
+    """Every number of a request with its path (``$.goal[13]``, ``$.options.sample_period``)."""
+    for name in ("start", "goal"):
+        for index, value in enumerate(getattr(request, name)):
+            yield f"$.{name}[{index}]", value
+    if request.options is not None:
+        for name in request.options.__struct_fields__:
+            value = getattr(request.options, name)
+            if value is not None:
+                yield f"$.options.{name}", value
 
 
 def _invalid_request(encoding: str, data: bytes, error: msgspec.ValidationError) -> Outcome:
@@ -136,14 +253,14 @@ def _invalid_request(encoding: str, data: bytes, error: msgspec.ValidationError)
     match = _PATH.search(text)
     detail = {"path": match.group(1)} if match else {"path": "$"}
     return error_outcome(encoding, _peek_id(encoding, data), codes.INVALID_INPUT,
-                  f"invalid plan request: {text}", detail)
+                         f"invalid plan request: {text}", detail)
 
 
 def _peek_id(encoding: str, data: bytes) -> str | None:
     """The request's id from an otherwise invalid request, if it is a short string."""
     try:
         value = codec(encoding).decode_untyped(data)
-    except (msgspec.DecodeError, ValueError):
+    except (msgspec.DecodeError, ValueError, RecursionError):
         return None
     if isinstance(value, dict):
         found = value.get("id")
@@ -154,12 +271,14 @@ def _peek_id(encoding: str, data: bytes) -> str | None:
 
 def error_outcome(encoding: str, request_id: str | None, code: str, message: str,
                   detail: dict[str, Any]) -> Outcome:
-    """An error :class:`Outcome` with its :class:`ErrorReply` encoded in ``encoding``."""
-    reply = messages.ErrorReply(id=request_id, code=code, message=message, detail=dict(detail))
+    """An error :class:`Outcome` with its :class:`ErrorReply` encoded in ``encoding``; the
+    message's control characters are escaped and its length bounded (``printable``)."""
+    reply = messages.ErrorReply(id=request_id, code=code, message=printable(message),
+                                detail=dict(detail))
     try:
         payload = codec(encoding).encode(reply)
     except (TypeError, ValueError, OverflowError):  # a detail value that cannot be encoded
-        reply = messages.ErrorReply(id=request_id, code=code, message=message,
+        reply = messages.ErrorReply(id=request_id, code=code, message=printable(message),
                                     detail={"unencodable_detail": repr(detail)})
         payload = codec(encoding).encode(reply)
     return Outcome(False, payload, encoding, request_id, code)

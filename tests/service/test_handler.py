@@ -71,7 +71,7 @@ def test_bad_payloads(handler: Handler, payload: bytes, declared: str | None, co
     ({"start": [*ZEROS[:13], 1e300]},
      "invalid plan request: Expected `float` <= 100.0 - at `$.start[13]`", "$.start[13]"),
     ({"options": {"sample_period": 0}},
-     "invalid plan request: Expected `float` > 0.0 - at `$.options.sample_period`",
+     "invalid plan request: Expected `float` >= 0.001 - at `$.options.sample_period`",
      "$.options.sample_period"),
     ({"colour": "red"}, "invalid plan request: Object contains unknown field `colour`", "$"),
 ])

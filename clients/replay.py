@@ -200,6 +200,7 @@ class ReplayCase:
     model_document: bytes
     max_payload: int
     path: Path
+    max_reply: int = 0
 
     @property
     def name(self) -> str:
@@ -223,23 +224,26 @@ def load_cases(path: str | Path) -> tuple[list[ReplayCase], dict[str, int]]:
         raise ValueError(f"{Path(path).name}: the log holds no model document "
                          "(model.json attachment); it cannot be replayed")
     max_payload = int(contents.run.get("max_payload", 0)) or _default_max_payload()
+    max_reply = int(contents.run.get("max_reply", 0))
     cases, skipped = [], {}
     for exchange in exchanges(contents):
         reason = None
         if exchange.reply is None:
             reason = "unanswered"
+        elif exchange.request_digest is not None:
+            reason = "logged as a digest"
         elif error_code(exchange) in SKIPPED_CODES:
             reason = str(error_code(exchange))
         if reason:
             skipped[reason] = skipped.get(reason, 0) + 1
             continue
-        cases.append(ReplayCase(exchange, document, max_payload, Path(path)))
+        cases.append(ReplayCase(exchange, document, max_payload, Path(path), max_reply))
     return cases, skipped
 
 
 def replay_case_local(case: ReplayCase, tolerance: float = 0.0) -> CaseResult:
     """Replay one case through the service's handler in this process."""
-    handler = _handler(case.model_document, case.max_payload)
+    handler = _handler(case.model_document, case.max_payload, case.max_reply)
     exchange = case.exchange
     if exchange.kind == "plan":
         outcome = handler.plan(exchange.request, exchange.request_encoding)
@@ -288,19 +292,23 @@ def _request_id(exchange: LoggedExchange) -> str | None:
     try:
         value = codec(_wire(exchange.request_encoding, exchange.request)).decode_untyped(
             exchange.request)
-    except (msgspec.DecodeError, ValueError):
+    except (msgspec.DecodeError, ValueError, RecursionError):
         return None
     found = value.get("id") if isinstance(value, dict) else None
     return found if isinstance(found, str) else None
 
 
 @cache
-def _handler(model_document: bytes, max_payload: int) -> Handler:
+def _handler(model_document: bytes, max_payload: int, max_reply: int) -> Handler:
+    """The service's handler for a logged run (``max_reply`` 0: the default reply limit)."""
     from twinarm.planner import RobotModel
     from twinarm.service.handler import Handler
 
     document = msgspec.json.decode(model_document)
-    return Handler(RobotModel.from_document(document), max_payload=max_payload)
+    model = RobotModel.from_document(document)
+    if max_reply:
+        return Handler(model, max_payload=max_payload, max_reply=max_reply)
+    return Handler(model, max_payload=max_payload)
 
 
 def _default_max_payload() -> int:

@@ -20,7 +20,16 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 from twinarm.schemas.codec import JSON, codec
 
-from .recorder import INDEX_TYPES, KINDS, METADATA_NAME, MODEL_ATTACHMENT, PROFILE, WIRE_ENCODINGS
+from .recorder import (
+    DIGEST_ROLE,
+    INDEX_TYPES,
+    KINDS,
+    METADATA_NAME,
+    MODEL_ATTACHMENT,
+    PROFILE,
+    STOPPED_METADATA_NAME,
+    WIRE_ENCODINGS,
+)
 
 
 @dataclass
@@ -66,7 +75,8 @@ class LoggedExchange:
     """A query and its answer as read back from a log (see ``recorder.Exchange``).
 
     ``reply`` is ``None`` when the log ends between the two records (it cannot after a flush,
-    but a foreign or damaged file may).
+    but a foreign or damaged file may). A request over the payload limit was logged as its
+    digest (``request_digest``: size, sha256, head, encoding; ``request`` is then empty).
     """
 
     kind: str
@@ -78,6 +88,7 @@ class LoggedExchange:
     reply_encoding: str | None
     ok: bool | None
     sent_ns: int | None
+    request_digest: dict[str, Any] | None = None
 
 
 def read_log(path: str | Path) -> LogContents:
@@ -125,13 +136,27 @@ def exchanges(contents: LogContents) -> list[LoggedExchange]:
             pending[key] = LoggedExchange(kind, message.sequence, bytes(message.data), encoding,
                                           message.publish_time, None, None, None, None)
             order.append(key)
+        elif role == DIGEST_ROLE:
+            digest = _digest(bytes(message.data))
+            pending[key] = LoggedExchange(kind, message.sequence, b"",
+                                          str(digest.get("encoding", "")),
+                                          message.publish_time, None, None, None, None, digest)
+            order.append(key)
         elif key in pending and role in ("reply", "error"):
             request = pending[key]
             pending[key] = LoggedExchange(request.kind, request.sequence, request.request,
                                           request.request_encoding, request.received_ns,
                                           bytes(message.data), encoding, role == "reply",
-                                          message.publish_time)
+                                          message.publish_time, request.request_digest)
     return [pending[key] for key in order]
+
+
+def _digest(data: bytes) -> dict[str, Any]:
+    try:
+        value = codec(JSON).decode_untyped(data)
+    except ValueError:
+        return {}
+    return value if isinstance(value, dict) else {}
 
 
 def error_code(exchange: LoggedExchange) -> str | None:
@@ -161,6 +186,7 @@ def summarize(contents: LogContents) -> dict[str, Any]:
         "size_bytes": contents.path.stat().st_size,
         "complete": contents.complete,
         "error": contents.error,
+        "logging_stopped": contents.metadata.get(STOPPED_METADATA_NAME),
         "profile": contents.profile,
         "run": contents.run,
         "model": _model_name(contents),
@@ -172,6 +198,7 @@ def summarize(contents: LogContents) -> dict[str, Any]:
         "error_codes": dict(sorted(Counter(
             code for code in map(error_code, logged) if code).items())),
         "request_encodings": dict(sorted(Counter(e.request_encoding for e in logged).items())),
+        "requests_logged_as_digest": sum(e.request_digest is not None for e in logged),
         "topics": dict(sorted(Counter(ch.topic for ch, _ in contents.messages).items())),
     }
 
@@ -193,6 +220,13 @@ def format_summary(summary: dict[str, Any]) -> str:
     codes = ", ".join(f"{k} {v}" for k, v in summary["error_codes"].items()) or "none"
     encodings = ", ".join(f"{k} {v}" for k, v in summary["request_encodings"].items()) or "none"
     lines += [f"errors    {codes}", f"encodings {encodings}"]
+    if summary["requests_logged_as_digest"]:
+        lines.append(f"digests   {summary['requests_logged_as_digest']} oversized requests "
+                     "logged as size, SHA-256 and first bytes")
+    stopped = summary["logging_stopped"]
+    if stopped:
+        lines.append(f"STOPPED   logging stopped before query "
+                     f"{stopped.get('first_unlogged_sequence', '?')}: {stopped.get('reason')}")
     return "\n".join(lines)
 
 

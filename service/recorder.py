@@ -12,10 +12,26 @@ the reply left (reply/error); ``log_time`` is when the record was written; both 
 epoch. Both records are flushed to the file (``Writer.flush``) before the reply is sent, so a
 client never holds a reply that a crash could take out of the log. No compression: zstd puts
 ~10 ms spikes on the write that closes a chunk.
+
+A request larger than the run's payload limit (refused with ``PAYLOAD_TOO_LARGE``) is not
+written as it is: a ``<kind>/request_digest`` record (:class:`PayloadDigest`: its size, SHA-256
+and first :data:`DIGEST_HEAD_BYTES` bytes) stands in for it, so refused requests cannot fill
+the disk.
+
+The folder has a cap (``max_folder_bytes``, every ``twinarm-*.mcap`` file in it, earlier runs
+included). Logging stops, and the recorder says why in :attr:`Recorder.stopped`, when the next
+exchange would take the folder past the cap (the current file is then finished, complete and
+indexed, with a ``twinarm.log_stopped`` metadata record saying why and from which query on), or
+when a write fails (a full disk: the file is closed as far as it can be, and ``twinarm log
+recover`` completes it). The recorder never deletes a file. What to do then is the service's
+decision: it keeps serving and reports it (see ``twinarm.service.server``).
 """
 
 from __future__ import annotations
 
+import base64
+import contextlib
+import hashlib
 import os
 import threading
 import time
@@ -23,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import msgspec
 from mcap.writer import CompressionType, IndexType, Writer
 from twinarm.schemas.codec import JSON, MSGPACK
 from twinarm.schemas.generate import load_schema_bytes
@@ -30,6 +47,10 @@ from twinarm.schemas.messages import SCHEMA_VERSION
 
 PROFILE = "twinarm"
 METADATA_NAME = "twinarm"
+STOPPED_METADATA_NAME = "twinarm.log_stopped"
+"""Metadata record that ends a file where logging stopped at the folder's cap."""
+FILE_PATTERN = "twinarm-*.mcap"
+"""The log files of a folder that count towards its cap."""
 MODEL_ATTACHMENT = "model.json"
 SCHEMA_ENCODING = "jsonschema"
 MCAP_ENCODINGS = {JSON: "json", MSGPACK: "msgpack"}
@@ -50,6 +71,42 @@ INDEX_TYPES = IndexType.ALL
 
 DEFAULT_ROTATE_BYTES = 64 * 1024 * 1024
 """Size, bytes, past which the recorder starts a new file."""
+DIGEST_ROLE = "request_digest"
+"""Role (topic ``<kind>/request_digest``) of the record standing in for an oversized request."""
+DIGEST_SCHEMA_NAME = "twinarm.PayloadDigest"
+DIGEST_HEAD_BYTES = 256
+"""Leading bytes of an oversized request kept in its digest record."""
+RECORD_OVERHEAD_BYTES = 256
+"""Most bytes an exchange adds to a file besides its two payloads (message headers, the chunk
+and message index records its flush writes; measured ~180)."""
+SUMMARY_BYTES_PER_EXCHANGE = 128
+"""Most bytes an exchange adds to the file's closing summary (its chunk index; measured ~99)."""
+SUMMARY_FIXED_BYTES = 16 * 1024
+"""Allowance, bytes, for the rest of a file's closing summary (schemas, channels, statistics,
+metadata and attachment indexes, footer)."""
+
+
+class PayloadDigest(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
+    """What the log keeps of a request over the payload limit.
+
+    Attributes:
+        size: the payload's size, bytes.
+        sha256: its SHA-256, hex.
+        head: its first :data:`DIGEST_HEAD_BYTES` bytes (or fewer), base64.
+        encoding: the MIME type it was read as (or declared).
+    """
+
+    size: int
+    sha256: str
+    head: str
+    encoding: str
+
+
+def payload_digest(payload: bytes, encoding: str) -> PayloadDigest:
+    """The :class:`PayloadDigest` of ``payload``."""
+    return PayloadDigest(size=len(payload), sha256=hashlib.sha256(payload).hexdigest(),
+                         head=base64.b64encode(payload[:DIGEST_HEAD_BYTES]).decode("ascii"),
+                         encoding=encoding)
 
 
 def topic(kind: str, role: str) -> str:
@@ -94,7 +151,9 @@ class RunInfo:
         namespace: the Zenoh namespace served.
         model_document: the model document served, as JSON bytes.
         model_name: the model's name.
-        max_payload: the service's payload limit, bytes (so that a replay refuses the same).
+        max_payload: the service's payload limit, bytes (so that a replay refuses the same);
+            a request over it is logged as a :class:`PayloadDigest`.
+        max_reply: the service's plan reply limit, bytes (0: not recorded).
     """
 
     service_version: str
@@ -103,6 +162,7 @@ class RunInfo:
     model_document: bytes
     model_name: str
     max_payload: int
+    max_reply: int = 0
 
 
 class Recorder:
@@ -112,70 +172,111 @@ class Recorder:
         folder: where the files go (created if missing).
         run: what the files record about the run.
         rotate_bytes: size past which a new file is started.
+        max_folder_bytes: cap of the folder's ``twinarm-*.mcap`` files, bytes (``None``: none).
     """
 
     def __init__(self, folder: str | Path, run: RunInfo,
-                 rotate_bytes: int = DEFAULT_ROTATE_BYTES) -> None:
+                 rotate_bytes: int = DEFAULT_ROTATE_BYTES,
+                 max_folder_bytes: int | None = None) -> None:
         if rotate_bytes <= 0:
             raise ValueError(f"rotate_bytes must be positive, got {rotate_bytes}")
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.run = run
         self.rotate_bytes = rotate_bytes
+        self.max_folder_bytes = max_folder_bytes
         self.run_id = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()) + f"-{os.getpid()}"
         self.paths: list[Path] = []
+        self.stopped: str | None = None
+        """Why logging stopped (``None`` while it goes on)."""
         self._lock = threading.Lock()
         self._stream: IO[bytes] | None = None
         self._writer: Writer | None = None
         self._channels: dict[tuple[str, str], int] = {}
         self._schemas: dict[str, int] = {}
+        self._closed = False
+        self._earlier_bytes = folder_bytes(self.folder)
+        self._exchanges_in_file = 0
         self._open_next()
 
     @property
     def path(self) -> Path:
-        """The file being written."""
+        """The file being written (or the last one written)."""
         return self.paths[-1]
 
-    def record(self, exchange: Exchange) -> None:
-        """Write both records of ``exchange`` and flush them to the file; rotate if due."""
-        with self._lock:
-            if self._writer is None:
-                raise RuntimeError("the recorder is closed")
-            role = "reply" if exchange.ok else "error"
-            self._add(exchange.kind, "request", exchange.request_encoding, exchange.request,
-                      exchange.received_ns, exchange.sequence)
-            self._add(exchange.kind, role, exchange.reply_encoding, exchange.reply,
-                      exchange.sent_ns, exchange.sequence)
-            self._writer.flush()
-            if self._stream is not None and self._stream.tell() >= self.rotate_bytes:
-                self._finish()
-                self._open_next()
+    @property
+    def logging(self) -> bool:
+        """True while records are written (not closed, not stopped)."""
+        return not self._closed and self.stopped is None
 
-    def record_scene(self, messages: list[tuple[int, bytes]]) -> None:
+    def record(self, exchange: Exchange) -> bool:
+        """Write both records of ``exchange`` and flush them to the file; rotate if due.
+
+        Returns False, writing nothing, once logging has stopped (see :attr:`stopped`): at
+        the folder's cap, or after a failed write. Raises ``RuntimeError`` once closed.
+        """
+        with self._lock:
+            if self._closed:
+                raise RuntimeError("the recorder is closed")
+            request = self._request_record(exchange)
+            if not self._room_for(len(request[2]) + len(exchange.reply), exchange.sequence):
+                return False
+            role = "reply" if exchange.ok else "error"
+            try:
+                self._add(exchange.kind, request[0], request[1], request[2],
+                          exchange.received_ns, exchange.sequence)
+                self._add(exchange.kind, role, exchange.reply_encoding, exchange.reply,
+                          exchange.sent_ns, exchange.sequence)
+                assert self._writer is not None
+                self._writer.flush()
+                self._exchanges_in_file += 1
+                if self._stream is not None and self._stream.tell() >= self.rotate_bytes:
+                    self._finish()
+                    self._open_next()
+            except OSError as error:
+                self._fail(error)
+                return False
+            return True
+
+    def record_scene(self, messages: list[tuple[int, bytes]]) -> bool:
         """Write ``(time_ns, foxglove.SceneUpdate JSON)`` messages on the ``scene`` channel
-        (:mod:`.scene`; ``log_time`` = ``publish_time`` = ``time_ns``) and flush."""
+        (:mod:`.scene`; ``log_time`` = ``publish_time`` = ``time_ns``) and flush. Returns
+        False, writing nothing, once logging has stopped."""
         from . import scene
 
         with self._lock:
-            if self._writer is None:
+            if self._closed:
                 raise RuntimeError("the recorder is closed")
-            key = (scene.TOPIC, scene.MESSAGE_ENCODING)
-            if key not in self._channels:
-                if scene.SCHEMA_NAME not in self._schemas:
-                    self._schemas[scene.SCHEMA_NAME] = self._writer.register_schema(
-                        scene.SCHEMA_NAME, scene.SCHEMA_ENCODING, scene.schema_bytes())
-                self._channels[key] = self._writer.register_channel(
-                    scene.TOPIC, scene.MESSAGE_ENCODING, self._schemas[scene.SCHEMA_NAME],
-                    metadata={"kind": "scene"})
-            for time_ns, data in messages:
-                self._writer.add_message(channel_id=self._channels[key], log_time=time_ns,
-                                         data=data, publish_time=time_ns)
-            self._writer.flush()
+            size = sum(len(data) + RECORD_OVERHEAD_BYTES for _, data in messages)
+            if not self._room_for(size, None):
+                return False
+            assert self._writer is not None
+            try:
+                key = (scene.TOPIC, scene.MESSAGE_ENCODING)
+                if key not in self._channels:
+                    if scene.SCHEMA_NAME not in self._schemas:
+                        self._schemas[scene.SCHEMA_NAME] = self._writer.register_schema(
+                            scene.SCHEMA_NAME, scene.SCHEMA_ENCODING, scene.schema_bytes())
+                    self._channels[key] = self._writer.register_channel(
+                        scene.TOPIC, scene.MESSAGE_ENCODING, self._schemas[scene.SCHEMA_NAME],
+                        metadata={"kind": "scene"})
+                for time_ns, data in messages:
+                    self._writer.add_message(channel_id=self._channels[key], log_time=time_ns,
+                                             data=data, publish_time=time_ns)
+                self._writer.flush()
+            except OSError as error:
+                self._fail(error)
+                return False
+            return True
 
     def close(self) -> None:
         """Finish the current file (summary, index, footer). Idempotent."""
         with self._lock:
-            self._finish()
+            self._closed = True
+            try:
+                self._finish()
+            except OSError as error:
+                self._fail(error)
 
     def __enter__(self) -> Recorder:
         return self
@@ -185,19 +286,83 @@ class Recorder:
 
     # --- internals ----------------------------------------------------------------------------
 
+    def _request_record(self, exchange: Exchange) -> tuple[str, str, bytes]:
+        """Role, wire encoding and bytes of the request's record: the request itself, or its
+        :class:`PayloadDigest` (JSON) if it is over the payload limit."""
+        if len(exchange.request) <= self.run.max_payload:
+            return "request", exchange.request_encoding, exchange.request
+        digest = payload_digest(exchange.request, exchange.request_encoding)
+        return DIGEST_ROLE, JSON, msgspec.json.encode(digest)
+
+    def _projected_bytes(self, added: int) -> int:
+        """The folder's size once ``added`` payload bytes more are written and the file is
+        finished."""
+        current = self._stream.tell() if self._stream is not None else 0
+        return (self._earlier_bytes + current + added + RECORD_OVERHEAD_BYTES * 2
+                + SUMMARY_BYTES_PER_EXCHANGE * (self._exchanges_in_file + 1)
+                + SUMMARY_FIXED_BYTES)
+
+    def _room_for(self, added: int, sequence: int | None) -> bool:
+        """Whether logging goes on with ``added`` payload bytes more; at the cap, stop."""
+        if self.stopped is not None or self._writer is None:
+            return False
+        if self.max_folder_bytes is None or self._projected_bytes(added) <= self.max_folder_bytes:
+            return True
+        self._stop_at_cap(sequence)
+        return False
+
+    def _stop_at_cap(self, sequence: int | None) -> None:
+        reason = (f"the log folder {str(self.folder)!r} reached its cap of "
+                  f"{self.max_folder_bytes} bytes")
+        self.stopped = reason
+        assert self._writer is not None
+        try:
+            self._writer.add_metadata(STOPPED_METADATA_NAME, {
+                "reason": reason, "first_unlogged_sequence": str(sequence or ""),
+                "time_ns": str(time.time_ns())})
+            self._finish()
+        except OSError as error:
+            self._fail(error)
+
+    def _fail(self, error: OSError) -> None:
+        """A write failed (a full disk): stop logging, close the file as far as possible."""
+        where = self.paths[-1] if self.paths else self.folder
+        self.stopped = self.stopped or f"writing {str(where)!r} failed: {error}"
+        self._writer = None
+        if self._stream is not None:
+            with contextlib.suppress(OSError):  # cut short: `twinarm log recover` completes it
+                self._stream.close()
+            self._stream = None
+
     def _open_next(self) -> None:
         path = self.folder / f"twinarm-{self.run_id}-{len(self.paths) + 1:04d}.mcap"
-        stream = open(path, "xb")  # noqa: SIM115 - closed by _finish
-        writer = Writer(stream, compression=CompressionType.NONE,
-                        index_types=INDEX_TYPES)
-        writer.start(profile=PROFILE, library=f"twinarm-service/{self.run.service_version}")
-        writer.add_metadata(METADATA_NAME, self._metadata(len(self.paths) + 1))
-        now = time.time_ns()
-        writer.add_attachment(create_time=now, log_time=now, name=MODEL_ATTACHMENT,
-                              media_type=JSON, data=self.run.model_document)
-        writer.flush()
+        if self.max_folder_bytes is not None and (
+                self._earlier_bytes + len(self.run.model_document) + SUMMARY_FIXED_BYTES
+                > self.max_folder_bytes):
+            self.stopped = (f"the log folder {str(self.folder)!r} is at its cap of "
+                            f"{self.max_folder_bytes} bytes ({self._earlier_bytes} bytes in "
+                            f"{FILE_PATTERN} files)")
+            return
+        try:
+            stream = open(path, "xb")  # noqa: SIM115 - closed by _finish
+        except OSError as error:
+            self._fail(error)
+            return
         self.paths.append(path)
-        self._stream, self._writer, self._channels, self._schemas = stream, writer, {}, {}
+        self._stream = stream
+        try:
+            writer = Writer(stream, compression=CompressionType.NONE, index_types=INDEX_TYPES)
+            writer.start(profile=PROFILE, library=f"twinarm-service/{self.run.service_version}")
+            writer.add_metadata(METADATA_NAME, self._metadata(len(self.paths)))
+            now = time.time_ns()
+            writer.add_attachment(create_time=now, log_time=now, name=MODEL_ATTACHMENT,
+                                  media_type=JSON, data=self.run.model_document)
+            writer.flush()
+        except OSError as error:
+            self._fail(error)
+            return
+        self._writer, self._channels, self._schemas = writer, {}, {}
+        self._exchanges_in_file = 0
 
     def _metadata(self, index: int) -> dict[str, str]:
         return {
@@ -207,6 +372,7 @@ class Recorder:
             "namespace": self.run.namespace,
             "model_name": self.run.model_name,
             "max_payload": str(self.run.max_payload),
+            "max_reply": str(self.run.max_reply),
             "run_id": self.run_id,
             "file_index": str(index),
         }
@@ -223,6 +389,8 @@ class Recorder:
         if key not in self._channels:
             assert self._writer is not None
             schema_id = 0
+            if role == DIGEST_ROLE:
+                schema_id = self._schema(DIGEST_SCHEMA_NAME, None)
             known = SCHEMAS.get((kind, role))
             if known and message_encoding in WIRE_ENCODINGS:
                 schema_id = self._schema(*known)
@@ -230,11 +398,11 @@ class Recorder:
                 key[0], message_encoding, schema_id, metadata={"kind": kind, "role": role})
         return self._channels[key]
 
-    def _schema(self, name: str, stem: str) -> int:
+    def _schema(self, name: str, stem: str | None) -> int:
         if name not in self._schemas:
             assert self._writer is not None
-            self._schemas[name] = self._writer.register_schema(name, SCHEMA_ENCODING,
-                                                               load_schema_bytes(stem))
+            data = load_schema_bytes(stem) if stem else _digest_schema_bytes()
+            self._schemas[name] = self._writer.register_schema(name, SCHEMA_ENCODING, data)
         return self._schemas[name]
 
     def _finish(self) -> None:
@@ -242,15 +410,31 @@ class Recorder:
             self._writer.finish()
             self._writer = None
         if self._stream is not None:
+            self._earlier_bytes += self._stream.tell()
             self._stream.close()
             self._stream = None
 
 
-def run_info(model_document: dict[str, Any], namespace: str, service_version: str,
-             planner_version: str, max_payload: int) -> RunInfo:
-    """A :class:`RunInfo` for ``model_document`` (a plain model document mapping)."""
-    import msgspec
+def folder_bytes(folder: Path) -> int:
+    """Total size, bytes, of the ``twinarm-*.mcap`` files in ``folder``."""
+    total = 0
+    for path in folder.glob(FILE_PATTERN):
+        try:
+            total += path.stat().st_size
+        except OSError:
+            continue  # removed meanwhile
+    return total
 
+
+def _digest_schema_bytes() -> bytes:
+    """The JSON Schema of :class:`PayloadDigest`."""
+    schema = msgspec.json.schema(PayloadDigest)
+    return msgspec.json.encode(schema)
+
+
+def run_info(model_document: dict[str, Any], namespace: str, service_version: str,
+             planner_version: str, max_payload: int, max_reply: int = 0) -> RunInfo:
+    """A :class:`RunInfo` for ``model_document`` (a plain model document mapping)."""
     return RunInfo(
         service_version=service_version,
         planner_version=planner_version,
@@ -258,4 +442,5 @@ def run_info(model_document: dict[str, Any], namespace: str, service_version: st
         model_document=msgspec.json.encode(model_document),
         model_name=str(model_document.get("name", "")),
         max_payload=max_payload,
+        max_reply=max_reply,
     )

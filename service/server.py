@@ -9,12 +9,20 @@ is held back until the query is dropped, hence ``with query:``). A liveliness to
 Shutdown (:meth:`PlanningService.stop`) undeclares the queryables, lets the workers finish the
 queries in flight, closes the session (a declared queryable would otherwise keep the process
 alive) and finishes the log.
+
+Every query gets an answer: a failure anywhere in a worker becomes an ``INTERNAL`` error reply.
+When the log stops (the folder's cap, or a failed write such as a full disk; see
+``twinarm.service.recorder``) the service keeps serving: a robot's motion service that refused
+to plan for want of a log would stop the robot. It says so loudly instead: an ERROR line on
+stderr when it happens and at shutdown (with the count of queries served without a log), and,
+at the cap, a ``twinarm.log_stopped`` record in the last file.
 """
 
 from __future__ import annotations
 
 import itertools
 import logging
+import re
 import signal
 import sys
 import threading
@@ -33,6 +41,7 @@ from twinarm.schemas.codec import JSON, MSGPACK
 from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
 from .handler import Handler, Outcome, PlanFunction, error_outcome
+from .memory import release_freed_memory
 from .recorder import Exchange, Recorder, run_info
 from .zenoh_config import DEFAULT_ENDPOINT, service_config
 
@@ -40,8 +49,13 @@ LOG = logging.getLogger("twinarm.service")
 
 SHUTDOWN_POLL_S = 0.2
 """How often (s) the serving loop looks whether a signal asked it to stop."""
+LARGE_PAYLOAD_BYTES = 1024 * 1024
+"""A query payload at least this large (bytes) is followed by returning freed memory to the
+operating system (the allocator would otherwise keep the pages of its copies)."""
 
 _ENCODINGS = {JSON: zenoh.Encoding(JSON), MSGPACK: zenoh.Encoding(MSGPACK)}
+_ZENOH_MESSAGE = re.compile(r'msg: "([^"]*)"?')
+"""The message inside a Zenoh configuration error (``Json5Err(Message { msg: "..." ...``)."""
 
 
 def load_service_model(spec: str) -> RobotModel:
@@ -71,7 +85,8 @@ class PlanningService:
                  planner: PlanFunction | None = None) -> None:
         self.config = config.validated()
         self.model = model if model is not None else load_service_model(config.model)
-        self.handler = Handler(self.model, max_payload=config.max_payload, planner=planner)
+        self.handler = Handler(self.model, max_payload=config.max_payload,
+                               max_reply=config.max_reply, planner=planner)
         self.plan_key = f"{config.namespace}/plan"
         self.model_key = f"{config.namespace}/model"
         self._given_session = session
@@ -82,19 +97,27 @@ class PlanningService:
         self._sequence = itertools.count(1)
         self._entities: list[Any] = []
         self._stopped = threading.Event()
+        self._log_stop_announced = False
+        self._unlogged = 0
 
     # --- lifecycle ----------------------------------------------------------------------------
 
     def start(self) -> PlanningService:
         """Open the log and the session, declare the queryables and the token."""
         if self.config.log:
+            try:
+                self.config.log_dir.mkdir(parents=True, exist_ok=True)
+            except OSError as error:
+                raise ConfigError(f"cannot create the log folder {str(self.config.log_dir)!r}: "
+                                  f"{error.strerror or error}") from error
             info = run_info(self.model.to_document(), self.config.namespace, SERVICE_VERSION,
-                            PLANNER_VERSION, self.config.max_payload)
-            self._recorder = Recorder(self.config.log_dir, info, self.config.rotate_bytes)
+                            PLANNER_VERSION, self.config.max_payload, self.config.max_reply)
+            self._recorder = Recorder(self.config.log_dir, info, self.config.rotate_bytes,
+                                      self.config.log_max_bytes)
+            if self._recorder.stopped:
+                self._announce_log_stop()
         try:
-            self._session = self._given_session or zenoh.open(service_config(
-                self.config.zenoh_config, self.config.listen, self.config.connect,
-                self.config.multicast_scouting))
+            self._session = self._given_session or self._open_session()
             self._pool = ThreadPoolExecutor(self.config.workers,
                                             thread_name_prefix="twinarm-worker")
             self._entities = [
@@ -106,6 +129,15 @@ class PlanningService:
             self.stop()
             raise
         return self
+
+    def _open_session(self) -> zenoh.Session:
+        """The service's Zenoh session; :class:`ConfigError` with a hint if it cannot open."""
+        try:
+            return zenoh.open(service_config(self.config.zenoh_config, self.config.listen,
+                                             self.config.connect,
+                                             self.config.multicast_scouting))
+        except zenoh.ZError as error:
+            raise ConfigError(session_failure(str(error), self.config)) from error
 
     def stop(self) -> None:
         """Stop taking queries, finish those in flight, close the session and the log."""
@@ -121,6 +153,9 @@ class PlanningService:
             self._session.close()
         if self._recorder is not None:
             self._recorder.close()
+        if self._unlogged:
+            LOG.error("LOG STOPPED: %d queries were served without a log (%s)", self._unlogged,
+                      self.log_stopped)
 
     def __enter__(self) -> PlanningService:
         return self.start()
@@ -139,6 +174,16 @@ class PlanningService:
     def log_paths(self) -> list[Path]:
         """The log files written so far (empty without a log)."""
         return list(self._recorder.paths) if self._recorder else []
+
+    @property
+    def log_stopped(self) -> str | None:
+        """Why the log stopped while the service goes on serving (``None``: it has not)."""
+        return self._recorder.stopped if self._recorder else None
+
+    @property
+    def unlogged(self) -> int:
+        """Queries served after the log stopped."""
+        return self._unlogged
 
     # --- queries ------------------------------------------------------------------------------
 
@@ -163,28 +208,38 @@ class PlanningService:
             query.drop()
 
     def _serve(self, kind: str, query: zenoh.Query, sequence: int, received: int) -> None:
-        """A worker: answer, record, reply."""
+        """A worker: answer, record, reply; whatever fails, the query gets an answer."""
+        payload, declared = b"", None
         try:
             with query:
-                payload = query.payload.to_bytes() if query.payload is not None else b""
-                declared = str(query.encoding) if query.encoding is not None else None
-                if kind == "plan":
-                    outcome = self.handler.plan(payload, declared)
-                else:
-                    outcome = self.handler.model_document(declared)
+                try:
+                    payload, declared = _read(query)
+                    if kind == "plan":
+                        outcome = self.handler.plan(payload, declared)
+                    else:
+                        outcome = self.handler.model_document(declared)
+                except Exception as error:  # a bug: answer INTERNAL, keep serving
+                    LOG.exception("query %d on %s/%s failed", sequence, self.config.namespace,
+                                  kind)
+                    outcome = error_outcome(JSON, None, codes.INTERNAL,
+                                            f"internal error: {type(error).__name__}: {error}",
+                                            {})
                 self._finish(kind, query, sequence, received, payload, declared, outcome)
         except Exception:
-            LOG.exception("query %d on %s/%s failed", sequence, self.config.namespace, kind)
+            LOG.exception("query %d on %s/%s could not be answered", sequence,
+                          self.config.namespace, kind)
         finally:
             self._slots.release()
+            if len(payload) >= LARGE_PAYLOAD_BYTES:
+                del payload
+                release_freed_memory()
 
     def _answer_busy(self, kind: str, query: zenoh.Query, sequence: int, received: int) -> None:
         outcome = error_outcome(JSON, None, codes.BUSY,
-                         f"more than {self.config.max_pending} queries are waiting; retry later",
-                         {"max_pending": self.config.max_pending})
+                                f"more than {self.config.max_pending} queries are waiting; "
+                                "retry later", {"max_pending": self.config.max_pending})
         with query:
-            payload = query.payload.to_bytes() if query.payload is not None else b""
-            declared = str(query.encoding) if query.encoding is not None else None
+            payload, declared = _read(query)
             self._finish(kind, query, sequence, received, payload, declared, outcome)
 
     def _record_scene(self, outcome: Outcome, sent_ns: int) -> None:
@@ -210,26 +265,64 @@ class PlanningService:
             LOG.warning("query %d on %s/%s refused: %s", sequence, self.config.namespace, kind,
                         outcome.code)
         if self._recorder is not None:
-            request_encoding = outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING \
-                else (declared or "")
-            try:
-                sent = time.time_ns()
-                self._recorder.record(Exchange(kind, sequence, payload, request_encoding,
-                                               received, outcome.payload, outcome.encoding,
-                                               outcome.ok, sent))
-                if self.config.scene and kind == "plan" and outcome.ok:
-                    self._record_scene(outcome, sent)
-            except (OSError, RuntimeError, ValueError) as error:  # e.g. a full disk
-                LOG.exception("query %d could not be logged", sequence)
-                outcome = error_outcome(outcome.encoding, outcome.request_id, codes.INTERNAL,
-                                        f"the log could not be written, so the answer is "
-                                        f"withheld: {type(error).__name__}: {error}", {})
+            self._record(kind, sequence, received, payload, declared, outcome)
         encoding = _ENCODINGS[outcome.encoding]
         if outcome.ok:
             key = self.plan_key if kind == "plan" else self.model_key
             query.reply(key, outcome.payload, encoding=encoding)
         else:
             query.reply_err(outcome.payload, encoding=encoding)
+
+    def _record(self, kind: str, sequence: int, received: int, payload: bytes,
+                declared: str | None, outcome: Outcome) -> None:
+        """Log the exchange; once the log has stopped, count it and say so (once)."""
+        assert self._recorder is not None
+        request_encoding = outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING \
+            else (declared or "")
+        sent = time.time_ns()
+        try:
+            written = self._recorder.record(Exchange(kind, sequence, payload, request_encoding,
+                                                     received, outcome.payload,
+                                                     outcome.encoding, outcome.ok, sent))
+            if written and self.config.scene and kind == "plan" and outcome.ok:
+                self._record_scene(outcome, sent)
+        except RuntimeError:  # closed while stopping
+            written = False
+        if not written:
+            self._unlogged += 1
+            self._announce_log_stop()
+
+    def _announce_log_stop(self) -> None:
+        if not self._log_stop_announced:
+            self._log_stop_announced = True
+            LOG.error("LOG STOPPED, STILL SERVING: %s; later queries are answered but not "
+                      "logged. Free space in or move files out of %s (or raise --log-max-mb) "
+                      "and restart the service to log again.",
+                      self.log_stopped or "the recorder is closed", self.config.log_dir)
+
+
+def session_failure(reason: str, config: ServiceConfig) -> str:
+    """What went wrong opening the session (Zenoh's ``reason``), and what to do about it."""
+    reason = reason.split(" at /", 1)[0].strip()  # drop Zenoh's source location
+    quoted = _ZENOH_MESSAGE.search(reason)
+    reason = quoted.group(1) if quoted else reason
+    endpoints = ", ".join(config.listen) if config.listen is not None else (
+        "the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
+    if "Address already in use" in reason:
+        return (f"cannot listen on {endpoints}: the address is in use (another twinarm serve or "
+                f"Zenoh router there?); choose a free port, e.g. --listen tcp/127.0.0.1:7448")
+    if "invalid port" in reason or "must be of the form" in reason or "Invalid" in reason:
+        return (f"invalid endpoint in {endpoints}: {reason}; an endpoint is "
+                f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447")
+    hint = f" (check {config.zenoh_config})" if config.zenoh_config else ""
+    return f"cannot open the Zenoh session on {endpoints}: {reason}{hint}"
+
+
+def _read(query: zenoh.Query) -> tuple[bytes, str | None]:
+    """A query's payload bytes (empty if none) and declared encoding (``None`` if none)."""
+    payload = query.payload.to_bytes() if query.payload is not None else b""
+    declared = str(query.encoding) if query.encoding is not None else None
+    return payload, declared
 
 
 def serve(config: ServiceConfig, ready: Any = None) -> int:
@@ -248,6 +341,8 @@ def serve(config: ServiceConfig, ready: Any = None) -> int:
             where = ", ".join(config.listen) if config.listen is not None else (
                 "the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
             log = str(service.log_paths[-1]) if service.log_paths else "off"
+            if service.log_stopped:
+                log = f"STOPPED ({service.log_stopped})"
             print(f"twinarm {SERVICE_VERSION} serving model {service.model.name!r} on "
                   f"{service.plan_key} and {service.model_key}; listening on {where}; "
                   f"log {log}", file=ready or sys.stderr, flush=True)

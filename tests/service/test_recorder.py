@@ -18,7 +18,7 @@ MODEL = preset().to_document()
 
 
 def make_recorder(folder: Path, rotate_bytes: int = 1 << 30) -> Recorder:
-    return Recorder(folder, run_info(MODEL, "robots/r1/twinarm", "9.9.9", "0.1.0", 4096),
+    return Recorder(folder, run_info(MODEL, "robots/r1/twinarm", "9.9.9", "0.1.0", 4096, 8192),
                     rotate_bytes)
 
 
@@ -65,7 +65,7 @@ def test_the_file_names_its_run_model_and_json_schemas(tmp_path: Path) -> None:
     assert metadata["twinarm"] == {
         "service_version": "9.9.9", "planner_version": "0.1.0", "schema_version": "1",
         "namespace": "robots/r1/twinarm", "model_name": "dual-iiwa14", "max_payload": "4096",
-        "run_id": recorder.run_id, "file_index": "1"}
+        "max_reply": "8192", "run_id": recorder.run_id, "file_index": "1"}
     assert attachments["model.json"].media_type == "application/json"
     assert json.loads(attachments["model.json"].data) == MODEL
     assert sorted(schemas) == ["twinarm.ErrorReply", "twinarm.PlanReply", "twinarm.PlanRequest"]

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import base64
+import hashlib
 import json
+import logging
 import signal
 import threading
 import time
@@ -82,8 +85,13 @@ def test_every_bad_query_gets_its_error_is_logged_and_the_service_keeps_serving(
         assert client.model().name == "dual-iiwa14"  # still serving
     service.stop()
     logged = [e for e in exchanges(read_log(service.log_paths[0])) if e.kind == "plan"]
+    limit = service.config.max_payload
     assert [(e.request, error_code(e)) for e in logged] == [
-        (payload, code) for payload, _, code, _ in BAD_QUERIES]
+        (payload if len(payload) <= limit else b"", code) for payload, _, code, _ in BAD_QUERIES]
+    (oversized,) = [payload for payload, _, _, _ in BAD_QUERIES if len(payload) > limit]
+    assert [e.request_digest for e in logged if e.request_digest] == [{
+        "size": len(oversized), "sha256": hashlib.sha256(oversized).hexdigest(),
+        "head": base64.b64encode(oversized[:256]).decode(), "encoding": JSON}]
 
 
 def test_model_query_returns_the_served_model(start_service, client_factory) -> None:
@@ -160,15 +168,19 @@ def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service,
     assert [error_code(e) for e in exchanges(contents)] == [NO_COLLISION_FREE_PATH]
 
 
-def test_an_answer_that_cannot_be_logged_is_withheld_with_internal(start_service,
-                                                                   client_factory) -> None:
+def test_an_answer_that_cannot_be_logged_is_still_sent_and_the_stop_reported(
+        start_service, client_factory, caplog) -> None:
     service = start_service()
     service._recorder.close()  # as if the disk had gone away
-    with pytest.raises(PlannerError) as error:
-        client_factory().model()
-    assert (error.value.code, error.value.message) == (
-        "INTERNAL", "the log could not be written, so the answer is withheld: RuntimeError: "
-                    "the recorder is closed")
+    client = client_factory()
+    with caplog.at_level(logging.ERROR, logger="twinarm.service"):
+        assert client.model().name == "dual-iiwa14"
+        assert client.model().name == "dual-iiwa14"
+    assert service.unlogged == 2
+    assert [r.getMessage() for r in caplog.records if "LOG STOPPED" in r.getMessage()] == [
+        f"LOG STOPPED, STILL SERVING: the recorder is closed; later queries are answered but "
+        f"not logged. Free space in or move files out of {service.config.log_dir} (or raise "
+        f"--log-max-mb) and restart the service to log again."]
 
 
 def test_no_log_writes_no_file(start_service, client_factory, tmp_path: Path) -> None:
@@ -329,3 +341,49 @@ def test_concurrent_clients_all_get_their_plans(start_service, client_factory,
     assert sorted(ids) == sorted(f"c{i}-{k}" for i in range(4) for k in range(10))
     service.stop()
     assert len(exchanges(read_log(service.log_paths[0]))) == 40
+
+
+# --- `twinarm serve` refuses what it cannot serve on, without a traceback ----------------------
+
+
+def run_serve(*args: str, cwd: Path) -> tuple[int, str]:
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "twinarm.clients.cli", "serve", "--no-log",
+                           *args], cwd=cwd, capture_output=True, text=True, timeout=30)
+    return done.returncode, done.stderr.strip()
+
+
+def test_serve_on_a_port_in_use_exits_2_with_a_hint(service_process, endpoint,
+                                                    tmp_path: Path) -> None:
+    service_process("--listen", endpoint, "--no-log")
+    assert run_serve("--listen", endpoint, cwd=tmp_path) == (
+        2, f"twinarm serve: cannot listen on {endpoint}: the address is in use (another twinarm "
+           f"serve or Zenoh router there?); choose a free port, e.g. --listen "
+           f"tcp/127.0.0.1:7448")
+
+
+@pytest.mark.parametrize("listen, reason", [
+    ("tcp/127.0.0.1:notaport", "invalid port value"),
+    ("bogus", "Endpoints must be of the form <protocol>/<address>[?<metadata>][#<config>]: "
+              "bogus"),
+])
+def test_serve_on_a_malformed_endpoint_exits_2_naming_it(listen, reason,
+                                                         tmp_path: Path) -> None:
+    assert run_serve("--listen", listen, cwd=tmp_path) == (
+        2, f"twinarm serve: invalid endpoint in {listen}: {reason}; an endpoint is "
+           f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447")
+
+
+def test_numpy_warnings_stay_off_the_services_stderr(service_process, endpoint,
+                                                     planner) -> None:
+    from hostile_queries import with_goal
+
+    service = service_process("--listen", endpoint, "--no-log")
+    with PlannerClient(connect=[endpoint], timeout=10) as client:
+        # a goal 1e-300 rad away from the start's joint: the time law's divisions overflow
+        raw = client.request("plan", encode(with_goal(13, 1e-300), JSON), JSON)
+    assert raw.ok
+    status, _, err = service.stop()
+    assert (status, err) == (0, "")

@@ -18,6 +18,7 @@ from typing import Any, TextIO
 import msgspec
 from twinarm.schemas import messages
 from twinarm.schemas.codec import JSON, MSGPACK, codec
+from twinarm.schemas.text import printable
 
 from .client import (
     DEFAULT_NAMESPACE,
@@ -50,13 +51,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.run(args))
     except UsageError as error:
-        print(f"twinarm {args.command}: {error}", file=sys.stderr)
+        print(f"twinarm {args.command}: {printable(str(error))}", file=sys.stderr)
         return EXIT_USAGE
     except ServiceUnavailable as error:
-        print(f"twinarm {args.command}: service unavailable: {error.message}", file=sys.stderr)
+        print(f"twinarm {args.command}: service unavailable: {printable(error.message)}",
+              file=sys.stderr)
         return EXIT_UNAVAILABLE
-    except PlannerError as error:
-        print(f"twinarm {args.command}: error {error.code}: {error.message}", file=sys.stderr)
+    except PlannerError as error:  # the service's text: escaped before it reaches a terminal
+        print(f"twinarm {args.command}: error {printable(error.code)}: "
+              f"{printable(error.message)}", file=sys.stderr)
         return EXIT_FAILED
     except KeyboardInterrupt:
         return 130
@@ -140,6 +143,13 @@ def _serve_parser(commands: Any) -> None:
                         "every plan (for Foxglove's 3D panel)")
     p.add_argument("--rotate-mb", type=float, metavar="MIB",
                    help="start a new log file past this size (default 64)")
+    p.add_argument("--log-max-mb", type=float, metavar="MIB",
+                   help="cap of the log folder's twinarm-*.mcap files, earlier runs included "
+                        "(default 1024); when reached, logging stops and the service keeps "
+                        "serving, saying so on stderr")
+    p.add_argument("--max-reply-mb", type=float, metavar="MIB",
+                   help="largest plan reply (default 8); a longer motion is refused with "
+                        "REPLY_TOO_LARGE")
     p.add_argument("--workers", type=int, help="worker threads (default 4)")
     p.add_argument("--verbose", "-v", action="store_true", help="log every refused query")
     p.set_defaults(run=_run_serve)
@@ -155,11 +165,13 @@ def _run_serve(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.ERROR,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logging.captureWarnings(True)  # numpy's warnings: log records (shown with --verbose only)
     try:
         config = load_config_file(args.config) if args.config else ServiceConfig()
         flags = {"model": args.model, "namespace": args.namespace,
                  "zenoh_config": args.zenoh_config, "log_dir": args.log_dir, "log": args.log,
-                 "rotate_mb": args.rotate_mb, "workers": args.workers, "scene": args.scene,
+                 "rotate_mb": args.rotate_mb, "log_max_mb": args.log_max_mb,
+                 "max_reply_mb": args.max_reply_mb, "workers": args.workers, "scene": args.scene,
                  "multicast_scouting": args.multicast_scouting,
                  "listen": tuple(args.listen) if args.listen else None,
                  "connect": tuple(args.connect) if args.connect else None}
@@ -238,11 +250,13 @@ def format_plan(reply: messages.PlanReply) -> str:
         f"plan{f' {reply.id!r}' if reply.id else ''}: {len(trajectory.time_from_start)} "
         f"samples over {report.duration:.3f} s, {len(trajectory.joint_names)} joints",
         f"clearance {clearance.distance:.4g} (safety distance {report.safety_distance:.4g}) "
-        f"at t = {clearance.time:.3f} s, links {clearance.links[0]} / {clearance.links[1]}",
+        f"at t = {clearance.time:.3f} s, links {printable(clearance.links[0])} / "
+        f"{printable(clearance.links[1])}",
         f"intermediate points per arm: {points}; pushes {report.pushes}",
         f"goal transition {report.goal_transition}, arm angle adjusted "
         f"{report.arm_angle_adjusted}",
-        f"planner {report.planner_version}, planned in {report.timing.total * 1e3:.3f} ms",
+        f"planner {printable(report.planner_version)}, planned in "
+        f"{report.timing.total * 1e3:.3f} ms",
     ]
     return "\n".join(lines)
 
@@ -263,7 +277,7 @@ def _run_model(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(msgspec.json.encode(document))
         return EXIT_OK
-    print(f"model {document.name!r} (units {document.units}), safety distance "
+    print(f"model {document.name!r} (units {printable(document.units)}), safety distance "
           f"{document.safety_distance:g}")
     for index, arm in enumerate(document.arms):
         names = document.joint_names[7 * index: 7 * index + 7]
@@ -271,7 +285,7 @@ def _run_model(args: argparse.Namespace) -> int:
               f"link radius {arm.link_radius:g}")
         for name, (lo, hi), v in zip(names, arm.position_limits, arm.velocity_limits,
                                      strict=True):
-            print(f"    {name:<16} [{lo:+.3f}, {hi:+.3f}] rad, {v:.3f} rad/s")
+            print(f"    {printable(name):<16} [{lo:+.3f}, {hi:+.3f}] rad, {v:.3f} rad/s")
     return EXIT_OK
 
 

@@ -5,9 +5,11 @@
         result.positions                                 # shape (N, 14), rad
 
 Errors come back as :class:`PlannerError` carrying the service's stable ``code``; no reply
-within the timeout (Zenoh returns none at all when nobody serves the key, or when access
-control denies the query) raises :class:`ServiceUnavailable`. numpy is imported only when a
-plan is returned, and the planner never is.
+(Zenoh returns none at all, at once, when nobody serves the key or when access control denies
+the query) or no reply within the timeout (a stalled or overloaded service) raises
+:class:`ServiceUnavailable`, whose message says which of these most likely happened; so does
+a session that cannot be opened (nothing listening, a refused user/password or TLS
+certificate). numpy is imported only when a plan is returned, and the planner never is.
 """
 
 from __future__ import annotations
@@ -20,7 +22,15 @@ from typing import TYPE_CHECKING, Any
 import msgspec
 import zenoh
 from twinarm.schemas import codes, messages
-from twinarm.schemas.codec import ENCODINGS, JSON, MSGPACK, codec, resolve_encoding
+from twinarm.schemas.codec import (
+    ENCODINGS,
+    JSON,
+    JSON_ALIASES,
+    MSGPACK,
+    MSGPACK_ALIASES,
+    codec,
+    resolve_encoding,
+)
 from twinarm.service.zenoh_config import client_config
 
 if TYPE_CHECKING:
@@ -29,6 +39,9 @@ if TYPE_CHECKING:
 DEFAULT_NAMESPACE = "twinarm"
 DEFAULT_TIMEOUT_S = 5.0
 """Seconds a query waits for its reply before the service is deemed unavailable."""
+ZENOH_TIMEOUT_PAYLOAD = b"Timeout"
+"""Payload of the error reply Zenoh itself gives a query whose timeout passed (without a JSON
+or MessagePack encoding, unlike every error reply of the service)."""
 
 
 class PlannerError(Exception):
@@ -193,7 +206,9 @@ class PlannerClient:
             except zenoh.ZError as error:
                 reason = str(error).split(" at /", 1)[0].strip()  # drop Zenoh's source location
                 raise ServiceUnavailable(
-                    f"cannot reach a Zenoh peer for the planning service: {reason}") from error
+                    f"cannot reach a Zenoh peer for the planning service: {reason}. Most "
+                    f"likely nothing listens at {', '.join(connect or []) or 'the endpoint'}"
+                    f"{_security_hint(config_file)}") from error
         self._session = session
         self._zenoh_encoding = zenoh.Encoding(encoding)
 
@@ -243,7 +258,13 @@ class PlannerClient:
                 sample = reply.ok
                 return RawReply(True, sample.payload.to_bytes(), str(sample.encoding))
             error = reply.err
-            return RawReply(False, error.payload.to_bytes(), str(error.encoding))
+            error_payload = error.payload.to_bytes()
+            if _is_zenoh_timeout(error_payload, str(error.encoding)):
+                raise ServiceUnavailable(
+                    f"no reply from {key} within the timeout of {self.timeout:g} s: a service "
+                    "serves this key but did not answer in time (it is stalled, overloaded, or "
+                    "planning for longer than the timeout)")
+            return RawReply(False, error_payload, str(error.encoding))
         raise ServiceUnavailable(
             f"no reply from {key}: no twinarm service serves this namespace at the configured "
             f"endpoints, or access control denies the query (timeout {self.timeout:g} s)")
@@ -260,6 +281,21 @@ class PlannerClient:
 
     def __exit__(self, *_: object) -> None:
         self.close()
+
+
+def _is_zenoh_timeout(payload: bytes, encoding: str) -> bool:
+    """Whether an error reply is Zenoh's own timeout, not an error reply of the service."""
+    base = encoding.split(";", 1)[0].strip().lower()
+    return payload == ZENOH_TIMEOUT_PAYLOAD and base not in JSON_ALIASES | MSGPACK_ALIASES
+
+
+def _security_hint(config_file: str | Path | None) -> str:
+    """What else may refuse a session opened with a Zenoh configuration file."""
+    if config_file is None:
+        return ""
+    return (f", or the peer refused this session: a user/password it does not know, a TLS "
+            f"certificate it does not trust (or one that does not name its host), or another "
+            f"protocol than its own (tcp/ against tls/); see {Path(config_file).name}")
 
 
 def _floats(values: Sequence[float]) -> list[float]:

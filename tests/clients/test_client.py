@@ -114,3 +114,24 @@ def test_plan_returns_numpy_arrays_equal_to_the_local_plan(start_service, client
         assert np.array_equal(getattr(result, name), getattr(local.trajectory, name)), name
     assert result.report.clearance.distance == local.report.clearance.distance
     assert result.duration == pytest.approx(local.trajectory.duration)
+
+
+def test_a_stalled_service_raises_service_unavailable_after_the_timeout(service_process,
+                                                                         endpoint) -> None:
+    import os
+    import signal
+
+    service = service_process("--listen", endpoint, "--no-log")
+    with PlannerClient(connect=[endpoint], timeout=1.0) as client:
+        assert client.model().name == "dual-iiwa14"
+        os.kill(service.process.pid, signal.SIGSTOP)
+        try:
+            with pytest.raises(ServiceUnavailable) as error:
+                client.plan(ZEROS, ZEROS)
+        finally:
+            os.kill(service.process.pid, signal.SIGCONT)
+        assert client.model().name == "dual-iiwa14"  # answers again once resumed
+    assert str(error.value) == (
+        "UNAVAILABLE: no reply from twinarm/plan within the timeout of 1 s: a service serves "
+        "this key but did not answer in time (it is stalled, overloaded, or planning for longer "
+        "than the timeout)")

@@ -1,0 +1,246 @@
+"""Hostile plan queries: the exact inputs of the hardening report, and a seeded fuzzer.
+
+:data:`REPORTED` holds each input that once broke the service (an ``INTERNAL`` error, a query
+dropped without a reply, a reply of 134 MB, a duplicate key obeyed, a terminal escape echoed)
+with the coded answer it must get now. :func:`fuzz_queries` generates, from a seed, queries of
+the same classes and random mutations of valid requests.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import struct
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import msgspec
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
+
+JSON = "application/json"
+MSGPACK = "application/msgpack"
+NESTING = 1000
+"""Nesting depth of the deeply nested payloads (msgspec's recursion limit is about 990)."""
+
+
+@dataclass(frozen=True)
+class HostileQuery:
+    """A plan query and the answer it must get: ``code`` and the exact ``message``."""
+
+    name: str
+    payload: bytes
+    declared: str
+    code: str
+    message: str
+
+
+def request(**fields: object) -> dict[str, object]:
+    """The sample request (a plannable motion of the default model) with ``fields`` set."""
+    return {"start": list(SAMPLE_START), "goal": list(SAMPLE_GOAL), **fields}
+
+
+def with_goal(index: int, value: float) -> dict[str, object]:
+    goal = list(SAMPLE_GOAL)
+    goal[index] = value
+    return request(goal=goal)
+
+
+def _json(value: object) -> bytes:
+    return msgspec.json.encode(value)
+
+
+def _msgpack(value: object) -> bytes:
+    return msgspec.msgpack.encode(value)
+
+
+def _subnormal(value: float, path: str) -> str:
+    return (f"invalid plan request: {value!r} is subnormal (nonzero and smaller than "
+            f"2.2250738585072014e-308 in magnitude): send 0 or a normal number - at `{path}`")
+
+
+def _below(path: str, bound: str = "0.001") -> str:
+    return f"invalid plan request: Expected `float` >= {bound} - at `{path}`"
+
+
+_START, _GOAL = _json(SAMPLE_START), _json(SAMPLE_GOAL)
+_UNKNOWN_EXTRA = "invalid plan request: Object contains unknown field `extra`"
+
+REPORTED: list[HostileQuery] = [
+    # 1. subnormal numbers once made the time law's duration NaN: INTERNAL
+    HostileQuery("subnormal-goal-json", _json(with_goal(13, 5e-324)), JSON, "INVALID_INPUT",
+                 _subnormal(5e-324, "$.goal[13]")),
+    HostileQuery("subnormal-goal-msgpack", _msgpack(with_goal(13, 5e-324)), MSGPACK,
+                 "INVALID_INPUT", _subnormal(5e-324, "$.goal[13]")),
+    HostileQuery("subnormal-goal-1e-310", _json(with_goal(13, 1e-310)), JSON, "INVALID_INPUT",
+                 _subnormal(1e-310, "$.goal[13]")),
+    HostileQuery("subnormal-velocity-scale", _json(request(options={"velocity_scale": 5e-324})),
+                 JSON, "INVALID_INPUT", _below("$.options.velocity_scale")),
+    HostileQuery("subnormal-acceleration-scale",
+                 _msgpack(request(options={"acceleration_scale": 1e-310})), MSGPACK,
+                 "INVALID_INPUT", _below("$.options.acceleration_scale")),
+    # 2. nesting past msgspec's recursion limit once dropped the query unanswered
+    HostileQuery("deep-json", b"[" * NESTING + b"]" * NESTING, JSON, "INVALID_INPUT",
+                 "invalid plan request: Expected `object`, got `array`"),
+    HostileQuery("deep-msgpack", b"\x91" * NESTING + b"\x90", MSGPACK, "INVALID_INPUT",
+                 "invalid plan request: Expected `object`, got `array`"),
+    HostileQuery("deep-json-sniffed", b"[" * NESTING + b"]" * NESTING, "zenoh/bytes",
+                 "INVALID_INPUT", "invalid plan request: Expected `object`, got `array`"),
+    HostileQuery("deep-json-in-a-field",
+                 b'{"id": "deep", "start": ' + b"[" * NESTING + b"]" * NESTING + b"}", JSON,
+                 "INVALID_INPUT",
+                 "invalid plan request: Expected `float`, got `array` - at `$.start[0]`"),
+    HostileQuery("deep-json-in-an-unknown-field",
+                 b'{"id": "deep", "extra": ' + b"[" * NESTING + b"]" * NESTING + b"}", JSON,
+                 "INVALID_INPUT", _UNKNOWN_EXTRA),
+    HostileQuery("deep-msgpack-in-an-unknown-field",
+                 b"\x82\xa2id\xa4deep\xa5extra" + b"\x91" * NESTING + b"\x90", MSGPACK,
+                 "INVALID_INPUT", _UNKNOWN_EXTRA),
+    # 5. a 184-byte request once gave a 134 MB reply
+    HostileQuery("tiny-sample-period", _json(request(options={"sample_period": 2e-5})), JSON,
+                 "INVALID_INPUT", _below("$.options.sample_period")),
+    # 6. duplicate keys were accepted, the last one winning
+    HostileQuery("duplicate-start-json",
+                 b'{"start": ' + _START + b', "start": ' + _GOAL + b', "goal": ' + _GOAL + b"}",
+                 JSON, "INVALID_INPUT",
+                 "invalid plan request: key `start` given twice - at `$`"),
+    HostileQuery("duplicate-start-msgpack",
+                 b"\x83\xa5start" + _msgpack(SAMPLE_START) + b"\xa5start" + _msgpack(SAMPLE_GOAL)
+                 + b"\xa4goal" + _msgpack(SAMPLE_GOAL), MSGPACK, "INVALID_INPUT",
+                 "invalid plan request: key `start` given twice - at `$`"),
+    HostileQuery("duplicate-option-json",
+                 b'{"start": ' + _START + b', "goal": ' + _GOAL
+                 + b', "options": {"velocity_scale": 0.5, "velocity_scale": 1.0}}', JSON,
+                 "INVALID_INPUT",
+                 "invalid plan request: key `velocity_scale` given twice - at `$.options`"),
+    # 7. control characters of a field name were echoed raw
+    HostileQuery("escape-in-a-field-name", _json(request(**{"\x1b[31mred\x1b[0m": 1})), JSON,
+                 "INVALID_INPUT",
+                 "invalid plan request: Object contains unknown field `\\x1b[31mred\\x1b[0m`"),
+    HostileQuery("bidi-override-in-a-field-name", _msgpack(request(**{"a\u202eb\r\n": 1})),
+                 MSGPACK, "INVALID_INPUT",
+                 "invalid plan request: Object contains unknown field `a\\u202eb\\x0d\\x0a`"),
+]
+"""The reported inputs, each with the answer it must get."""
+
+
+# --- the fuzzer -------------------------------------------------------------------------------
+
+_ODD_NUMBERS = [0.0, -0.0, 5e-324, -5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, 1e300,
+                1.7976931348623157e308, math.inf, -math.inf, math.nan, 100.0, 100.00000000000001,
+                -100.0, 1e-3, 0.000999, 2e-5, 1.0, 1.0000000000000002, 3.0, 2**53, 2**64,
+                -(2**63), 10**30]
+_ODD_TEXT = ["", "\x1b[2J", "\x00", "\u202e", "\ud7ff", "x" * 300, "é" * 40, "\r\n", "$.start"]
+_ENCODINGS = [JSON, MSGPACK, None, "zenoh/bytes", "text/plain", "application/cbor",
+              "application/json;schema=x", "APPLICATION/MSGPACK"]
+_FIELDS = ["id", "start", "goal", "options", "schema_version"]
+_OPTIONS = ["safety_distance", "velocity_scale", "acceleration_scale", "sample_period"]
+
+
+def _odd_value(rng: random.Random, depth: int = 0) -> object:
+    kind = rng.randrange(8 if depth < 3 else 4)
+    if kind == 0:
+        return rng.choice(_ODD_NUMBERS)
+    if kind == 1:
+        return rng.choice(_ODD_TEXT)
+    if kind == 2:
+        return rng.choice([None, True, False, rng.randrange(-5, 5)])
+    if kind == 3:
+        return rng.uniform(-200, 200)
+    if kind in (4, 5):
+        return [_odd_value(rng, depth + 1) for _ in range(rng.choice([0, 1, 13, 14, 15]))]
+    return {rng.choice(_FIELDS + _OPTIONS + _ODD_TEXT): _odd_value(rng, depth + 1)
+            for _ in range(rng.randrange(4))}
+
+
+def _changed_request(rng: random.Random) -> dict[str, object]:
+    """A request with one field, joint or option set to an odd value."""
+    fields = request(id=f"fuzz-{rng.randrange(10**6)}")
+    choice = rng.randrange(5)
+    if choice == 0:
+        fields[rng.choice(_FIELDS)] = _odd_value(rng)
+    elif choice in (1, 2):
+        joints = list(fields[rng.choice(["start", "goal"])])  # type: ignore[call-overload]
+        joints[rng.randrange(14)] = rng.choice(_ODD_NUMBERS)
+        fields[rng.choice(["start", "goal"])] = joints
+    elif choice == 3:
+        fields["options"] = {rng.choice(_OPTIONS): rng.choice(_ODD_NUMBERS)}
+    else:
+        fields[rng.choice([*_ODD_TEXT, "speed"])] = _odd_value(rng)
+    return fields
+
+
+def _encode(rng: random.Random, value: object, encoding: str) -> bytes:
+    try:
+        return _json(value) if encoding == JSON else _msgpack(value)
+    except (TypeError, ValueError, OverflowError):
+        return _json(request()) if encoding == JSON else _msgpack(request())
+
+
+def _mutated(rng: random.Random, data: bytes) -> bytes:
+    """``data`` with a few bytes flipped, inserted, deleted, or cut short."""
+    buffer = bytearray(data)
+    for _ in range(rng.randrange(1, 4)):
+        if not buffer:
+            break
+        at = rng.randrange(len(buffer))
+        action = rng.randrange(4)
+        if action == 0:
+            buffer[at] = rng.randrange(256)
+        elif action == 1:
+            buffer.insert(at, rng.randrange(256))
+        elif action == 2:
+            del buffer[at]
+        else:
+            del buffer[at:]
+    return bytes(buffer)
+
+
+def _duplicated(rng: random.Random, encoding: str) -> bytes:
+    key = rng.choice(["start", "goal", "id"])
+    value = {"start": SAMPLE_GOAL, "goal": SAMPLE_START, "id": "twice"}[key]
+    if encoding == JSON:
+        return b'{"start": ' + _START + b', "goal": ' + _GOAL + b', "' + key.encode() + b'": ' \
+            + _json(value) + b"}"
+    return (b"\x83\xa5start" + _msgpack(SAMPLE_START) + b"\xa4goal" + _msgpack(SAMPLE_GOAL)
+            + _msgpack(key) + _msgpack(value))
+
+
+def _nested(rng: random.Random, encoding: str) -> bytes:
+    depth = rng.choice([10, 500, 989, 990, 991, 1000, 5000])
+    if encoding == JSON:
+        inner = b"[" * depth + b"]" * depth
+        return inner if rng.random() < 0.5 else b'{"goal": ' + inner + b"}"
+    inner = b"\x91" * depth + b"\x90"
+    return inner if rng.random() < 0.5 else b"\x81\xa4goal" + inner
+
+
+def _raw_float(rng: random.Random) -> bytes:
+    """A MessagePack request whose joint is an arbitrary float64 bit pattern (NaN payloads,
+    subnormals, infinities)."""
+    bits = struct.pack(">Q", rng.getrandbits(64))
+    joints = b"\xdc\x00\x0e" + (b"\xcb" + bits) + b"\x00" * 13
+    return b"\x82\xa5start" + joints + b"\xa4goal" + _msgpack(SAMPLE_GOAL)
+
+
+def fuzz_queries(seed: int, count: int) -> Iterator[tuple[bytes, str | None]]:
+    """``count`` hostile plan queries ``(payload, declared encoding)`` drawn from ``seed``:
+    random mutations of valid requests, odd values in every field, duplicate keys, deep
+    nesting, raw float64 patterns, random bytes, and odd declared encodings."""
+    rng = random.Random(seed)
+    for _ in range(count):
+        encoding = rng.choice([JSON, MSGPACK])
+        kind = rng.randrange(10)
+        if kind <= 2:
+            payload = _mutated(rng, _encode(rng, request(id="m"), encoding))
+        elif kind <= 4:
+            payload = _encode(rng, _changed_request(rng), encoding)
+        elif kind == 5:
+            payload = _duplicated(rng, encoding)
+        elif kind == 6:
+            payload = _nested(rng, encoding)
+        elif kind == 7:
+            payload, encoding = _raw_float(rng), MSGPACK
+        else:
+            payload = rng.randbytes(rng.randrange(64))
+        declared = encoding if rng.random() < 0.8 else rng.choice(_ENCODINGS)
+        yield payload, declared

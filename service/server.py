@@ -41,7 +41,7 @@ from twinarm.schemas.codec import JSON, MSGPACK
 from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
 from .handler import Handler, Outcome, PlanFunction, error_outcome
-from .memory import release_freed_memory
+from .memory import bound_retained_memory, release_freed_memory
 from .recorder import Exchange, Recorder, run_info
 from .zenoh_config import DEFAULT_ENDPOINT, service_config
 
@@ -104,6 +104,7 @@ class PlanningService:
 
     def start(self) -> PlanningService:
         """Open the log and the session, declare the queryables and the token."""
+        bound_retained_memory()
         if self.config.log:
             try:
                 self.config.log_dir.mkdir(parents=True, exist_ok=True)

@@ -87,15 +87,27 @@ def client_factory(endpoint: str) -> Iterator[Callable[..., Any]]:
         client.close()
 
 
+def _limit_file_size(size: int) -> Callable[[], None]:
+    """A ``preexec_fn`` that caps the size of any file the child writes at ``size`` bytes: a
+    write past it fails with EFBIG, as on a full disk (Python ignores SIGXFSZ)."""
+    import resource
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (size, size))
+
+    return limit
+
+
 class ServiceProcess:
     """``twinarm serve`` in a subprocess, with its ready line and its stderr."""
 
-    def __init__(self, args: list[str], cwd: Path) -> None:
+    def __init__(self, args: list[str], cwd: Path, file_size_limit: int | None = None) -> None:
         self.args = args
         self.process = subprocess.Popen(
             [sys.executable, "-m", "twinarm.clients.cli", "serve", *args], cwd=cwd,
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+            preexec_fn=None if file_size_limit is None else _limit_file_size(file_size_limit))
         self.ready_line = self._read_ready_line()
 
     def _read_ready_line(self) -> str:
@@ -134,8 +146,8 @@ def service_process(tmp_path: Path) -> Iterator[Callable[..., ServiceProcess]]:
     """Start ``twinarm serve`` subprocesses; any still running after the test is killed."""
     running: list[ServiceProcess] = []
 
-    def start(*args: str) -> ServiceProcess:
-        service = ServiceProcess(list(args), tmp_path)
+    def start(*args: str, file_size_limit: int | None = None) -> ServiceProcess:
+        service = ServiceProcess(list(args), tmp_path, file_size_limit)
         running.append(service)
         return service
 

@@ -1,7 +1,9 @@
 # The twinarm planning service.
 #   docker build -t twinarm .
-#   docker run --rm -p 7447:7447 -v twinarm-logs:/var/lib/twinarm/logs twinarm
-# The steps are the README's: `python -m pip install .`, then `twinarm serve`.
+#   docker run --rm -p 127.0.0.1:7447:7447 -v twinarm-logs:/var/lib/twinarm/logs twinarm
+# The steps are the README's: `python -m pip install .`, then `twinarm serve`. The source tree
+# is copied whole, less what .dockerignore leaves out (tests, benchmarks, docs, caches), so a
+# package added to pyproject.toml is in the image without a change here.
 FROM python:3.11-slim
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
@@ -13,11 +15,7 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin twinarm \
  && install -d -o twinarm -g twinarm /var/lib/twinarm/logs
 
 WORKDIR /opt/twinarm
-COPY pyproject.toml README.md ./
-COPY planner planner
-COPY schemas schemas
-COPY service service
-COPY clients clients
+COPY . .
 RUN python -m pip install .
 
 USER twinarm
@@ -28,7 +26,9 @@ EXPOSE 7447/tcp
 HEALTHCHECK --interval=30s --timeout=5s --start-period=10s --retries=3 \
     CMD ["twinarm", "model", "--timeout", "2"]
 
-# Inside the container the service listens on the container's own interfaces so that
-# `-p 7447:7447` reaches it; publish the port on the host's loopback (-p 127.0.0.1:7447:7447)
-# or put a Zenoh config with TLS and access control in front (--zenoh-config).
+# Inside the container the service listens on the container's own interfaces so that a
+# published port reaches it. Publish it on the host's loopback only (-p 127.0.0.1:7447:7447,
+# as above): `-p 7447:7447` would open it on every interface of the host. To serve other
+# machines, mount a Zenoh configuration with TLS, authentication and access control
+# (docs/security.md) and pass --zenoh-config.
 CMD ["twinarm", "serve", "--listen", "tcp/0.0.0.0:7447", "--log-dir", "/var/lib/twinarm/logs"]

@@ -103,8 +103,16 @@ def _connection_options(parser: argparse.ArgumentParser) -> None:
 
 
 def _client(args: argparse.Namespace, encoding: str = JSON) -> PlannerClient:
-    return PlannerClient(connect=args.connect, config_file=args.zenoh_config,
-                         namespace=args.namespace, timeout=args.timeout, encoding=encoding)
+    import zenoh
+
+    try:
+        return PlannerClient(connect=args.connect, config_file=args.zenoh_config,
+                             namespace=args.namespace, timeout=args.timeout, encoding=encoding)
+    except FileNotFoundError as error:
+        raise UsageError(str(error)) from error
+    except zenoh.ZError as error:  # a Zenoh file or an endpoint that Zenoh cannot read
+        reason = str(error).split(" at /", 1)[0].strip()
+        raise UsageError(f"invalid Zenoh configuration: {reason}") from error
 
 
 def _print_json(value: Any, out: TextIO | None = None) -> None:

@@ -201,14 +201,15 @@ class PlannerClient:
         self.encoding = encoding
         self._owns_session = session is None
         if session is None:
+            settings = config or client_config(config_file, connect)
             try:
-                session = zenoh.open(config or client_config(config_file, connect))
+                session = zenoh.open(settings)
             except zenoh.ZError as error:
                 reason = str(error).split(" at /", 1)[0].strip()  # drop Zenoh's source location
                 raise ServiceUnavailable(
                     f"cannot reach a Zenoh peer for the planning service: {reason}. Most "
-                    f"likely nothing listens at {', '.join(connect or []) or 'the endpoint'}"
-                    f"{_security_hint(config_file)}") from error
+                    f"likely nothing listens at {_endpoints(settings)}"
+                    f"{_security_hint(config_file, config is not None)}") from error
         self._session = session
         self._zenoh_encoding = zenoh.Encoding(encoding)
 
@@ -265,9 +266,23 @@ class PlannerClient:
                     "serves this key but did not answer in time (it is stalled, overloaded, or "
                     "planning for longer than the timeout)")
             return RawReply(False, error_payload, str(error.encoding))
+        if self._instances_up():
+            raise ServiceUnavailable(
+                f"no reply from {key}: a twinarm service is up under {self.namespace!r} (its "
+                f"liveliness token is seen) but this query got no reply: access control most "
+                f"likely denies it to this client")
         raise ServiceUnavailable(
             f"no reply from {key}: no twinarm service serves this namespace at the configured "
             f"endpoints, or access control denies the query (timeout {self.timeout:g} s)")
+
+    def _instances_up(self) -> bool:
+        """Whether a service instance's liveliness token is seen under the namespace."""
+        try:
+            tokens = self._session.liveliness().get(f"{self.namespace}/instances/*",
+                                                    timeout=min(self.timeout, 1.0))
+            return any(reply.ok is not None for reply in tokens)
+        except zenoh.ZError:
+            return False
 
     # --- lifecycle ----------------------------------------------------------------------------
 
@@ -289,13 +304,25 @@ def _is_zenoh_timeout(payload: bytes, encoding: str) -> bool:
     return payload == ZENOH_TIMEOUT_PAYLOAD and base not in JSON_ALIASES | MSGPACK_ALIASES
 
 
-def _security_hint(config_file: str | Path | None) -> str:
-    """What else may refuse a session opened with a Zenoh configuration file."""
-    if config_file is None:
+def _endpoints(config: zenoh.Config) -> str:
+    """The endpoints a client configuration connects to, as text."""
+    try:
+        endpoints = msgspec.json.decode(config.get_json("connect/endpoints"))
+    except (zenoh.ZError, msgspec.DecodeError):
+        return "the configured endpoints"
+    if isinstance(endpoints, dict):  # per mode: {"client": [...], ...}
+        endpoints = endpoints.get("client", [])
+    return ", ".join(map(str, endpoints)) or "the configured endpoints"
+
+
+def _security_hint(config_file: str | Path | None, custom: bool) -> str:
+    """What else may refuse a session opened with a Zenoh configuration of the caller's."""
+    if config_file is None and not custom:
         return ""
+    where = f"; see {Path(config_file).name}" if config_file is not None else ""
     return (f", or the peer refused this session: a user/password it does not know, a TLS "
             f"certificate it does not trust (or one that does not name its host), or another "
-            f"protocol than its own (tcp/ against tls/); see {Path(config_file).name}")
+            f"protocol than its own (tcp/ against tls/){where}")
 
 
 def _floats(values: Sequence[float]) -> list[float]:

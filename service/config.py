@@ -37,7 +37,7 @@ DEFAULT_ROTATE_MB = 64.0
 DEFAULT_MAX_PAYLOAD = 64 * 1024
 """Largest accepted request payload, bytes (a plan request is ~0.5 KB in JSON)."""
 DEFAULT_MAX_REPLY_MB = 8.0
-"""Largest plan reply, MiB: 21,500 samples in MessagePack, 7,700 in JSON (77 s at the default
+"""Largest plan reply, MiB: 21,300 samples in MessagePack, 7,700 in JSON (77 s at the default
 10 ms; the README's 3000-scenario evaluation has a p99 duration of 16.6 s)."""
 DEFAULT_LOG_MAX_MB = 1024.0
 """Cap of the log folder, MiB (every ``twinarm-*.mcap`` file in it, earlier runs included)."""

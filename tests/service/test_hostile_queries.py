@@ -13,7 +13,7 @@ from hostile_queries import JSON, MSGPACK, REPORTED, fuzz_queries, request
 from twinarm.schemas import codes, messages
 from twinarm.schemas.codec import codec, decode, encode, resolve_encoding
 from twinarm.service.handler import REPLY_OVERHEAD_BYTES, REPLY_SAMPLE_BYTES
-from twinarm.service.log_tools import error_code, exchanges, read_log
+from twinarm.service.log_tools import error_code, exchanges, read_log, summarize
 
 FUZZ_SEED = 20261216
 FUZZ_COUNT = 2500
@@ -78,6 +78,7 @@ def test_an_oversized_payload_is_refused_and_logged_as_its_digest(start_service,
         "size": len(payload), "sha256": hashlib.sha256(payload).hexdigest(),
         "head": base64.b64encode(payload[:256]).decode(), "encoding": JSON}
     assert path.stat().st_size < 32 * 1024
+    assert summarize(read_log(path))["requests_logged_as_digest"] == 1
 
 
 # --- the reply-size bound -----------------------------------------------------------------------

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from twinarm.clients import PlannerClient
 from twinarm.schemas.codec import JSON, encode
-from twinarm.service.log_tools import exchanges, read_log
+from twinarm.service.log_tools import exchanges, format_summary, read_log, summarize
 
 QUERIES = 120
 CAP_MB = 0.06
@@ -58,6 +58,8 @@ def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
     stopped = contents.metadata["twinarm.log_stopped"]
     assert stopped["reason"] == f"the log folder {str(logs)!r} reached its cap of {cap} bytes"
     assert stopped["first_unlogged_sequence"] == str(len(kept) + 1)
+    assert format_summary(summarize(contents)).endswith(
+        f"STOPPED   logging stopped before query {len(kept) + 1}: {stopped['reason']}")
     unlogged = QUERIES - len(kept) + 1  # and the model query
     assert err.count("LOG STOPPED, STILL SERVING: the log folder") == 1
     assert f"LOG STOPPED: {unlogged} queries were served without a log" in err

@@ -205,7 +205,7 @@ class PlannerClient:
             try:
                 session = zenoh.open(settings)
             except zenoh.ZError as error:
-                reason = str(error).split(" at /", 1)[0].strip()  # drop Zenoh's source location
+                reason = str(error).split(" at /", 1)[0].strip().rstrip("!.")  # no location
                 raise ServiceUnavailable(
                     f"cannot reach a Zenoh peer for the planning service: {reason}. Most "
                     f"likely nothing listens at {_endpoints(settings)}"

@@ -80,7 +80,7 @@ def test_user_and_password(service_process, workdir: Path, endpoint: str) -> Non
             "usrpwd-client.json5", endpoint, **denied)
         message = refused_session(config)
         assert message.startswith("cannot reach a Zenoh peer for the planning service: Unable "
-                                  f"to connect to any of [Single({endpoint})]!")
+                                  f"to connect to any of [Single({endpoint})]. Most")
         assert message.endswith(SESSION_REFUSED.format(endpoint=endpoint))
     assert service.stop()[0] == 0
 

@@ -199,7 +199,11 @@ class PlanningService:
         received = time.time_ns()
         sequence = next(self._sequence)
         if not self._slots.acquire(blocking=False):
-            self._answer_busy(kind, query, sequence, received)
+            try:
+                self._answer_busy(kind, query, sequence, received)
+            except Exception:
+                LOG.exception("query %d on %s/%s could not be answered BUSY", sequence,
+                              self.config.namespace, kind)
             return
         try:
             assert self._pool is not None

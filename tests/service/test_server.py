@@ -230,13 +230,16 @@ def test_serve_reads_a_config_file_and_flags_override_it(service_process, endpoi
                                                           tmp_path: Path) -> None:
     config = tmp_path / "twinarm.toml"
     config.write_text(f'model = "paper"\nnamespace = "lab/twinarm"\nlisten = ["{endpoint}"]\n'
-                      'log_dir = "from-file"\nworkers = 2\n')
+                      'log_dir = "from-file"\nworkers = 2\nlog_max_mb = 0.0001\n')
     service = service_process("--config", str(config), "--namespace", "lab/b")
     assert "serving model 'paper' on lab/b/plan" in service.ready_line
+    folder = str(tmp_path / "from-file")
+    assert f"log STOPPED (the log folder {folder!r} is at its cap of 104 bytes" in \
+        service.ready_line
     with PlannerClient(connect=[endpoint], namespace="lab/b", timeout=5) as client:
         assert client.model().name == "paper"
     assert service.stop()[0] == 0
-    assert len(list((tmp_path / "from-file").glob("*.mcap"))) == 1
+    assert list((tmp_path / "from-file").glob("*.mcap")) == []
 
 
 @pytest.mark.parametrize("args, message", [

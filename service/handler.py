@@ -237,14 +237,15 @@ def _refusal(encoding: str, data: bytes, request: messages.PlanRequest) -> Outco
 
 
 def _numbers(request: messages.PlanRequest) -> Iterator[tuple[str, float]]:
-    """Every number of a request with its path (``$.goal[13]``, ``$.options.sample_period``)."""
+    """Every float of a request with its path (``$.goal[13]``, ``$.options.sample_period``);
+    options of other types (text, integers) are left out."""
     for name in ("start", "goal"):
         for index, value in enumerate(getattr(request, name)):
             yield f"$.{name}[{index}]", value
     if request.options is not None:
         for name in request.options.__struct_fields__:
             value = getattr(request.options, name)
-            if value is not None:
+            if isinstance(value, float):
                 yield f"$.options.{name}", value
 
 

@@ -81,6 +81,10 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
     reach = joint_reach(model)
     best: ClosestApproach | None = None
     index = np.arange(q.shape[0], dtype=float)
+    # Whether each pair of consecutive rows of q is an interval of the path: after a
+    # subdivision q holds the pieces of several intervals one after another, and the step from
+    # the last point of one to the first of the next is no motion of the path.
+    interval = np.ones(max(q.shape[0] - 1, 0), dtype=bool)
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
         p = arm_points(model, q)
         distances, s, t = link_distances(p)
@@ -98,7 +102,7 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
             return best
         motion = np.abs(np.diff(q, axis=0)) * reach
         bound = motion[:, :7].sum(axis=1) + motion[:, 7:].sum(axis=1)
-        uncertain = np.flatnonzero((nearest[:-1] + nearest[1:] - bound) / 2 < safety)
+        uncertain = np.flatnonzero(interval & ((nearest[:-1] + nearest[1:] - bound) / 2 < safety))
         if uncertain.size == 0:
             return best
         if depth == MAX_SUBDIVISION_DEPTH:
@@ -119,6 +123,7 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
         q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, 14)
         i0, i1 = index[uncertain], index[uncertain + 1]
         index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
+        interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
     raise AssertionError("unreachable")  # pragma: no cover
 
 

@@ -161,6 +161,7 @@ def parameterise(
     velocity_limits: np.ndarray,
     acceleration_limits: np.ndarray,
     period: float,
+    resolution: int = 1,
 ) -> Samples:
     """Sample both arms' motion along ``path`` at a fixed period, plus the final sample.
 
@@ -169,12 +170,16 @@ def parameterise(
         breakpoints: shape (K,), conditional times 0 = t_0 < ... < t_K-1 = 1 of the corners.
         velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2 (scaled).
         period: output sample period, s.
+        resolution: multiplies the knots and grid intervals per segment, for a segment whose
+            path turns several times (a blended polyline).
     """
     vmax = np.asarray(velocity_limits, dtype=float)
     amax = np.asarray(acceleration_limits, dtype=float)
     width = filter_width(period)
-    splines = _splines(path, np.asarray(breakpoints, dtype=float))
-    profiles = _profiles(splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period)
+    splines = _splines(path, np.asarray(breakpoints, dtype=float), resolution)
+    profiles = _profiles(
+        splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period, resolution
+    )
     segments = [
         _Segment(spline, profile, width, 1.0)
         for spline, profile in zip(splines, profiles, strict=True)
@@ -191,15 +196,15 @@ def parameterise(
     return samples
 
 
-def _splines(path: PathFunction, breakpoints: np.ndarray) -> list[JointSpline]:
+def _splines(path: PathFunction, breakpoints: np.ndarray, resolution: int) -> list[JointSpline]:
     """The C2 quintic spline of the path on each segment, from one call of ``path``.
 
-    Knots: :data:`KNOTS_PER_SEGMENT` uniform per segment; q' and q'' by central differences of
-    step :data:`DIFFERENCE_STEP` times the span, taken just inside the segment at its ends (the
-    path has corners there); q at the ends is the path's own value there.
+    Knots: :data:`KNOTS_PER_SEGMENT` (times ``resolution``) uniform per segment; q' and q'' by
+    central differences of step :data:`DIFFERENCE_STEP` times the span, taken just inside the
+    segment at its ends (the path has corners there); q at the ends is the path's own value.
     """
     a, b = breakpoints[:-1, None], breakpoints[1:, None]  # (S, 1)
-    fraction = np.linspace(0.0, 1.0, KNOTS_PER_SEGMENT)
+    fraction = np.linspace(0.0, 1.0, (KNOTS_PER_SEGMENT - 1) * resolution + 1)
     knots = a + (b - a) * fraction  # (S, K)
     h = DIFFERENCE_STEP * (b - a)
     inner = np.clip(knots, a + h, b - h)
@@ -326,17 +331,19 @@ def _max_velocity_curve(
     return np.minimum(np.minimum(velocity, pair), still)
 
 
-def _grids(splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
-    """Phase-plane grid offsets ``t - t_a`` (S, GRID_INTERVALS + 1) of every segment.
+def _grids(
+    splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray, intervals: int
+) -> np.ndarray:
+    """Phase-plane grid offsets ``t - t_a`` (S, intervals + 1) of every segment.
 
     The grid is uniform in ``integral of (S(t) + mean S)``, with the slowness
     ``S = max_j(|q'_j| / v_j, sqrt(|q''_j| / a_j))`` (s per unit t, the least time the limits
     allow) sampled at :data:`DENSITY_SAMPLES` points: intervals take comparable times, so the grid
     is dense where the path turns fast, and at least half as dense as a uniform one elsewhere.
     """
-    fraction = np.linspace(0.0, 1.0, DENSITY_SAMPLES)
-    levels = np.linspace(0.0, 1.0, GRID_INTERVALS + 1)
-    grids = np.empty((len(splines), GRID_INTERVALS + 1))
+    fraction = np.linspace(0.0, 1.0, (DENSITY_SAMPLES - 1) * intervals // GRID_INTERVALS + 1)
+    levels = np.linspace(0.0, 1.0, intervals + 1)
+    grids = np.empty((len(splines), intervals + 1))
     for i, spline in enumerate(splines):
         span = spline.knots[-1] - spline.knots[0]
         _, d1, d2 = spline(spline.knots[0] + span * fraction)
@@ -377,13 +384,18 @@ def _kink_caps(
 
 
 def _profiles(
-    splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray, period: float
+    splines: list[JointSpline],
+    vmax: np.ndarray,
+    amax: np.ndarray,
+    period: float,
+    resolution: int,
 ) -> list[PhaseProfile | None]:
     """The bang-bang phase-plane profile of every segment (None for a segment that stands
-    still), by a backward and a forward pass over all segments at once."""
-    n = GRID_INTERVALS
+    still), by a backward and a forward pass over all segments at once, on
+    :data:`GRID_INTERVALS` times ``resolution`` intervals."""
+    n = GRID_INTERVALS * resolution
     spans = np.array([s.knots[-1] - s.knots[0] for s in splines])
-    grids = _grids(splines, vmax, amax)
+    grids = _grids(splines, vmax, amax, n)
     shares = np.asarray(CHECK_SHARES)
     # Grid points, then the checked points inside each interval, per segment.
     inside = grids[:, :-1, None] + np.diff(grids, axis=1)[:, :, None] * shares  # (S, n, L)

@@ -1,0 +1,117 @@
+"""Closed-form time law of a straight joint-space line, rest to rest, all joints synchronised.
+
+On the line ``q(s) = start + s (goal - start)``, ``s`` in [0, 1], joint ``j`` moves at
+``delta_j s_dot`` and accelerates at ``delta_j s_ddot``, so the limits are limits on ``s`` alone:
+``|s_dot| <= V = min_j v_j / |delta_j|`` and ``|s_ddot| <= A = min_j a_j / |delta_j|``. The
+time-optimal motion is the bang-bang profile of ``s`` (accelerate at ``A``, cruise at ``V`` if it
+is reached, decelerate at ``A``). Its acceleration jumps; one box filter of width ``w``
+(:func:`~.time_law.filter_width`, the general law's width) turns each jump into a linear ramp of
+duration ``w``, so the filtered ``s`` is C2 in time with bounded jerk, lasts ``w`` longer than the
+bang-bang profile, and, as a window average of feasible speeds and accelerations, keeps every
+joint within its limits exactly. Everything is closed form: each jump of the acceleration at
+``tau_k`` by ``c_k`` contributes ``c_k g(tau - tau_k)`` with the filtered step's second integral
+``g`` (:func:`_ramp_integrals`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import OUT_OF_LIMITS, PlanningError
+from .time_law import MAX_SAMPLES, Samples, filter_width
+
+
+def bang_bang_duration(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> float:
+    """Time-optimal rest-to-rest duration (s) of the straight line ``delta`` (14,) rad under
+    velocity limits ``vmax`` (14,) rad/s and acceleration limits ``amax`` (14,) rad/s^2."""
+    speed, accel = _path_limits(delta, vmax, amax)
+    if speed == np.inf:
+        return 0.0
+    if speed <= np.sqrt(accel):
+        return 1.0 / speed + speed / accel
+    return 2.0 / np.sqrt(accel)
+
+
+def _path_limits(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple[float, float]:
+    """Limits (V, A) on s_dot (1/s) and s_ddot (1/s^2); ``inf`` for a line that does not move."""
+    moving = np.abs(delta) > 0.0
+    if not moving.any():
+        return np.inf, np.inf
+    d = np.abs(delta[moving])
+    return float((vmax[moving] / d).min()), float((amax[moving] / d).min())
+
+
+def _ramp_integrals(x: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A unit step at 0 filtered by a box of ``width`` (s): the ramp, its first and its second
+    integral, at times x (...,) s."""
+    ramp = np.clip(x / width, 0.0, 1.0)
+    inside = (x > 0.0) & (x < width)
+    after = x >= width
+    first = np.where(inside, x**2 / (2.0 * width), np.where(after, x - width / 2.0, 0.0))
+    second = np.where(
+        inside,
+        x**3 / (6.0 * width),
+        np.where(after, x**2 / 2.0 - width * x / 2.0 + width**2 / 6.0, 0.0),
+    )
+    return ramp, first, second
+
+
+def line_samples(
+    start: np.ndarray,
+    goal: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+    period: float,
+) -> Samples:
+    """Samples every ``period`` s (plus the final instant) of the straight line start -> goal.
+
+    Args:
+        start, goal: shape (14,), rad.
+        velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2 (scaled).
+        period: output sample period, s.
+
+    Returns:
+        :class:`~.time_law.Samples` whose first position is exactly ``start`` and last exactly
+        ``goal``; ``path_parameter`` is ``s``; ``breakpoint_times`` are 0 and the duration.
+    """
+    delta = goal - start
+    speed, accel = _path_limits(delta, velocity_limits, acceleration_limits)
+    if speed == np.inf:
+        zero = np.zeros((1, delta.size))
+        return Samples(np.zeros(1), start[None].copy(), zero, zero.copy(), np.zeros(1), np.zeros(2))
+    if speed <= np.sqrt(accel):  # the cruise speed is reached
+        ramp_up, cruise = speed / accel, 1.0 / speed - speed / accel
+    else:
+        ramp_up, cruise = float(np.sqrt(1.0 / accel)), 0.0
+    width = filter_width(period)
+    bang = 2.0 * ramp_up + cruise
+    total = bang + width
+    if not np.isfinite(total) or total / period > MAX_SAMPLES:
+        raise PlanningError(
+            OUT_OF_LIMITS,
+            f"the motion would take {total:.6g} s at these limits: more than {MAX_SAMPLES} "
+            f"samples at {period:g} s (the sample period is too short)",
+            {"duration": float(total), "sample_period": period, "max_samples": MAX_SAMPLES},
+        )
+    clock = np.arange(0.0, total, period)
+    if total - clock[-1] > 1e-12 * max(total, 1.0):
+        clock = np.append(clock, total)
+    else:
+        clock[-1] = total
+    jumps = np.array([0.0, ramp_up, ramp_up + cruise, bang])
+    scale = np.array([accel, -accel, -accel, accel])
+    ramp, first, second = _ramp_integrals(clock[:, None] - jumps, width)
+    s = np.clip(second @ scale, 0.0, 1.0)
+    s_dot = first @ scale
+    s_ddot = ramp @ scale
+    s[-1], s_dot[-1], s_ddot[-1] = 1.0, 0.0, 0.0
+    positions = start + s[:, None] * delta
+    positions[0], positions[-1] = start, goal
+    return Samples(
+        clock,
+        positions,
+        s_dot[:, None] * delta,
+        s_ddot[:, None] * delta,
+        s,
+        np.array([0.0, total]),
+    )

@@ -1,0 +1,93 @@
+"""The closed-form time law of a straight joint line: hand-derived durations, limits held
+exactly, continuous accelerations, and the oracle's contract checks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import oracle
+import pytest
+from twinarm.planner import preset
+from twinarm.planner.line_profile import bang_bang_duration, line_samples
+from twinarm.planner.scenarios import random_scenarios
+from twinarm.planner.time_law import filter_width
+
+PERIOD = 0.01
+ONES = np.ones(14)
+
+
+def one_joint(delta: float) -> tuple[np.ndarray, np.ndarray]:
+    start = np.zeros(14)
+    goal = start.copy()
+    goal[3] = delta
+    return start, goal
+
+
+@pytest.mark.parametrize(
+    ("delta", "expected"),
+    [
+        (1.0, 1.0 / 1.0 + 1.0 / 2.0),  # trapezoid: D/v + v/a with v = 1, a = 2
+        (0.1, 2.0 * math.sqrt(0.1 / 2.0)),  # triangle: 2 sqrt(D/a)
+        (-1.0, 1.5),
+    ],
+)
+def test_durations_are_bang_bang_plus_one_filter_width(delta: float, expected: float) -> None:
+    start, goal = one_joint(delta)
+    assert bang_bang_duration(goal - start, ONES, 2.0 * ONES) == pytest.approx(expected)
+    samples = line_samples(start, goal, ONES, 2.0 * ONES, PERIOD)
+    assert samples.time[-1] == pytest.approx(expected + filter_width(PERIOD), rel=1e-12)
+
+
+def test_the_slowest_joint_sets_the_pace_and_all_joints_stay_in_step() -> None:
+    start = np.zeros(14)
+    goal = np.linspace(-1.0, 1.0, 14)
+    velocity, acceleration = np.full(14, 1.0), np.full(14, 4.0)
+    samples = line_samples(start, goal, velocity, acceleration, PERIOD)
+    s = samples.path_parameter
+    np.testing.assert_allclose(samples.positions, start + s[:, None] * goal, atol=1e-15)
+    assert np.abs(samples.velocities).max(axis=0)[0] == pytest.approx(1.0, rel=1e-9)
+
+
+def test_limits_hold_at_every_sample_and_the_acceleration_has_no_jumps() -> None:
+    start, goal = one_joint(2.0)
+    velocity, acceleration = 1.5 * ONES, 3.0 * ONES
+    samples = line_samples(start, goal, velocity, acceleration, PERIOD)
+    assert np.all(np.abs(samples.velocities) <= velocity * (1 + 1e-12))
+    assert np.all(np.abs(samples.accelerations) <= acceleration * (1 + 1e-12))
+    jerk = 2.0 * acceleration[3] / filter_width(PERIOD)  # a ramp from -A to A takes one width
+    steps = np.abs(np.diff(samples.accelerations[:, 3]))
+    assert steps.max() <= jerk * PERIOD * (1 + 1e-9)
+    np.testing.assert_array_equal(samples.positions[[0, -1]], np.stack([start, goal]))
+    assert not samples.velocities[[0, -1]].any() and not samples.accelerations[[0, -1]].any()
+
+
+def test_a_collision_free_line_passes_the_oracle() -> None:
+    model = preset("dual-iiwa14")
+    document = model.to_document()
+    checked = 0
+    for scenario in random_scenarios(model, 12, 3):
+        samples = line_samples(scenario.start, scenario.goal, model.velocity_limits,
+                               model.acceleration_limits, PERIOD)
+        violations = oracle.check_trajectory(
+            document, scenario.start, scenario.goal, samples.time, samples.positions,
+            samples.velocities, samples.accelerations)
+        if any(v.startswith("clearance") for v in violations):
+            continue
+        assert violations == []
+        checked += 1
+    assert checked >= 8
+
+
+def test_a_motion_too_small_to_compute_in_floats_stays_finite() -> None:
+    start, goal = one_joint(1e-300)
+    samples = line_samples(start, goal, ONES, ONES, PERIOD)
+    assert np.all(np.isfinite(samples.positions)) and np.all(np.isfinite(samples.velocities))
+    np.testing.assert_array_equal(samples.positions[-1], goal)
+
+
+def test_no_motion_is_one_sample_at_rest() -> None:
+    start = np.full(14, 0.3)
+    samples = line_samples(start, start.copy(), ONES, ONES, PERIOD)
+    assert samples.time.tolist() == [0.0]
+    np.testing.assert_array_equal(samples.positions, start[None])

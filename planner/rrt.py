@@ -39,10 +39,12 @@ EXTEND_STEPS = 4
 takes 1); the other tree then connects greedily, with no step limit."""
 STUCK_ROOT_FAILURES = 8
 """Extensions refused in a row from a tree's root after which the root counts as stuck."""
-STEP_SHRINKS = (1 / 4, 1 / 16, 1 / 64)
-"""Shares of a refused first step from a stuck root tried instead (one validity call), the
-longest valid one taken: a configuration barely clear of the other arm can only be left by
-edges short enough to certify (the certified bound grows with the edge's length)."""
+ESCAPE_DIRECTIONS = 8
+"""Random directions an escape from a stuck root tries (see :func:`_escape`)."""
+ESCAPE_SHARES = (1.0, 1 / 4, 1 / 16, 1 / 64)
+"""Lengths an escape tries in each direction, as shares of a step, longest first: a
+configuration barely clear of the other arm can only be left by edges short enough to certify
+(the certified bound grows with the edge's length)."""
 CONNECT_CHUNK = 8
 """Steps of a greedy connection checked in one validity call; the next chunk is checked only
 when the whole chunk is valid."""
@@ -245,7 +247,7 @@ def connect(
             return None
         bias = rng.random() < goal_bias
         target = other.root if bias else rng.uniform(limits[:, 0], limits[:, 1])
-        new = _extend(active, target, validity, metric, step, extend_steps)
+        new = _extend(active, target, validity, metric, step, extend_steps, rng, limits)
         if new is not None:
             reached = _connect_tree(other, active.nodes[new], validity, metric, step)
             if reached is not None:
@@ -264,14 +266,17 @@ def _extend(
     metric: np.ndarray,
     step: float,
     extend_steps: int,
+    rng: np.random.Generator,
+    limits: np.ndarray,
 ) -> int | None:
     """Grow ``tree`` from its node nearest ``target`` by up to ``extend_steps`` valid steps
     towards it; the index of the last node added, or None if not even one step is valid.
 
     A tree whose root (the request's start or goal, which may be barely clear of the other arm)
-    has been refused :data:`STUCK_ROOT_FAILURES` times in a row is stuck: from then on, a first
-    step refused from the root is retried at the shares :data:`STEP_SHRINKS` of its length (one
-    validity call) and the longest valid one is taken."""
+    has been refused :data:`STUCK_ROOT_FAILURES` times in a row is stuck: the samples, uniform
+    in the box, all lie to one side of a root near the box's edge, and only short edges can be
+    certified to leave a configuration barely clear. Then a refused step from the root is
+    followed by an escape (:func:`_escape`)."""
     near = tree.nearest(target, metric)
     origin = tree.nodes[near]
     chain = _steps(origin, target, metric, step)[:extend_steps]
@@ -284,12 +289,29 @@ def _extend(
     tree.root_failures += 1
     if tree.root_failures < STUCK_ROOT_FAILURES:
         return None
-    shorter = origin + np.array(STEP_SHRINKS)[:, None] * (chain[0] - origin)
-    starts = np.broadcast_to(origin, shorter.shape)
-    valid = np.asarray(checker.edges(starts, shorter), dtype=bool)
-    if not valid.any():
-        return None
-    return tree.add_chain(near, shorter[int(valid.argmax())][None])
+    escape = _escape(origin, checker, metric, step, rng, limits)
+    return None if escape is None else tree.add_chain(near, escape[None])
+
+
+def _escape(
+    origin: np.ndarray,
+    checker: EdgeChecker,
+    metric: np.ndarray,
+    step: float,
+    rng: np.random.Generator,
+    limits: np.ndarray,
+) -> np.ndarray | None:
+    """A point (D,) reached from ``origin`` by a valid edge: :data:`ESCAPE_DIRECTIONS` random
+    directions (uniform in the weighted metric) at the shares :data:`ESCAPE_SHARES` of a step,
+    all checked in one validity call; the longest valid share, in the first direction that has
+    it. None if every edge is refused."""
+    directions = rng.normal(size=(ESCAPE_DIRECTIONS, origin.shape[0])) / metric
+    directions /= np.linalg.norm(directions * metric, axis=1, keepdims=True)
+    shares = np.array(ESCAPE_SHARES)[:, None, None]
+    ends = np.clip(origin + shares * step * directions, limits[:, 0], limits[:, 1])
+    ends = ends.reshape(-1, origin.shape[0])
+    valid = np.asarray(checker.edges(np.broadcast_to(origin, ends.shape), ends), dtype=bool)
+    return ends[int(valid.argmax())] if valid.any() else None
 
 
 def _connect_tree(

@@ -7,6 +7,7 @@ import hashlib
 import itertools
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import oracle
@@ -15,7 +16,7 @@ from twinarm.planner import preset
 from twinarm.planner.errors import INVALID_INPUT, PlanningError
 from twinarm.planner.model import RobotModel
 from twinarm.planner.rrt import connect, path_time, piece_times, shortcut
-from twinarm.planner.scenarios import Scenario, crossing_scenarios
+from twinarm.planner.scenarios import Scenario, crossing_scenarios, uniform_scenarios
 from twinarm.planner.validity import Validity
 
 UNIT_BOX = np.array([[0.0, 1.0], [0.0, 1.0]])
@@ -294,6 +295,9 @@ REAL_BUDGET_S = 60.0
 speed, decides (they take milliseconds)."""
 HAND_SLACK = 1e-9
 """rad: rounding allowed on the oracle's hand-forearm angle."""
+BARELY_CLEAR_ITERATIONS = 400
+"""Iterations allowed for the barely clear ends: their seeds solve them in 25 and 100; a
+stuck root retried with shorter steps towards the samples still found nothing in 1600."""
 LIMIT_SLACK = 1e-12
 """rad: rounding allowed on the joint position limits."""
 
@@ -391,14 +395,20 @@ def test_crossing_same_seed_same_bits(crossing: Crossing) -> None:
     assert again.tobytes() == crossing.path.tobytes()
 
 
-def test_a_goal_barely_clear_is_left() -> None:
+@pytest.mark.parametrize(
+    ("family", "seed", "index", "end"),
+    [(crossing_scenarios, 1, 22, "goal"), (uniform_scenarios, 1, 41, "start")],
+)
+def test_an_end_barely_clear_is_left(family: Any, seed: int, index: int, end: str) -> None:
     """dual-iiwa14-crossing-s1-0022: the goal's links are 0.14004 m apart for a safety distance
-    of 0.14 m, so no edge of 0.5 rad from it can be certified."""
+    of 0.14 m, so no edge of 0.5 rad from it can be certified; dual-iiwa14-uniform-s1-0041: the
+    start is 0.1425 m clear, and the steps towards the uniform samples (the start is near the
+    box's edge) are refused, a step in about half of all directions is not."""
     model = preset("dual-iiwa14")
     validity = Validity.for_request(model)
-    scenario = crossing_scenarios(model, 23, 1)[22]
-    clear = float(validity.distances(scenario.goal[None])[0])
-    assert 0.0 < clear - model.safety_distance < 1e-4
+    scenario = family(model, index + 1, seed)[index]
+    clear = float(validity.distances(getattr(scenario, end)[None])[0])
+    assert 0.0 < clear - model.safety_distance < 0.003
     path = connect(
         scenario.start,
         scenario.goal,
@@ -407,6 +417,7 @@ def test_a_goal_barely_clear_is_left() -> None:
         request_seed(scenario),
         REAL_BUDGET_S,
         weights=1.0 / model.velocity_limits,
+        max_iterations=BARELY_CLEAR_ITERATIONS,
     )
     assert path is not None
     assert oracle_valid(model, path)

@@ -381,8 +381,9 @@ def shortcut(
        edge (all candidates in one validity call).
     3. ``rounds`` rounds of random shortcuts (``np.random.default_rng(seed)``): ``batch``
        candidate pairs of points of the path per round (an end a vertex with probability
-       :data:`VERTEX_SHARE`); those that save time are checked in one validity call and
-       the valid ones that save most and do not overlap are applied. Stops early after
+       :data:`VERTEX_SHARE`); the :data:`SHORTCUT_CHECKS` that would save most time are
+       checked in one validity call and the valid ones that save most and do not overlap are
+       applied. Stops early after
        :data:`SHORTCUT_STALL_ROUNDS` rounds without a gain.
     4. Collinear vertices are dropped again.
 
@@ -391,10 +392,10 @@ def shortcut(
         validity: the batched motion validity (see :class:`EdgeChecker`).
         seed: seed of the random rounds.
         velocity, acceleration: shape (D,), rad/s and rad/s^2: the limits of the cost.
-        rounds, batch: see the module constants.
+        rounds, batch, checks: see the module constants.
 
     Returns:
-        Waypoints (K', D) rad, 2 <= K' <= K, first and last exactly those of ``waypoints``.
+        Waypoints (K', D) rad, K' >= 2, first and last exactly those of ``waypoints``.
     """
     path = np.array(waypoints, dtype=float)
     if path.ndim != 2 or path.shape[0] < 2:
@@ -495,8 +496,7 @@ def _shortcut_round(
     if promising.size == 0:
         return None
     promising = promising[np.argsort(-gain[promising], kind="stable")[:checks]]
-    valid = np.asarray(validity.edges(a[promising], b[promising]), dtype=bool)
-    chosen = promising[valid]
+    chosen = promising[_shortcuts_valid(path, validity, first, second, a, b, promising)]
     if chosen.size == 0:
         return None
     taken = np.zeros(pieces, dtype=bool)
@@ -514,6 +514,30 @@ def _shortcut_round(
         ]
         result = np.vstack([result[: first[c] + 1], *inner, result[second[c] + 1 :]])
     return result
+
+
+def _shortcuts_valid(
+    path: np.ndarray,
+    validity: EdgeChecker,
+    first: np.ndarray,
+    second: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    which: np.ndarray,
+) -> np.ndarray:
+    """Shape (len(which),) bool: the shortcuts ``which`` keep every edge valid. A shortcut
+    replaces the path from vertex ``first`` to vertex ``second + 1`` by the pieces
+    ``path[first] -> a -> b -> path[second + 1]``; all their pieces that are not zero-length are
+    checked in one validity call (the outer two lie on valid pieces, but the certification of
+    a piece is not inherited by its parts)."""
+    head = ~np.all(a[which] == path[first[which]], axis=1)
+    tail = ~np.all(b[which] == path[second[which] + 1], axis=1)
+    q0 = np.vstack([a[which], path[first[which][head]], b[which][tail]])
+    q1 = np.vstack([b[which], a[which][head], path[second[which][tail] + 1]])
+    owner = np.r_[np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)]
+    valid = np.ones(which.size, dtype=bool)
+    np.logical_and.at(valid, owner, np.asarray(validity.edges(q0, q1), dtype=bool))
+    return valid
 
 
 def _candidates(

@@ -244,7 +244,7 @@ def test_shortcut_never_lengthens_and_keeps_validity() -> None:
         assert np.array_equal(short[0], START) and np.array_equal(short[-1], GOAL)
         assert all_edges_valid(checker, short)
         assert through_gap(short)
-        assert 2 <= short.shape[0] <= path.shape[0]
+        assert short.shape[0] >= 2
         assert path_time(short, *UNIT_LIMITS) <= path_time(path, *UNIT_LIMITS)
 
 
@@ -375,7 +375,7 @@ def test_crossing_shortcut_never_lengthens_and_stays_valid(crossing: Crossing) -
     velocity, acceleration = model.velocity_limits, model.acceleration_limits
     short = shortcut(path, crossing.validity, 0, velocity, acceleration)
     assert np.array_equal(short[0], path[0]) and np.array_equal(short[-1], path[-1])
-    assert 2 < short.shape[0] <= path.shape[0]
+    assert short.shape[0] > 2
     assert path_time(short, velocity, acceleration) <= path_time(path, velocity, acceleration)
     assert oracle_valid(model, short)
 

@@ -387,6 +387,9 @@ def shortcut(
        :data:`SHORTCUT_STALL_ROUNDS` rounds without a gain.
     4. Collinear vertices are dropped again.
 
+    The work is bounded by ``rounds`` (at most ``rounds`` + K + 2 validity calls), not by the
+    clock, so the same input and seed always give the same bits.
+
     Args:
         waypoints: shape (K, D), rad, K >= 2.
         validity: the batched motion validity (see :class:`EdgeChecker`).

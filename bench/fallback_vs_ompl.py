@@ -211,7 +211,9 @@ def summarise(
     )
     lines.append(f"  direct edge valid: {direct}/{len(scenarios)}")
     both = {
-        a.scenario for a, b in zip(runs["ours"], runs["ompl"], strict=True) if a.solved and b.solved
+        name
+        for name in by_name
+        if all(any(r.solved and r.scenario == name for r in rs) for rs in runs.values())
     }
     for planner, planner_runs in runs.items():
         solved = [r for r in planner_runs if r.solved]
@@ -240,6 +242,13 @@ def summarise(
             if shared
             else float("nan"),
         }
+    if "ompl" not in medians:
+        ours = medians["ours"]
+        lines.append(
+            f"  path time median {ours['time']:.3f} s, weighted length {ours['length']:.3f} s, "
+            f"vertices {ours['vertices']:.0f}"
+        )
+        return lines
     ours, ompl = medians["ours"], medians["ompl"]
     lines.append(
         f"  both solved {len(both)}: path time median ours {ours['time']:.3f} s, OMPL "
@@ -258,6 +267,18 @@ def summarise(
     return lines
 
 
+def cpu_model() -> str:
+    """The CPU's model name from /proc/cpuinfo (Linux), else ``platform.processor()``."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
 def machine_note() -> str:
     """CPU count, Python, numpy, OMPL, planner version and the checkout's commit."""
     from importlib.metadata import version
@@ -272,7 +293,7 @@ def machine_note() -> str:
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
     return (
-        f"machine: {os.cpu_count()} CPUs ({platform.machine()}, {platform.processor() or '?'}), "
+        f"machine: {os.cpu_count()} CPUs ({platform.machine()}, {cpu_model()}), "
         f"Python {platform.python_version()}, numpy {np.__version__}, ompl {version('ompl')}; "
         f"planner {PLANNER_VERSION}, commit {commit}"
     )
@@ -300,13 +321,13 @@ def main(argv: list[str] | None = None) -> int:
         solve_ompl = None if args.skip_ompl else ompl_runner(model, validity)
         for family in args.families:
             scenarios = suite(model, family, args.count, args.seed)
-            runs: dict[str, list[Run]] = {"ours": [], "ompl": []}
+            runs: dict[str, list[Run]] = (
+                {"ours": []} if solve_ompl is None else {"ours": [], "ompl": []}
+            )
             for scenario in scenarios:
                 runs["ours"].append(run_ours(model, validity, scenario, args.budget))
                 if solve_ompl is not None:
                     runs["ompl"].append(solve_ompl(scenario, args.budget))
-                else:
-                    runs["ompl"].append(Run(scenario.name, False, float("nan"), float("nan")))
             print(f"--- {name} {family} (seed {args.seed}): {len(scenarios)} scenarios")
             for line in summarise(model, validity, scenarios, runs):
                 print(line)

@@ -39,10 +39,12 @@ EXTEND_STEPS = 4
 takes 1); the other tree then connects greedily, with no step limit."""
 STUCK_ROOT_FAILURES = 8
 """Extensions refused in a row from a tree's root after which the root counts as stuck."""
-STEP_SHRINKS = (1 / 4, 1 / 16, 1 / 64)
-"""Shares of a refused first step from a stuck root tried instead (one validity call), the
-longest valid one taken: a configuration barely clear of the other arm can only be left by
-edges short enough to certify (the certified bound grows with the edge's length)."""
+ESCAPE_DIRECTIONS = 8
+"""Random directions an escape from a stuck root tries (see :func:`_escape`)."""
+ESCAPE_SHARES = (1.0, 1 / 4, 1 / 16, 1 / 64)
+"""Lengths an escape tries in each direction, as shares of a step, longest first: a
+configuration barely clear of the other arm can only be left by edges short enough to certify
+(the certified bound grows with the edge's length)."""
 CONNECT_CHUNK = 8
 """Steps of a greedy connection checked in one validity call; the next chunk is checked only
 when the whole chunk is valid."""
@@ -245,7 +247,7 @@ def connect(
             return None
         bias = rng.random() < goal_bias
         target = other.root if bias else rng.uniform(limits[:, 0], limits[:, 1])
-        new = _extend(active, target, validity, metric, step, extend_steps)
+        new = _extend(active, target, validity, metric, step, extend_steps, rng, limits)
         if new is not None:
             reached = _connect_tree(other, active.nodes[new], validity, metric, step)
             if reached is not None:
@@ -264,14 +266,17 @@ def _extend(
     metric: np.ndarray,
     step: float,
     extend_steps: int,
+    rng: np.random.Generator,
+    limits: np.ndarray,
 ) -> int | None:
     """Grow ``tree`` from its node nearest ``target`` by up to ``extend_steps`` valid steps
     towards it; the index of the last node added, or None if not even one step is valid.
 
     A tree whose root (the request's start or goal, which may be barely clear of the other arm)
-    has been refused :data:`STUCK_ROOT_FAILURES` times in a row is stuck: from then on, a first
-    step refused from the root is retried at the shares :data:`STEP_SHRINKS` of its length (one
-    validity call) and the longest valid one is taken."""
+    has been refused :data:`STUCK_ROOT_FAILURES` times in a row is stuck: the samples, uniform
+    in the box, all lie to one side of a root near the box's edge, and only short edges can be
+    certified to leave a configuration barely clear. Then a refused step from the root is
+    followed by an escape (:func:`_escape`)."""
     near = tree.nearest(target, metric)
     origin = tree.nodes[near]
     chain = _steps(origin, target, metric, step)[:extend_steps]
@@ -284,12 +289,29 @@ def _extend(
     tree.root_failures += 1
     if tree.root_failures < STUCK_ROOT_FAILURES:
         return None
-    shorter = origin + np.array(STEP_SHRINKS)[:, None] * (chain[0] - origin)
-    starts = np.broadcast_to(origin, shorter.shape)
-    valid = np.asarray(checker.edges(starts, shorter), dtype=bool)
-    if not valid.any():
-        return None
-    return tree.add_chain(near, shorter[int(valid.argmax())][None])
+    escape = _escape(origin, checker, metric, step, rng, limits)
+    return None if escape is None else tree.add_chain(near, escape[None])
+
+
+def _escape(
+    origin: np.ndarray,
+    checker: EdgeChecker,
+    metric: np.ndarray,
+    step: float,
+    rng: np.random.Generator,
+    limits: np.ndarray,
+) -> np.ndarray | None:
+    """A point (D,) reached from ``origin`` by a valid edge: :data:`ESCAPE_DIRECTIONS` random
+    directions (uniform in the weighted metric) at the shares :data:`ESCAPE_SHARES` of a step,
+    all checked in one validity call; the longest valid share, in the first direction that has
+    it. None if every edge is refused."""
+    directions = rng.normal(size=(ESCAPE_DIRECTIONS, origin.shape[0])) / metric
+    directions /= np.linalg.norm(directions * metric, axis=1, keepdims=True)
+    shares = np.array(ESCAPE_SHARES)[:, None, None]
+    ends = np.clip(origin + shares * step * directions, limits[:, 0], limits[:, 1])
+    ends = ends.reshape(-1, origin.shape[0])
+    valid = np.asarray(checker.edges(np.broadcast_to(origin, ends.shape), ends), dtype=bool)
+    return ends[int(valid.argmax())] if valid.any() else None
 
 
 def _connect_tree(
@@ -359,20 +381,24 @@ def shortcut(
        edge (all candidates in one validity call).
     3. ``rounds`` rounds of random shortcuts (``np.random.default_rng(seed)``): ``batch``
        candidate pairs of points of the path per round (an end a vertex with probability
-       :data:`VERTEX_SHARE`); those that save time are checked in one validity call and
-       the valid ones that save most and do not overlap are applied. Stops early after
+       :data:`VERTEX_SHARE`); the :data:`SHORTCUT_CHECKS` that would save most time are
+       checked in one validity call and the valid ones that save most and do not overlap are
+       applied. Stops early after
        :data:`SHORTCUT_STALL_ROUNDS` rounds without a gain.
     4. Collinear vertices are dropped again.
+
+    The work is bounded by ``rounds`` (at most ``rounds`` + K + 2 validity calls), not by the
+    clock, so the same input and seed always give the same bits.
 
     Args:
         waypoints: shape (K, D), rad, K >= 2.
         validity: the batched motion validity (see :class:`EdgeChecker`).
         seed: seed of the random rounds.
         velocity, acceleration: shape (D,), rad/s and rad/s^2: the limits of the cost.
-        rounds, batch: see the module constants.
+        rounds, batch, checks: see the module constants.
 
     Returns:
-        Waypoints (K', D) rad, 2 <= K' <= K, first and last exactly those of ``waypoints``.
+        Waypoints (K', D) rad, K' >= 2, first and last exactly those of ``waypoints``.
     """
     path = np.array(waypoints, dtype=float)
     if path.ndim != 2 or path.shape[0] < 2:
@@ -473,8 +499,7 @@ def _shortcut_round(
     if promising.size == 0:
         return None
     promising = promising[np.argsort(-gain[promising], kind="stable")[:checks]]
-    valid = np.asarray(validity.edges(a[promising], b[promising]), dtype=bool)
-    chosen = promising[valid]
+    chosen = promising[_shortcuts_valid(path, validity, first, second, a, b, promising)]
     if chosen.size == 0:
         return None
     taken = np.zeros(pieces, dtype=bool)
@@ -492,6 +517,30 @@ def _shortcut_round(
         ]
         result = np.vstack([result[: first[c] + 1], *inner, result[second[c] + 1 :]])
     return result
+
+
+def _shortcuts_valid(
+    path: np.ndarray,
+    validity: EdgeChecker,
+    first: np.ndarray,
+    second: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    which: np.ndarray,
+) -> np.ndarray:
+    """Shape (len(which),) bool: the shortcuts ``which`` keep every edge valid. A shortcut
+    replaces the path from vertex ``first`` to vertex ``second + 1`` by the pieces
+    ``path[first] -> a -> b -> path[second + 1]``; all their pieces that are not zero-length are
+    checked in one validity call (the outer two lie on valid pieces, but the certification of
+    a piece is not inherited by its parts)."""
+    head = ~np.all(a[which] == path[first[which]], axis=1)
+    tail = ~np.all(b[which] == path[second[which] + 1], axis=1)
+    q0 = np.vstack([a[which], path[first[which][head]], b[which][tail]])
+    q1 = np.vstack([b[which], a[which][head], path[second[which][tail] + 1]])
+    owner = np.r_[np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)]
+    valid = np.ones(which.size, dtype=bool)
+    np.logical_and.at(valid, owner, np.asarray(validity.edges(q0, q1), dtype=bool))
+    return valid
 
 
 def _candidates(

@@ -51,6 +51,14 @@ def smoothstep(x: np.ndarray) -> np.ndarray:
     return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
 
 
+def perpendiculars(v: np.ndarray) -> np.ndarray:
+    """Unit vectors (N, 3) perpendicular to the non-zero vectors v (N, 3), each chosen as
+    :func:`any_perpendicular` does."""
+    x_like = np.abs(v[:, 0]) >= 0.9 * norm(v)
+    trial = np.where(x_like[:, None], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0])
+    return unit(np.cross(v, trial))
+
+
 def any_perpendicular(v: np.ndarray) -> np.ndarray:
     """A unit vector perpendicular to the (non-zero) 3-vector ``v``."""
     trial = np.array([1.0, 0.0, 0.0]) if abs(v[0]) < 0.9 * norm(v) else np.array([0.0, 1.0, 0.0])

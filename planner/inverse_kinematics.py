@@ -164,7 +164,7 @@ def elbow_circle(arm: ArmModel, wrist: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return centre, radius, axis
 
 
-def _reference_direction(arm: ArmModel, axis: np.ndarray) -> np.ndarray:
+def reference_direction(arm: ArmModel, axis: np.ndarray) -> np.ndarray:
     """Unit direction, perpendicular to ``axis`` (N, 3), from which the arm angle is measured."""
     R = arm.base_rotation
     up = perpendicular_part(np.broadcast_to(R[:, 2], axis.shape), axis)
@@ -177,13 +177,13 @@ def arm_angle(arm: ArmModel, q: np.ndarray) -> np.ndarray:
     p = frames(arm, q)[:, (2, 4, 6)][..., :3, 3]
     axis = unit(p[:, 2] - p[:, 0])
     elbow_direction = unit(perpendicular_part(p[:, 1] - p[:, 0], axis))
-    return signed_angle(_reference_direction(arm, axis), elbow_direction, axis)
+    return signed_angle(reference_direction(arm, axis), elbow_direction, axis)
 
 
 def elbow_at_arm_angle(arm: ArmModel, wrist: np.ndarray, psi: np.ndarray) -> np.ndarray:
     """Elbow points (N, 3) for wrist points (N, 3) and arm angles (N,) rad."""
     centre, radius, axis = elbow_circle(arm, wrist)
-    direction = rotate(_reference_direction(arm, axis), axis, psi)
+    direction = rotate(reference_direction(arm, axis), axis, psi)
     return centre + radius[:, None] * direction
 
 

@@ -83,3 +83,20 @@ def points(arm: ArmModel, q: np.ndarray) -> np.ndarray:
         shape (N, 5, 3), world frame, model units.
     """
     return frames(arm, q)[:, POINT_FRAMES][..., :3, 3]
+
+
+SHELL_SAMPLES = 721
+"""Values of the elbow joint (joint 4) sampled over its range by :func:`wrist_shell`."""
+SHELL_MARGIN = 0.01
+"""Elbow-joint margin (rad) inside its limits that :func:`wrist_shell`'s shell keeps."""
+
+
+def wrist_shell(arm: ArmModel) -> tuple[float, float]:
+    """Least and largest shoulder-wrist distance (model units) the elbow joint's limits allow,
+    :data:`SHELL_MARGIN` inside them: on an S-R-S arm that distance depends on joint 4 alone."""
+    lo, hi = arm.position_limits[3]
+    q = np.zeros((SHELL_SAMPLES, 7))
+    q[:, 3] = np.linspace(lo + SHELL_MARGIN, hi - SHELL_MARGIN, SHELL_SAMPLES)
+    p = points(arm, q)
+    distance = np.linalg.norm(p[:, WRIST] - p[:, SHOULDER], axis=1)
+    return float(distance.min()), float(distance.max())

@@ -19,6 +19,16 @@
   over the goal window: a joint-space transition, reported as such.
 
 Fades use the C2 quintic smoothstep, so ``q(t)`` is smooth inside each stage-1 segment.
+
+With ``least_intervention`` (the ``paper`` candidate) the wrists are the same, but the elbows
+and hands follow the arms' own start-to-goal redundancy: each elbow's arm angle (measured from
+the IK's reference direction) and each hand's bend from the forearm and azimuth about it
+(measured from the normal of the own arm's plane) are interpolated linearly in ``t`` from the
+start's to the goal's, and turned towards the strategy's elbow and hand by the *proximity
+weight*: 1 over the span of ``t`` where the links of that own-redundancy path come closer than
+:data:`PROXIMITY_FAR` times the safety distance, fading (C2) to 0 outside it, as the repairs'
+offsets do (see :meth:`ArmPath._span`). Where the arms never come that close the motion never
+visits the strategy's posture.
 """
 
 from __future__ import annotations
@@ -28,9 +38,17 @@ from collections.abc import Callable
 import numpy as np
 
 from .elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
-from .geometry import dot, perpendicular_part, rotate, signed_angle, smoothstep, unit
+from .geometry import (
+    dot,
+    perpendicular_part,
+    perpendiculars,
+    rotate,
+    signed_angle,
+    smoothstep,
+    unit,
+)
 from .hands import side_of, strategy_hand
-from .inverse_kinematics import branches_of, solve, unwrap_towards
+from .inverse_kinematics import arm_angle, branches_of, reference_direction, solve, unwrap_towards
 from .kinematics import ELBOW, HAND, WRIST, points
 from .model import RobotModel
 from .verification import arm_points, link_distances
@@ -52,6 +70,23 @@ CLEARANCE_MARGIN = 1.1
 """Share of the safety distance that :meth:`ArmPath.keep_clear` asks of the reference path."""
 CORRECTION_THRESHOLD = 1e-9
 """Joint difference (rad) at the goal below which no joint-space transition is needed."""
+PROXIMITY_FAR = 1.5
+"""Least link distance, as a multiple of the safety distance, below which the
+least-intervention path turns its elbows and hands towards the strategy's."""
+
+
+def _bump(t: np.ndarray, span: tuple[float, float, float]) -> np.ndarray:
+    """Weight (N,) at t of a span (lo, hi, ramp): 1 on [lo, hi], fading (C2) over ``ramp`` on
+    each side; 0 everywhere for ramp 0."""
+    lo, hi, ramp = span
+    if ramp <= 0.0:
+        return np.zeros_like(t)
+    return smoothstep((t - (lo - ramp)) / ramp) * smoothstep(((hi + ramp) - t) / ramp)
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles (rad) wrapped into (-pi, pi]."""
+    return np.angle(np.exp(1j * angle))
 
 
 def _arm(i: int) -> slice:
@@ -66,12 +101,23 @@ class ArmPath:
         model: the robot.
         start, goal: shape (14,), rad.
         wrists: stage 1's wrist polygon.
+        least_intervention: follow the arms' own redundancy, turned towards the strategy only
+            where the arms come close (see the module docstring).
+        safety: the safety distance, model units (where the proximity weight applies).
     """
 
     def __init__(
-        self, model: RobotModel, start: np.ndarray, goal: np.ndarray, wrists: WristPath
+        self,
+        model: RobotModel,
+        start: np.ndarray,
+        goal: np.ndarray,
+        wrists: WristPath,
+        least_intervention: bool = False,
+        safety: float = 0.0,
     ) -> None:
         self.model = model
+        self.least_intervention = least_intervention
+        self.strategy_span = (0.0, 0.0, 0.0)
         self.arms = model.arms
         self.start = start
         self.goal = goal
@@ -87,6 +133,8 @@ class ArmPath:
         self.arm_angle_bumps = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         ends = np.array([0.0, 1.0])
         self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
+        if least_intervention:
+            self._own_arm_angles, self._own_azimuths = self._own_redundancy()
         self._reference_t = np.concatenate(
             [
                 np.linspace(a, b, REFERENCE_SAMPLES, endpoint=False)
@@ -95,6 +143,11 @@ class ArmPath:
             + [[1.0]]
         )
         self._rebuild()
+        if least_intervention:
+            close = self._clearance() < PROXIMITY_FAR * safety
+            if close.any():
+                self.strategy_span = self._span(close)
+                self._rebuild()
 
     def _rebuild(self) -> None:
         """Unwrap the reference path, derive the goal's joint-space correction, and keep the
@@ -169,16 +222,24 @@ class ArmPath:
             if self._search(i, accept, (self.hand_offset, self.arm_angle_offset)):
                 return
 
-    def _offset_span(self, i: int, mask: np.ndarray) -> bool:
-        """Set arm i's offset span from the reference samples in ``mask``: full offset over
-        their span of t widened by half its distance to the start and to the goal, fading (C2)
-        over the other half, so start and goal keep their own elbow and hand. False where the
-        span touches the start or the goal (no room to fade)."""
+    def _span(self, mask: np.ndarray) -> tuple[float, float, float]:
+        """The span (lo, hi, ramp) of the reference samples in ``mask``: full weight over their
+        span of t widened by half its distance to the start and to the goal, fading (C2) over
+        the other half, so start and goal keep their own elbow and hand; ramp 0 (no weight)
+        where the span touches the start or the goal (no room to fade)."""
         t = self._reference_t[mask]
         ramp = min(float(t.min()), float(1.0 - t.max())) / 2.0
         if ramp <= 0.0:
+            return 0.0, 0.0, 0.0
+        return float(t.min()) - ramp, float(t.max()) + ramp, ramp
+
+    def _offset_span(self, i: int, mask: np.ndarray) -> bool:
+        """Set arm i's offset span from the reference samples in ``mask`` (:meth:`_span`).
+        False where the span touches the start or the goal."""
+        span = self._span(mask)
+        if span[2] <= 0.0:
             return False
-        self.arm_angle_bumps[i] = (float(t.min()) - ramp, float(t.max()) + ramp, ramp)
+        self.arm_angle_bumps[i] = span
         return True
 
     def _search(
@@ -289,13 +350,70 @@ class ArmPath:
     def bump(self, t: np.ndarray, arm: int) -> np.ndarray:
         """Weight (N,) of an arm's joint-limit arm-angle offset at t: 1 on [lo, hi], fading
         over ``ramp`` on each side."""
-        lo, hi, ramp = self.arm_angle_bumps[arm]
-        if ramp <= 0.0:
-            return np.zeros_like(t)
-        return smoothstep((t - (lo - ramp)) / ramp) * smoothstep(((hi + ramp) - t) / ramp)
+        return _bump(t, self.arm_angle_bumps[arm])
+
+    def _own_redundancy(self) -> tuple[np.ndarray, np.ndarray]:
+        """The start's and the goal's arm angles and hand azimuths about the forearm from the
+        own arm's plane normal, each (2 ends, 2 arms), rad."""
+        q = np.stack([self.start, self.goal])
+        actual = np.stack([self._points(self.start), self._points(self.goal)])
+        angles = np.empty((2, 2))
+        azimuths = np.empty((2, 2))
+        for i, arm in enumerate(self.arms):
+            angles[:, i] = arm_angle(arm, q[:, _arm(i)])
+            elbow, wrist, hand = (actual[:, i, k] for k in (ELBOW, WRIST, HAND))
+            forearm = unit(wrist - elbow)
+            normal = self._plane_normal(i, elbow, wrist, forearm)
+            own = unit(perpendicular_part(unit(hand - wrist), forearm), fallback=normal)
+            azimuths[:, i] = signed_angle(normal, own, forearm)
+        return angles, azimuths
+
+    def _plane_normal(
+        self, i: int, elbow: np.ndarray, wrist: np.ndarray, forearm: np.ndarray
+    ) -> np.ndarray:
+        """Unit normal (N, 3) of arm i's shoulder-elbow-wrist plane (perpendicular to the
+        forearm), or any perpendicular of the forearm where the arm is stretched."""
+        shoulder = self.arms[i].shoulder
+        normal = np.cross(elbow - shoulder, wrist - shoulder)
+        return unit(normal, fallback=perpendiculars(forearm))
+
+    def proximity(self, t: np.ndarray) -> np.ndarray:
+        """Weight (N,) in [0, 1] of the strategy in the least-intervention path at times t."""
+        return _bump(t, self.strategy_span)
+
+    def _least_intervention(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`geometry` of the least-intervention path."""
+        wrists = self.wrists.at(t)
+        weight = self.proximity(t)
+        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
+        directions = strategy_directions(self.arms, circles, self.over)
+        elbows = np.empty_like(wrists)
+        for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
+            reference = reference_direction(self.arms[i], axis)
+            start, goal = self._own_arm_angles[:, i]
+            own = start + t * _wrap(goal - start)
+            strategy = signed_angle(reference, u, axis)
+            psi = own + weight * _wrap(strategy - own) + self.bump(t, i) * self.arm_angle_offset[i]
+            elbows[:, i] = centre + radius[:, None] * rotate(reference, axis, psi)
+        hands = np.empty_like(wrists)
+        for i in range(2):
+            forearm = unit(wrists[:, i] - elbows[:, i])
+            normal = self._plane_normal(i, elbows[:, i], wrists[:, i], forearm)
+            strategy = self._strategy_hand(i, elbows, wrists)
+            start, goal = self._own_azimuths[:, i]
+            own = start + t * _wrap(goal - start)
+            towards = signed_angle(normal, strategy, forearm)
+            azimuth = own + weight * _wrap(towards - own) + self.bump(t, i) * self.hand_offset[i]
+            own_bend = self._bends[0, i] + t * (self._bends[1, i] - self._bends[0, i])
+            bend = own_bend + weight * (HAND_BEND - own_bend)
+            away = rotate(normal, forearm, azimuth)
+            hands[:, i] = np.cos(bend)[:, None] * forearm + np.sin(bend)[:, None] * away
+        return wrists, elbows, hands
 
     def geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t."""
+        if self.least_intervention:
+            return self._least_intervention(t)
         wrists = self.wrists.at(t)
         fade_start, fade_goal = self.fades(t)
         circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)

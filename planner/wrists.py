@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import NO_COLLISION_FREE_PATH, PlanningError
-from .geometry import any_perpendicular, norm, perpendicular_part, unit
+from .geometry import any_perpendicular, norm, perpendicular_part, smoothstep, unit
 
 MAX_PUSH_DEPTH = 6
 """Deepest recursion of the push: at most 2**6 - 1 = 63 pushes per plan."""
@@ -35,18 +35,44 @@ class WristPath:
         times: shape (K,), increasing from 0 to 1: the terminal and intermediate points.
         points: shape (K, 2, 3): wrist of each arm at each time, world frame.
         pushes: the number of pushes made.
+        blend_share: 0 for sharp corners at the intermediate points (the motion stops there);
+            else each corner is blended (C2) within this share of the shorter adjacent segment
+            (in t) of it, as :mod:`.polyline` blends joint-space corners, and the wrists pass
+            the intermediate points without stopping.
     """
 
     times: np.ndarray
     points: np.ndarray
     pushes: int
+    blend_share: float = 0.0
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """Conditional times (B,) at which the motion is at rest."""
+        return self.times if self.blend_share <= 0.0 else self.times[[0, -1]]
 
     def at(self, t: np.ndarray) -> np.ndarray:
-        """Wrist points (N, 2, 3) at conditional times t (N,), linear between breakpoints."""
-        k = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
-        t0, t1 = self.times[k], self.times[k + 1]
+        """Wrist points (N, 2, 3) at conditional times t (N,): linear between the intermediate
+        points, blended around them where ``blend_share`` is positive."""
+        times = self.times
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        t0, t1 = times[k], times[k + 1]
         u = ((t - t0) / (t1 - t0))[:, None, None]
-        return self.points[k] * (1.0 - u) + self.points[k + 1] * u
+        linear = self.points[k] * (1.0 - u) + self.points[k + 1] * u
+        if self.blend_share <= 0.0 or len(times) < 3:
+            return linear
+        spans = np.diff(times)
+        rates = np.diff(self.points, axis=0) / spans[:, None, None]  # (K - 1, 2, 3)
+        radii = self.blend_share * np.minimum(spans[:-1], spans[1:])  # (K - 2,)
+        corner = np.abs(t[:, None] - times[None, 1:-1]).argmin(axis=1)
+        offset = t - times[corner + 1]
+        radius = radii[corner]
+        inside = np.abs(offset) < radius
+        mix = smoothstep((offset + radius) / (2.0 * radius))[:, None, None]
+        blended = self.points[corner + 1] + offset[:, None, None] * (
+            (1.0 - mix) * rates[corner] + mix * rates[corner + 1]
+        )
+        return np.where(inside[:, None, None], blended, linear)
 
 
 def closest_approach(
@@ -62,6 +88,16 @@ def closest_approach(
     rate2 = float(rate @ rate)
     u = 0.0 if rate2 == 0.0 else min(max(-float(start @ rate) / rate2, 0.0), 1.0)
     return u, float(norm(start + u * rate))
+
+
+def _into_shells(wrists: np.ndarray, shoulders: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Wrist points (2, 3) moved radially from their shoulders (2, 3) into [inner, outer]
+    distance (radii (2, 2), model units)."""
+    arm = wrists - shoulders
+    distance = norm(arm)
+    clamped = np.clip(distance, radii[:, 0], radii[:, 1])
+    scale = np.where(distance > 0.0, clamped / np.where(distance > 0.0, distance, 1.0), 1.0)
+    return shoulders + arm * scale[:, None]
 
 
 def push(
@@ -106,6 +142,7 @@ def plan_wrists(
     threshold: float,
     shoulder_line: np.ndarray,
     push_distance: float | None = None,
+    shells: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> WristPath:
     """Stage 1: the wrists' paths.
 
@@ -119,6 +156,11 @@ def plan_wrists(
         threshold: the least wrist separation to keep, model units (the paper's r_t).
         shoulder_line: shape (3,), first shoulder to second.
         push_distance: the separation a push restores, >= threshold (default: threshold).
+        shells: optional ``(shoulders (2, 3), radii (2, 2))``: each arm's shoulder point and the
+            least and largest shoulder-wrist distance its joint limits allow. A pushed wrist
+            outside its shell is moved radially back onto it (not in the paper: its pushes can
+            move a wrist where the elbow joint cannot follow); the recursion then checks the
+            sub-segments as usual.
 
     Raises:
         PlanningError: ``NO_COLLISION_FREE_PATH`` when the recursion reaches
@@ -145,6 +187,8 @@ def plan_wrists(
         pc = w0 + u * (w1 - w0)
         velocity = (w1 - w0) / (t1 - t0)
         middle = np.array(push(pc[0], pc[1], velocity[0], velocity[1], distance, shoulder_line))
+        if shells is not None:
+            middle = _into_shells(middle, *shells)
         pushes += 1
         refine(t0, w0, tc, middle, depth + 1)
         nodes.append((tc, middle))

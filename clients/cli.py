@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import sys
+import typing
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
@@ -35,6 +36,8 @@ EXIT_USAGE = 2
 EXIT_UNAVAILABLE = 3
 
 ENCODING_NAMES = {"json": JSON, "msgpack": MSGPACK}
+STRATEGY_NAMES = typing.get_args(messages.Strategy)
+"""The values of ``--strategy``: the contract's."""
 
 
 class UsageError(Exception):
@@ -204,8 +207,11 @@ def _plan_parser(commands: Any) -> None:
     for name, what in (("safety-distance", "least link distance, model units"),
                        ("velocity-scale", "fraction (0, 1] of the velocity limits"),
                        ("acceleration-scale", "fraction (0, 1] of the acceleration limits"),
-                       ("sample-period", "output sample period, s")):
+                       ("sample-period", "output sample period, s"),
+                       ("budget", "time budget of the fallback, s (default 2)")):
         p.add_argument(f"--{name}", type=float, help=what)
+    p.add_argument("--strategy", choices=STRATEGY_NAMES,
+                   help="candidates to try (default auto: least intervention first)")
     p.add_argument("--encoding", choices=sorted(ENCODING_NAMES), default="json",
                    help="wire encoding (default json)")
     p.add_argument("--json", action="store_true", help="print the reply as JSON")
@@ -229,7 +235,8 @@ def _plan_request(args: argparse.Namespace) -> dict[str, Any]:
     if args.id is not None:
         request["id"] = args.id
     options = {name: getattr(args, name) for name in
-               ("safety_distance", "velocity_scale", "acceleration_scale", "sample_period")
+               ("safety_distance", "velocity_scale", "acceleration_scale", "sample_period",
+                "budget", "strategy")
                if getattr(args, name) is not None}
     if options:
         request["options"] = {**request.get("options", {}), **options}
@@ -263,6 +270,8 @@ def format_plan(reply: messages.PlanReply) -> str:
         f"intermediate points per arm: {points}; pushes {report.pushes}",
         f"goal transition {report.goal_transition}, arm angle adjusted "
         f"{report.arm_angle_adjusted}",
+        f"method {report.method} (tried: "
+        f"{', '.join(f'{a.method} {a.outcome}' for a in report.tried)})",
         f"planner {printable(report.planner_version)}, planned in "
         f"{report.timing.total * 1e3:.3f} ms",
     ]

@@ -218,16 +218,22 @@ class PlannerClient:
     def plan(self, start: Sequence[float], goal: Sequence[float], *, id: str | None = None,
              safety_distance: float | None = None, velocity_scale: float | None = None,
              acceleration_scale: float | None = None,
-             sample_period: float | None = None) -> PlanResult:
+             sample_period: float | None = None, strategy: str | None = None,
+             budget: float | None = None) -> PlanResult:
         """Plan from ``start`` to ``goal`` (14 joint positions each, rad).
 
-        Options left ``None`` keep the service's defaults. Raises :class:`PlannerError` with
-        the service's code, or :class:`ServiceUnavailable`.
+        Options left ``None`` keep the service's defaults: ``strategy`` names the candidates to
+        try (``auto``, ``direct``, ``coordinated``, ``paper``, ``paper_strategy``,
+        ``fallback``), ``budget`` the fallback's time budget, s. Raises :class:`PlannerError`
+        with the service's code, or :class:`ServiceUnavailable`.
         """
-        options = {name: float(value) for name, value in (
+        options: dict[str, Any] = {name: float(value) for name, value in (
             ("safety_distance", safety_distance), ("velocity_scale", velocity_scale),
             ("acceleration_scale", acceleration_scale), ("sample_period", sample_period),
+            ("budget", budget),
         ) if value is not None}
+        if strategy is not None:
+            options["strategy"] = str(strategy)
         request: dict[str, Any] = {"start": _floats(start), "goal": _floats(goal)}
         if id is not None:
             request["id"] = id

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from twinarm.planner import PlanningError, plan, preset
+from twinarm.planner import PlanningError, PlanOptions, plan, preset
 from twinarm.planner.elbows import elbow_circles, over_side, strategy_elbows
 from twinarm.planner.hands import side_of, strategy_hand
 from twinarm.planner.inverse_kinematics import solve
@@ -110,15 +110,18 @@ def start_and_goal(model_arms: tuple[ArmModel, ArmModel]) -> tuple[np.ndarray, n
             configuration(model_arms, planner_goal_elbows(model_arms), GOAL_WRISTS, GOAL_HANDS))
 
 
-def run_plan(model, start: np.ndarray, goal: np.ndarray) -> bool:  # type: ignore[no-untyped-def]
+def run_plan(model, start: np.ndarray, goal: np.ndarray,  # type: ignore[no-untyped-def]
+             strategy: str = "auto") -> bool:
     try:
-        result = plan(model, start, goal)
+        result = plan(model, start, goal, PlanOptions(strategy=strategy))
     except PlanningError as error:
         print(f"plan(): FAILED {error.code}: {error.message}")
         return False
     report, trajectory = result.report, result.trajectory
+    tried = ", ".join(f"{a.method} {a.outcome}" for a in report.tried)
     print(f"plan(): OK duration {report.duration:.3f} s, {len(trajectory.time_from_start)} "
-          f"samples, {report.pushes} push(es) at distance {report.push_distance:g}")
+          f"samples, {report.pushes} push(es) at distance {report.push_distance:g}; "
+          f"strategy {strategy}: method {report.method} (tried {tried})")
     c = report.clearance
     print(f"  clearance {c.distance:.3f} ({c.links[0]} / {c.links[1]}) at {c.time:.3f} s, "
           f"safety {report.safety_distance:g}; goal transition {report.goal_transition}")
@@ -165,6 +168,10 @@ def main() -> int:
         return 1
     print("goal with the planner's goal elbows (rad):",
           np.array2string(goal, precision=3, max_line_width=120))
+    print("the paper's full strategy (stage 1 pushes, stage 2 elbows, stage 3 hands):")
+    if not run_plan(model, start, goal, "paper_strategy"):
+        return 1
+    print("least intervention first (the default):")
     return 0 if run_plan(model, start, goal) else 1
 
 

@@ -1,4 +1,10 @@
-"""The planner's entry point: validate, run the three stages, time-parameterise, verify."""
+"""The planner's entry point: validate the request, try the candidates, report.
+
+The candidates (:mod:`.candidates`) are tried least intervention first; each is timed and
+verified by the same checks, and a plan is never returned unverified. For ``auto``: ``direct``
+when it verifies (nothing is shorter than the straight joint line); else the shorter verified of
+``coordinated`` and ``paper``; else ``fallback``. A named strategy tries that candidate alone.
+"""
 
 from __future__ import annotations
 
@@ -8,47 +14,40 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .candidates import CANDIDATES, RETRIED_CODES, Motion, Request
 from .errors import (
     INVALID_INPUT,
     NO_COLLISION_FREE_PATH,
     OUT_OF_LIMITS,
-    UNREACHABLE,
     PlanningError,
 )
-from .kinematics import WRIST
 from .model import RobotModel
-from .path import ArmPath
 from .result import (
     LINK_NAMES,
+    MAX_BUDGET_S,
     PLANNER_VERSION,
+    STRATEGIES,
+    VERIFIED,
+    Attempt,
     Clearance,
     Plan,
     PlanOptions,
     Report,
     Timing,
     Trajectory,
-    Waypoint,
 )
-from .time_law import Samples, parameterise
 from .verification import (
     ClosestApproach,
     arm_points,
     check_hands,
-    check_limits,
     closest_approach,
     link_distances,
 )
-from .wrists import WristPath, plan_wrists
 
-PUSH_FACTORS = (1.0, 1.5, 2.0, 3.0)
-"""Wrist separations tried in turn, as multiples of the safety distance: the first is the
-paper's r_t; larger ones give the other links room. An attempt whose wrist path is the same
-as the previous one's (no closer approach to push) is skipped."""
-PUSH_MARGIN = 0.05
-"""A push restores the separation times (1 + this), which ends the paper's recursion."""
-RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE)
-"""Failures of one push distance after which the next is tried."""
 JOINT_COUNT = 14
+AUTO_ORDER = (("direct",), ("coordinated", "paper"), ("fallback",))
+"""The candidates of ``auto``, in rounds: the shortest verified motion of the first round that
+has one is returned."""
 
 
 def plan(
@@ -62,13 +61,16 @@ def plan(
     Args:
         model: the robot.
         start, goal: 14 joint positions, rad, in ``model.joint_names`` order.
-        options: request options (defaults: the model's safety distance, full limits, 10 ms).
+        options: request options (defaults: the model's safety distance, full limits, 10 ms,
+            strategy ``auto``).
 
     Returns:
         A verified :class:`Plan` whose first sample is exactly ``start`` and last ``goal``.
 
     Raises:
-        PlanningError: with a stable code, see :mod:`twinarm.planner.errors`.
+        PlanningError: with a stable code, see :mod:`twinarm.planner.errors`; when every
+            candidate was refused, the error of the most promising one (the last tried) with
+            every attempt in ``detail["tried"]``.
     """
     clock = time.perf_counter()
     options = options or PlanOptions()
@@ -76,51 +78,89 @@ def plan(
     q_start = _joints(model, "start", start)
     q_goal = _joints(model, "goal", goal)
     safety = model.safety_distance if options.safety_distance is None else options.safety_distance
-    velocity = model.velocity_limits * options.velocity_scale
-    acceleration = model.acceleration_limits * options.acceleration_scale
     ends = arm_points(model, np.stack([q_start, q_goal]))
     for name, k in (("start", 0), ("goal", 1)):
         _check_endpoint(model, name, ends[k : k + 1], safety)
     if np.array_equal(q_start, q_goal):
         return _rest(model, q_start, safety, time.perf_counter() - clock)
-    first_error: PlanningError | None = None
-    tried: list[WristPath] = []
-    shoulder_line = model.arms[1].shoulder - model.arms[0].shoulder
-    for factor in PUSH_FACTORS:
-        stages: dict[str, float] = {}
-        separation = safety * factor
-        push = separation * (1.0 + PUSH_MARGIN)
-        try:
+    request = Request(
+        model,
+        q_start,
+        q_goal,
+        safety,
+        model.velocity_limits * options.velocity_scale,
+        model.acceleration_limits * options.acceleration_scale,
+        options.sample_period,
+        options.budget,
+    )
+    rounds = AUTO_ORDER if options.strategy == "auto" else ((options.strategy,),)
+    attempts: list[Attempt] = []
+    stages: dict[str, float] = {}
+    last_error: PlanningError | None = None
+    for methods in rounds:
+        best: Motion | None = None
+        for method in methods:
             tick = time.perf_counter()
-            wrists = plan_wrists(
-                ends[0, :, WRIST], ends[1, :, WRIST], separation, shoulder_line, push
-            )
-            stages["wrists"] = time.perf_counter() - tick
-            if any(_same(wrists, other) for other in tried):
+            try:
+                motion = CANDIDATES[method](request)
+            except PlanningError as error:
+                if error.code not in RETRIED_CODES:
+                    raise
+                stages[method] = time.perf_counter() - tick
+                attempts.append(Attempt(method, error.code, error.message))
+                last_error = error
                 continue
-            tried.append(wrists)
-            result = _attempt(
-                model,
-                q_start,
-                q_goal,
-                wrists,
-                safety,
-                velocity,
-                acceleration,
-                options.sample_period,
-                stages,
-            )
-        except PlanningError as error:
-            if error.code not in RETRIED_CODES:
-                raise
-            first_error = first_error or error
-            continue
-        trajectory, path, samples, approach = result
-        elapsed = time.perf_counter() - clock
-        report = _report(model, path, samples, approach, safety, push, Timing(elapsed, stages))
-        return Plan(trajectory, report)
-    assert first_error is not None
-    raise first_error
+            stages[method] = time.perf_counter() - tick
+            attempts.append(Attempt(method, VERIFIED, duration=motion.duration))
+            if best is None or motion.duration < best.duration:
+                best = motion
+        if best is not None:
+            timing = Timing(time.perf_counter() - clock, stages)
+            return _plan(model, best, safety, tuple(attempts), timing)
+    assert last_error is not None
+    raise PlanningError(
+        last_error.code,
+        last_error.message,
+        {
+            **last_error.detail,
+            "tried": [
+                {"method": a.method, "code": a.outcome, "message": a.message} for a in attempts
+            ],
+        },
+    )
+
+
+def _plan(
+    model: RobotModel,
+    motion: Motion,
+    safety: float,
+    tried: tuple[Attempt, ...],
+    timing: Timing,
+) -> Plan:
+    """The plan of a verified candidate motion."""
+    samples = motion.samples
+    trajectory = Trajectory(
+        model.joint_names,
+        samples.time,
+        samples.positions,
+        samples.velocities,
+        samples.accelerations,
+    )
+    report = Report(
+        clearance=_clearance(motion.approach, samples.time),
+        safety_distance=safety,
+        intermediate_points=motion.waypoints,
+        pushes=motion.pushes,
+        push_distance=motion.push_distance,
+        duration=motion.duration,
+        goal_transition=motion.goal_transition,
+        arm_angle_adjusted=motion.arm_angle_adjusted,
+        planner_version=PLANNER_VERSION,
+        timing=timing,
+        method=motion.method,
+        tried=tried,
+    )
+    return Plan(trajectory, report)
 
 
 def _rest(model: RobotModel, q: np.ndarray, safety: float, elapsed: float) -> Plan:
@@ -129,16 +169,18 @@ def _rest(model: RobotModel, q: np.ndarray, safety: float, elapsed: float) -> Pl
     trajectory = Trajectory(model.joint_names, np.zeros(1), q[None, :].copy(), zero, zero.copy())
     clearance = _clearance(closest_approach(model, q[None, :], safety), trajectory.time_from_start)
     report = Report(
-        clearance,
-        safety,
-        ((), ()),
-        0,
-        0.0,
-        0.0,
-        (False, False),
-        (False, False),
-        PLANNER_VERSION,
-        Timing(elapsed, {}),
+        clearance=clearance,
+        safety_distance=safety,
+        intermediate_points=((), ()),
+        pushes=0,
+        push_distance=0.0,
+        duration=0.0,
+        goal_transition=(False, False),
+        arm_angle_adjusted=(False, False),
+        planner_version=PLANNER_VERSION,
+        timing=Timing(elapsed, {}),
+        method="direct",
+        tried=(Attempt("direct", VERIFIED, duration=0.0),),
     )
     return Plan(trajectory, report)
 
@@ -155,98 +197,6 @@ def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
         when,
         (LINK_NAMES[approach.links[0]], LINK_NAMES[approach.links[1]]),
         (_xyz(approach.points[0]), _xyz(approach.points[1])),
-    )
-
-
-def _same(a: WristPath, b: WristPath) -> bool:
-    """Whether two stage-1 results are the same path."""
-    return np.array_equal(a.times, b.times) and np.array_equal(a.points, b.points)
-
-
-def _attempt(
-    model: RobotModel,
-    start: np.ndarray,
-    goal: np.ndarray,
-    wrists: WristPath,
-    safety: float,
-    velocity: np.ndarray,
-    acceleration: np.ndarray,
-    period: float,
-    stages: dict[str, float],
-) -> tuple[Trajectory, ArmPath, Samples, ClosestApproach]:
-    """Build, time-parameterise and verify the motion along one stage-1 result."""
-    tick = time.perf_counter()
-    path = ArmPath(model, start, goal, wrists)
-    path.respect_limits(model.position_limits)
-    path.keep_clear(safety, model.position_limits)
-    stages["path"] = time.perf_counter() - tick
-    tick = time.perf_counter()
-    samples = parameterise(
-        lambda t: path.evaluate(t)[0], wrists.times, velocity, acceleration, period
-    )
-    samples.positions[0], samples.positions[-1] = start, goal
-    stages["time_law"] = time.perf_counter() - tick
-    tick = time.perf_counter()
-    check_limits(
-        model,
-        samples.time,
-        samples.positions,
-        samples.velocities,
-        samples.accelerations,
-        velocity,
-        acceleration,
-    )
-    check_hands(model, samples.time, arm_points(model, samples.positions))
-    approach = closest_approach(model, samples.positions, safety)
-    stages["verification"] = time.perf_counter() - tick
-    trajectory = Trajectory(
-        model.joint_names,
-        samples.time,
-        samples.positions,
-        samples.velocities,
-        samples.accelerations,
-    )
-    return trajectory, path, samples, approach
-
-
-def _report(
-    model: RobotModel,
-    path: ArmPath,
-    samples: Samples,
-    approach: ClosestApproach,
-    safety: float,
-    push: float,
-    timing: Timing,
-) -> Report:
-    times = path.wrists.times
-    interior = times[1:-1]
-    wrists, elbows, hands = path.geometry(interior)
-    waypoints = []
-    for i, arm in enumerate(model.arms):
-        waypoints.append(
-            tuple(
-                Waypoint(
-                    float(t),
-                    float(samples.breakpoint_times[k + 1]),
-                    _xyz(wrists[k, i]),
-                    _xyz(elbows[k, i]),
-                    _xyz(wrists[k, i] + arm.hand * hands[k, i]),
-                )
-                for k, t in enumerate(interior)
-            )
-        )
-    clearance = _clearance(approach, samples.time)
-    return Report(
-        clearance,
-        safety,
-        (waypoints[0], waypoints[1]),
-        path.wrists.pushes,
-        push,
-        float(samples.time[-1]),
-        path.goal_transition,
-        path.arm_angle_adjusted,
-        PLANNER_VERSION,
-        timing,
     )
 
 
@@ -267,6 +217,21 @@ def _check_options(options: PlanOptions) -> None:
                 f"options.{name} must be in (0, {upper:g}], got {value!r}",
                 {"field": f"options.{name}"},
             )
+    if options.strategy not in STRATEGIES:
+        raise PlanningError(
+            INVALID_INPUT,
+            f"options.strategy must be one of {', '.join(STRATEGIES)}, got {options.strategy!r}",
+            {"field": "options.strategy", "allowed": list(STRATEGIES)},
+        )
+    budget = options.budget
+    if not (
+        isinstance(budget, int | float) and math.isfinite(budget) and 0 < budget <= MAX_BUDGET_S
+    ):
+        raise PlanningError(
+            INVALID_INPUT,
+            f"options.budget must be in (0, {MAX_BUDGET_S:g}] s, got {budget!r}",
+            {"field": "options.budget"},
+        )
     distance = options.safety_distance
     if distance is not None and not (
         isinstance(distance, int | float) and math.isfinite(distance) and distance > 0

@@ -10,7 +10,29 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-PLANNER_VERSION = "0.1.0"
+PLANNER_VERSION = "0.2.0"
+
+STRATEGIES = ("auto", "direct", "coordinated", "paper", "paper_strategy", "fallback")
+"""What ``PlanOptions.strategy`` may ask for:
+
+* ``direct``: both arms on the straight joint-space line, synchronised, time-optimal.
+* ``coordinated``: each arm on its own straight joint line, their timing coordinated so that
+  one yields to the other (a coordination diagram over the two arms' path parameters).
+* ``paper``: the paper's method where the arms meet: wrists on straight lines pushed apart at
+  their closest approach (stage 1); elbows and hands follow the arms' own start-to-goal
+  redundancy and turn towards the paper's stage 2 and 3 directions only where the arms come
+  close.
+* ``paper_strategy``: the paper's full strategy: every motion through the strategy's posture
+  (elbows farthest apart, hands turned away from the other arm).
+* ``fallback``: a sampling-based planner (RRT-Connect with shortcutting) in the 14-D joint
+  space, within ``PlanOptions.budget``.
+* ``auto``: ``direct``; where it does not verify, the shorter verified of ``coordinated`` and
+  ``paper``; where neither does, ``fallback``.
+"""
+DEFAULT_BUDGET_S = 2.0
+"""Default time budget (s) of the fallback."""
+MAX_BUDGET_S = 60.0
+"""Largest time budget (s) a request may give the fallback."""
 
 LINK_NAMES = ("column", "upper_arm", "forearm", "hand")
 """The links of an arm, in order: base-shoulder, shoulder-elbow, elbow-wrist, wrist-hand end."""
@@ -26,12 +48,16 @@ class PlanOptions:
         velocity_scale: fraction in (0, 1] of every joint velocity limit.
         acceleration_scale: fraction in (0, 1] of every joint acceleration limit.
         sample_period: output sample period, s, in (0, 1].
+        strategy: which candidates to try, one of :data:`STRATEGIES`.
+        budget: wall-clock budget, s, in (0, :data:`MAX_BUDGET_S`], of the fallback's search.
     """
 
     safety_distance: float | None = None
     velocity_scale: float = 1.0
     acceleration_scale: float = 1.0
     sample_period: float = 0.01
+    strategy: str = "auto"
+    budget: float = DEFAULT_BUDGET_S
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +126,27 @@ class Timing:
     stages: dict[str, float] = field(default_factory=dict)
 
 
+VERIFIED = "VERIFIED"
+"""The outcome of a candidate that was built and passed the verification."""
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One candidate tried for a plan.
+
+    Attributes:
+        method: the candidate, one of :data:`STRATEGIES` but ``auto``.
+        outcome: :data:`VERIFIED`, or the error code that refused it.
+        message: what refused it (empty when verified).
+        duration: s, of the verified motion (``None`` when refused).
+    """
+
+    method: str
+    outcome: str
+    message: str = ""
+    duration: float | None = None
+
+
 @dataclass(frozen=True)
 class Report:
     """How the plan was made and what it guarantees.
@@ -117,6 +164,8 @@ class Report:
             joint limits or keep the arms apart.
         planner_version: version of the planner.
         timing: planning time (not deterministic).
+        method: the candidate returned (see :data:`STRATEGIES`).
+        tried: every candidate tried, in order, with its outcome.
     """
 
     clearance: Clearance
@@ -129,6 +178,8 @@ class Report:
     arm_angle_adjusted: tuple[bool, bool]
     planner_version: str
     timing: Timing
+    method: str
+    tried: tuple[Attempt, ...]
 
 
 @dataclass(frozen=True, eq=False)

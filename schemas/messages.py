@@ -13,7 +13,7 @@ model's ``units``.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import msgspec
 from msgspec import Meta
@@ -55,6 +55,12 @@ Joints = Annotated[list[JointPosition], Meta(min_length=JOINT_COUNT, max_length=
 JointRow = Annotated[list[Real], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
 JointNames = Annotated[list[Name], Meta(min_length=JOINT_COUNT, max_length=JOINT_COUNT)]
 Version = Annotated[int, Meta(ge=1, le=SCHEMA_VERSION)]
+MAX_BUDGET = 60.0
+"""Largest fallback budget (s) a request may give."""
+Strategy = Literal["auto", "direct", "coordinated", "paper", "paper_strategy", "fallback"]
+"""The candidates a request may ask for (see the planner's ``STRATEGIES``)."""
+Method = Literal["direct", "coordinated", "paper", "paper_strategy", "fallback"]
+Budget = Annotated[float, Meta(gt=0.0, le=MAX_BUDGET)]
 HandForearmAngle = Annotated[float, Meta(gt=0.0, le=math.pi)]
 """A least hand-forearm angle, rad, in (0, pi]."""
 
@@ -75,12 +81,17 @@ class PlanOptions(_Message, omit_defaults=True):
         velocity_scale: fraction in [0.001, 1] of every joint velocity limit.
         acceleration_scale: fraction in [0.001, 1] of every joint acceleration limit.
         sample_period: output sample period, s, in [0.001, 1].
+        strategy: which candidates to try: ``auto`` (default: least intervention first),
+            ``direct``, ``coordinated``, ``paper``, ``paper_strategy`` or ``fallback``.
+        budget: wall-clock budget, s, in (0, 60], of the fallback's search (default 2).
     """
 
     safety_distance: Distance | None = None
     velocity_scale: Scale | None = None
     acceleration_scale: Scale | None = None
     sample_period: SamplePeriod | None = None
+    strategy: Strategy | None = None
+    budget: Budget | None = None
 
 
 class PlanRequest(_Message, omit_defaults=True, kw_only=True):
@@ -161,8 +172,27 @@ class Timing(_Message):
     stages: dict[Name, Real] = {}
 
 
+class Attempt(_Message, omit_defaults=True):
+    """One candidate tried for a plan.
+
+    Attributes:
+        method: the candidate.
+        outcome: ``VERIFIED``, or the error code that refused it.
+        message: what refused it (absent when verified).
+        duration: s, of the verified motion (absent when refused).
+    """
+
+    method: Method
+    outcome: Annotated[str, Meta(pattern="^[A-Z][A-Z_]*$")]
+    message: str = ""
+    duration: Real | None = None
+
+
 class Report(_Message):
-    """How the plan was made and what it guarantees (see the planner's ``Report``)."""
+    """How the plan was made and what it guarantees (see the planner's ``Report``).
+
+    ``method`` is the candidate returned and ``tried`` every candidate tried, in order.
+    """
 
     clearance: Clearance
     safety_distance: Real
@@ -176,6 +206,8 @@ class Report(_Message):
     arm_angle_adjusted: Annotated[list[bool], Meta(min_length=ARM_COUNT, max_length=ARM_COUNT)]
     planner_version: Name
     timing: Timing
+    method: Method
+    tried: list[Attempt]
 
 
 class PlanReply(_Message, kw_only=True):

@@ -9,7 +9,7 @@ from typing import Any
 
 import msgspec
 import numpy as np
-from twinarm.planner.result import Plan, PlanOptions, Waypoint
+from twinarm.planner.result import Attempt, Plan, PlanOptions, Waypoint
 from twinarm.schemas import messages
 from twinarm.schemas.arrays import encode_msgpack_floats
 from twinarm.schemas.codec import JSON, MSGPACK
@@ -65,7 +65,18 @@ def plan_reply(plan: Plan, request_id: str | None, encoding: str = JSON) -> mess
                 total=float(report.timing.total),
                 stages={str(k): float(v) for k, v in report.timing.stages.items()},
             ),
+            method=report.method,
+            tried=[_attempt(attempt) for attempt in report.tried],
         ),
+    )
+
+
+def _attempt(attempt: Attempt) -> messages.Attempt:
+    return messages.Attempt(
+        method=attempt.method,
+        outcome=attempt.outcome,
+        message=attempt.message,
+        duration=None if attempt.duration is None else float(attempt.duration),
     )
 
 

@@ -59,7 +59,7 @@ def test_paper_scenario_prints_table_two_and_refuses_the_out_of_limit_goal() -> 
     assert "goal with the paper's elbows leaves the preset's limits: first joint 2 = 157.9" \
         in stdout
     plans = [line for line in lines if line.startswith("plan(): ")]
-    assert len(plans) == 2
+    assert len(plans) == 3
     assert plans[0].startswith("plan(): FAILED OUT_OF_LIMITS: goal[1] (first_joint_2) = 2.75")
 
 
@@ -67,7 +67,10 @@ def test_paper_scenario_plans_the_goal_with_the_planners_elbows() -> None:
     _, lines = paper_scenario_output()
     plans = [line for line in lines if line.startswith("plan(): ")]
     assert plans[1].startswith("plan(): OK duration "), plans[1]
+    assert "strategy paper_strategy: method paper_strategy" in plans[1]
     assert any("intermediate t=0.500" in line for line in lines)
+    assert plans[2].startswith("plan(): OK duration "), plans[2]
+    assert "strategy auto: method " in plans[2]
 
 
 def test_paper_scenario_plan_passes_the_independent_checker() -> None:

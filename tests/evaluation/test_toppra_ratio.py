@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 from twinarm.evaluation import toppra_ratio
-from twinarm.planner import plan, preset
+from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.scenarios import random_scenarios
 
 pytest.importorskip("toppra")
@@ -51,12 +51,12 @@ def test_a_path_that_stands_still_has_no_duration() -> None:
 
 def test_a_grid_where_toppra_fails_numerically_does_not_set_the_duration() -> None:
     """The 3000-scenario run's random-s0-1497: at 200 grid points TOPP-RA crawls through the end
-    of twinarm's path (7897 s against twinarm's 10.1 s); 400 points give 8.5 s. The duration
-    along the path is the shorter one, at most twinarm's own."""
+    of twinarm's paper-strategy path (7897 s against twinarm's 10.1 s); 400 points give 8.5 s.
+    The duration along the path is the shorter one, at most twinarm's own."""
     model = preset("default")
     scenario = random_scenarios(model, 1498, 0)[1497]
     assert scenario.name == "dual-iiwa14-random-s0-1497"
-    result = plan(model, scenario.start, scenario.goal)
+    result = plan(model, scenario.start, scenario.goal, PlanOptions(strategy="paper_strategy"))
     t, q = result.trajectory.time_from_start, result.trajectory.positions
     corners = sorted({w.time for arm in result.report.intermediate_points for w in arm})
     v, a = model.velocity_limits, model.acceleration_limits

@@ -16,10 +16,11 @@ TIMEOUT_S = 60.0
 CHILD = r"""
 import dataclasses, hashlib, json, sys
 import numpy as np
-from twinarm.planner import plan, preset
+from twinarm.planner import PlanOptions, plan, preset
 
-def fingerprint(model_name, start, goal):
-    result = plan(preset(model_name), np.array(start), np.array(goal))
+def fingerprint(model_name, start, goal, strategy):
+    options = PlanOptions(strategy=strategy, budget=60.0)
+    result = plan(preset(model_name), np.array(start), np.array(goal), options)
     t = result.trajectory
     arrays = {name: hashlib.sha256(np.ascontiguousarray(getattr(t, name), dtype="<f8").tobytes())
               .hexdigest() for name in ("time_from_start", "positions", "velocities",
@@ -33,11 +34,16 @@ print(json.dumps([fingerprint(*r) for r in requests]))
 """
 
 
-def requests() -> list[tuple[str, list[float], list[float]]]:
+def requests() -> list[tuple[str, list[float], list[float], str]]:
+    """The sample request and a perturbed one by ``auto``, and the sample request by every
+    candidate that plans it (the fallback's search is seeded from the request)."""
     rng = np.random.default_rng(0)
     start = (np.array(SAMPLE_START) + rng.uniform(-0.3, 0.3, 14)).tolist()
     goal = (np.array(SAMPLE_GOAL) + rng.uniform(-0.3, 0.3, 14)).tolist()
-    return [("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL), ("dual-iiwa14", start, goal)]
+    return [("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL, "auto"),
+            ("dual-iiwa14", start, goal, "auto")] + [
+        ("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL, strategy)
+        for strategy in ("paper", "paper_strategy", "fallback")]
 
 
 def run_child() -> list[dict[str, object]]:
@@ -57,6 +63,8 @@ def test_two_processes_give_bit_identical_plans() -> None:
 
 def test_different_requests_give_different_fingerprints() -> None:
     """The fingerprint can tell plans apart (so the equality above means something)."""
-    a, b = run_child()
+    a, b, *by_candidate = run_child()
     assert a["arrays"] != b["arrays"]
     assert a["report"] != b["report"]
+    fingerprints = [a, *by_candidate]
+    assert len({json.dumps(f["arrays"], sort_keys=True) for f in fingerprints}) == len(fingerprints)

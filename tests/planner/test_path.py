@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
-from twinarm.planner import plan, preset
+from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
 from twinarm.planner.path import ArmPath
 from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
@@ -88,9 +88,10 @@ def test_the_report_says_which_arm_left_the_strategy(
     index: int, adjusted: tuple[bool, bool]
 ) -> None:
     """Scenario 0 needs the clearance repair on the second arm, 5 the limit repair on the first
-    (see the tests above); the plan's report must say so, and the plan must pass the oracle."""
+    (see the tests above); the paper strategy's plan must say so, and pass the oracle."""
     scenario = random_scenarios(MODEL, 12, 0)[index]
-    result = plan(MODEL, scenario.start, scenario.goal)
+    result = plan(MODEL, scenario.start, scenario.goal, PlanOptions(strategy="paper_strategy"))
+    assert result.report.method == "paper_strategy"
     assert result.report.arm_angle_adjusted == adjusted
     t = result.trajectory
     assert (

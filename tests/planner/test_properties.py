@@ -23,7 +23,8 @@ import oracle
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from twinarm.planner import CODES, PlanningError, RobotModel, plan, preset
+from twinarm.planner import CODES, PlanningError, PlanOptions, RobotModel, plan, preset
+from twinarm.planner.result import MAX_BUDGET_S
 
 PLAN_TIMEOUT_S = 20
 """s: longest one plan() may take here (they take ~0.1-1 s)."""
@@ -122,19 +123,25 @@ def crossing_requests(name: str, seed: int, count: int) -> tuple[np.ndarray, np.
     return np.concatenate(starts)[:count], np.concatenate(goals)[:count]
 
 
-PAPER_CROSSING_OPEN = pytest.mark.xfail(
-    strict=True,
-    reason="open planner problem: on these paper-preset crossings the strategy winds a joint "
-    "past its limit and neither the arm-angle nor the hand-azimuth offset finds a way back")
+CROSSING_METHODS = {
+    "paper": ["fallback", "direct", "coordinated", "direct", "direct", "direct"],
+    "dual-iiwa14": ["fallback", "fallback", "direct", "fallback", "coordinated", "fallback"],
+}
+"""The candidate each seeded wide-range crossing request is planned by (deterministic: the
+fallback's search is seeded from the request and its budget is never reached here)."""
 
 
-@pytest.mark.parametrize(
-    ("name", "count", "least"),
-    [pytest.param("paper", 4, 1, marks=PAPER_CROSSING_OPEN), ("dual-iiwa14", 2, 0)],
-)
-def test_crossing_requests(name: str, count: int, least: int) -> None:
-    """At least ``least`` must plan. Open for the paper preset (strict xfail): none of these
-    plans; a joint crosses its limit mid-path."""
-    starts, goals = crossing_requests(name, seed=31, count=count)
-    planned = sum(check(name, s, g) for s, g in zip(starts, goals, strict=True))
-    assert planned >= least, f"{planned} of {count} crossing requests planned"
+@pytest.mark.parametrize("name", sorted(CROSSING_METHODS))
+def test_crossing_requests_all_plan_and_pass_the_oracle(name: str) -> None:
+    """Every one plans (once the paper preset's were a strict xfail: a joint crossed its limit
+    mid-path on all four), by the pinned candidate, and passes the oracle."""
+    expected = CROSSING_METHODS[name]
+    starts, goals = crossing_requests(name, seed=31, count=len(expected))
+    methods = []
+    for start, goal in zip(starts, goals, strict=True):
+        result = plan(MODELS[name], start, goal, PlanOptions(budget=MAX_BUDGET_S))
+        t = result.trajectory
+        assert oracle.check_trajectory(DOCUMENTS[name], start, goal, t.time_from_start,
+                                       t.positions, t.velocities, t.accelerations) == []
+        methods.append(result.report.method)
+    assert methods == expected

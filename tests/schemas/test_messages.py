@@ -106,7 +106,11 @@ def sample_reply() -> messages.PlanReply:
             safety_distance=0.14, intermediate_points=[[waypoint], []], pushes=1,
             push_distance=0.01, duration=0.01, goal_transition=[False, False],
             arm_angle_adjusted=[False, True], planner_version="0.1.0",
-            timing=messages.Timing(total=0.0004, stages={"wrists": 0.0001})))
+            timing=messages.Timing(total=0.0004, stages={"wrists": 0.0001}),
+            method="paper",
+            tried=[messages.Attempt(method="direct", outcome="NO_COLLISION_FREE_PATH",
+                                    message="links collide"),
+                   messages.Attempt(method="paper", outcome="VERIFIED", duration=0.01)]))
 
 
 @pytest.mark.parametrize("encoding", [JSON, MSGPACK])

@@ -84,13 +84,19 @@ def test_an_oversized_payload_is_refused_and_logged_as_its_digest(start_service,
 # --- the reply-size bound -----------------------------------------------------------------------
 
 
+SLOW = 0.05
+"""Velocity and acceleration scale of the long motion that the reply bound refuses."""
+SLOW_OPTIONS = {"velocity_scale": SLOW, "acceleration_scale": SLOW}
+
+
 def sampled_motion(period: float) -> tuple[int, float]:
-    """Samples and duration, s, of the sample request's plan at ``period``."""
+    """Samples and duration, s, of the sample request's slowed plan at ``period``."""
     from twinarm.planner import plan, preset
     from twinarm.planner.result import PlanOptions
 
     result = plan(preset(), request()["start"], request()["goal"],
-                  PlanOptions(sample_period=period))
+                  PlanOptions(sample_period=period, velocity_scale=SLOW,
+                              acceleration_scale=SLOW))
     return len(result.trajectory.time_from_start), float(result.report.duration)
 
 
@@ -101,7 +107,8 @@ def test_a_reply_over_the_limit_is_refused_saying_what_to_change(start_service, 
     samples, duration = sampled_motion(0.001)
     client = client_factory()
     raw = client.request(
-        "plan", encode(request(id="long", options={"sample_period": 0.001}), encoding), encoding)
+        "plan", encode(request(id="long", options={"sample_period": 0.001, **SLOW_OPTIONS}),
+                       encoding), encoding)
     code, answer = answer_of(raw)
     size = samples * REPLY_SAMPLE_BYTES[encoding] + REPLY_OVERHEAD_BYTES
     allowed = (MIB - REPLY_OVERHEAD_BYTES) // REPLY_SAMPLE_BYTES[encoding]
@@ -115,10 +122,12 @@ def test_a_reply_over_the_limit_is_refused_saying_what_to_change(start_service, 
         codes.REPLY_TOO_LARGE, "long",
         f"the motion needs {samples} samples ({duration:.6g} s at sample_period 0.001 s), a "
         f"reply of up to {size / MIB:.1f} MiB in {label}: over the service's reply limit of 1 "
-        f"MiB ({allowed} samples); set options.sample_period to at least {needed:g} s{more}")
+        f"MiB ({allowed} samples); set options.sample_period to at least {needed:g} s{more}, "
+        f"or raise options.velocity_scale or options.acceleration_scale")
     assert answer["detail"]["path"] == "$.options.sample_period"
     raw = client.request(  # the advice works
-        "plan", encode(request(options={"sample_period": needed}), encoding), encoding)
+        "plan", encode(request(options={"sample_period": needed, **SLOW_OPTIONS}), encoding),
+        encoding)
     assert raw.ok
     service.stop()
     assert [error_code(e) for e in exchanges(read_log(service.log_paths[0]))] == [
@@ -131,7 +140,8 @@ def test_the_reply_bound_is_an_upper_bound_of_the_reply(start_service, client_fa
     start_service()  # the default limit, 8 MiB
     samples, _ = sampled_motion(0.001)
     raw = client_factory().request(
-        "plan", encode(request(options={"sample_period": 0.001}), encoding), encoding)
+        "plan", encode(request(options={"sample_period": 0.001, **SLOW_OPTIONS}), encoding),
+        encoding)
     assert raw.ok
     reply = decode(raw.payload, messages.PlanReply, encoding)
     assert len(reply.trajectory.time_from_start) == samples

@@ -78,7 +78,7 @@ def test_the_typescript_stream_reader_agrees_on_a_cut_short_log(node: str, servi
                                                                  tmp_path: Path) -> None:
     data = service_log.read_bytes()
     broken = tmp_path / "broken.mcap"
-    broken.write_bytes(data[: len(data) * 2 // 3])
+    broken.write_bytes(data[: len(data) // 2])  # inside the records, before the summary
     contents = read_log(broken)
     found = ts_read(node, broken, stream=True)
     assert found["error"] and contents.error

@@ -40,6 +40,12 @@ REQUESTS: list[tuple[str, dict]] = [
     (JSON, {"id": "short-start", "start": SAMPLE_START[:7], "goal": SAMPLE_GOAL}),
     (MSGPACK, {"id": "nan", "start": [math.nan] * 14, "goal": SAMPLE_GOAL}),
     (JSON, {"id": "out-of-limits", "start": SAMPLE_START, "goal": [3.1] * 14}),
+    (JSON, {"id": "paper", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
+            "options": {"strategy": "paper", **COARSE}}),
+    (MSGPACK, {"id": "fallback", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
+               "options": {"strategy": "fallback", "budget": 5.0, **COARSE}}),
+    (JSON, {"id": "bad-strategy", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
+            "options": {"strategy": "teleport"}}),
 ]
 
 

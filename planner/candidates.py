@@ -1,0 +1,431 @@
+"""The candidate motions of a plan, least intervention first, each timed and verified alike.
+
+Every candidate maps a :class:`Request` to a :class:`Motion` (a time-parameterised motion that
+passed :func:`verify`) or raises a :class:`~.errors.PlanningError` saying why it has none:
+
+* :func:`direct`: both arms on the straight joint-space line, closed-form time law.
+* :func:`coordinated`: each arm on its own straight line, timing from the coordination diagram.
+* :func:`paper`: the paper's stage 1 with the arms' own redundancy, turned towards stages 2 and 3
+  where the arms come close (``least_intervention`` paths of :mod:`.path`).
+* :func:`paper_strategy`: the paper's full strategy (today's ``ArmPath``).
+* :func:`fallback`: RRT-Connect and shortcutting within the request's budget.
+
+Joint-space polylines (coordinated, fallback) are blended at their corners (C2, no stop); where
+the blended motion does not verify, the same polyline with sharp corners (a stop at each) is
+tried.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .coordination import coordinate
+from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, PlanningError
+from .kinematics import ELBOW, HAND, WRIST, wrist_shell
+from .line_profile import bang_bang_duration, line_samples
+from .model import RobotModel
+from .path import ArmPath
+from .polyline import BLEND_SHARE, Polyline
+from .result import Waypoint
+from .rrt import connect, shortcut
+from .time_law import Samples, parameterise
+from .validity import Validity
+from .verification import (
+    ClosestApproach,
+    arm_points,
+    check_hands,
+    check_limits,
+    closest_approach,
+)
+from .wrists import WristPath, plan_wrists
+
+PUSH_FACTORS = (1.0, 1.5, 2.0, 3.0)
+"""Wrist separations tried in turn by the paper's candidates, as multiples of the safety
+distance: the first is the paper's r_t; larger ones give the other links room. An attempt whose
+wrist path is the same as the previous one's (no closer approach to push) is skipped."""
+PUSH_MARGIN = 0.05
+"""A push restores the separation times (1 + this), which ends the paper's recursion."""
+RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE)
+"""Failures of one push distance after which the next is tried."""
+SEARCH_MARGIN = 1.05
+"""The searches (coordination diagram, fallback) keep this times the safety distance, so that
+blending their corners and sampling their motion leave the verified distance above it."""
+
+Waypoints = tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]
+
+
+@dataclass(frozen=True, eq=False)
+class Request:
+    """What every candidate needs: the validated request, in the planner's units.
+
+    Attributes:
+        model: the robot.
+        start, goal: shape (14,), rad.
+        safety: least link distance to keep, model units.
+        velocity, acceleration: shape (14,), the scaled limits, rad/s and rad/s^2.
+        period: output sample period, s.
+        budget: the fallback's wall-clock budget, s.
+    """
+
+    model: RobotModel
+    start: np.ndarray
+    goal: np.ndarray
+    safety: float
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    period: float
+    budget: float
+
+    @property
+    def seed(self) -> int:
+        """A seed derived from the request's bits (the same request, the same seed)."""
+        digest = hashlib.blake2b(digest_size=8)
+        for values in (self.start, self.goal, self.velocity, self.acceleration):
+            digest.update(np.ascontiguousarray(values, dtype=float).tobytes())
+        digest.update(np.array([self.safety, self.period]).tobytes())
+        return int.from_bytes(digest.digest(), "little")
+
+    def validity(self) -> Validity:
+        """The searches' validity checker: :data:`SEARCH_MARGIN` times the safety distance, or
+        halfway between the safety distance and the start's or the goal's own clearance where
+        that is less: an edge that starts exactly at the checker's clearance can never be
+        certified (the bound between samples needs room), and both ends keep the safety
+        distance (they were checked)."""
+        ends = Validity(self.model, self.safety).distances(np.stack([self.start, self.goal]))
+        room = (self.safety + float(ends.min())) / 2.0
+        return Validity(self.model, min(self.safety * SEARCH_MARGIN, room))
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A verified candidate motion and what the report says of it.
+
+    Attributes:
+        method: the candidate's name (see :data:`~.result.STRATEGIES`).
+        samples: the timed motion.
+        approach: its closest approach (from the verification).
+        waypoints: per arm, its intermediate points.
+        pushes: pushes of stage 1 (paper candidates), else 0.
+        push_distance: the separation the pushes restored, model units (0 without pushes).
+        goal_transition: per arm, whether the goal needed a joint-space transition.
+        arm_angle_adjusted: per arm, whether the elbow or hand left its candidate's rule.
+        stages: wall-clock seconds by stage (not deterministic).
+    """
+
+    method: str
+    samples: Samples
+    approach: ClosestApproach
+    waypoints: Waypoints = ((), ())
+    pushes: int = 0
+    push_distance: float = 0.0
+    goal_transition: tuple[bool, bool] = (False, False)
+    arm_angle_adjusted: tuple[bool, bool] = (False, False)
+    stages: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        """s."""
+        return float(self.samples.time[-1])
+
+
+def verify(request: Request, samples: Samples) -> ClosestApproach:
+    """Check a timed motion: limits at every sample, hand-forearm angles, link distances at and
+    between samples. Returns the closest approach; raises the first violation."""
+    model = request.model
+    check_limits(
+        model,
+        samples.time,
+        samples.positions,
+        samples.velocities,
+        samples.accelerations,
+        request.velocity,
+        request.acceleration,
+    )
+    check_hands(model, samples.time, arm_points(model, samples.positions))
+    return closest_approach(model, samples.positions, request.safety)
+
+
+def _pin_ends(request: Request, samples: Samples) -> Samples:
+    """The samples with their first and last positions exactly the start and the goal."""
+    samples.positions[0], samples.positions[-1] = request.start, request.goal
+    return samples
+
+
+# --- direct ---------------------------------------------------------------------------------------
+
+
+def direct(request: Request) -> Motion:
+    """Both arms on the straight joint-space line (the least intervention of all)."""
+    tick = time.perf_counter()
+    samples = line_samples(
+        request.start, request.goal, request.velocity, request.acceleration, request.period
+    )
+    approach = verify(request, samples)
+    return Motion("direct", samples, approach, stages={"direct": time.perf_counter() - tick})
+
+
+# --- joint-space polylines ----------------------------------------------------------------------
+
+
+def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motion:
+    """Time and verify the polyline through ``points`` (K, 14): blended first, then with a
+    stop at each corner; the error of the sharp one if neither verifies."""
+    error: PlanningError | None = None
+    for share in (None, 0.0):
+        line = (
+            Polyline.through(points, request.velocity)
+            if share is None
+            else Polyline.through(points, request.velocity, share)
+        )
+        if line.corners == 0 and share == 0.0:
+            break
+        try:
+            samples = _pin_ends(
+                request,
+                parameterise(
+                    line,
+                    line.breakpoints,
+                    request.velocity,
+                    request.acceleration,
+                    request.period,
+                    line.resolution,
+                ),
+            )
+            approach = verify(request, samples)
+        except PlanningError as refused:
+            if refused.code not in RETRIED_CODES:
+                raise
+            error = refused
+            continue
+        return Motion(
+            method,
+            samples,
+            approach,
+            waypoints=_joint_waypoints(request, line, samples),
+        )
+    assert error is not None
+    raise error
+
+
+def _joint_waypoints(request: Request, line: Polyline, samples: Samples) -> Waypoints:
+    """Per arm, the polyline's interior waypoints as report waypoints (FK points, and the time
+    at which the motion passes each)."""
+    if line.corners == 0:
+        return (), ()
+    interior = line.waypoints[1:-1]
+    fractions = np.cumsum(
+        np.linalg.norm(np.diff(line.waypoints, axis=0) / line.velocity_limits, axis=1)
+    )
+    t = fractions[:-1] / fractions[-1]
+    when = np.interp(t, samples.path_parameter, samples.time)
+    p = arm_points(request.model, interior)
+    return tuple(
+        tuple(
+            Waypoint(
+                float(t[k]),
+                float(when[k]),
+                _xyz(p[k, i, WRIST]),
+                _xyz(p[k, i, ELBOW]),
+                _xyz(p[k, i, HAND]),
+            )
+            for k in range(len(interior))
+        )
+        for i in range(2)
+    )  # type: ignore[return-value]
+
+
+def _arm_times(request: Request) -> tuple[float, float]:
+    """Each arm's own time-optimal duration (s) along its straight joint line."""
+    delta = request.goal - request.start
+    times = []
+    for own in (slice(0, 7), slice(7, 14)):
+        times.append(
+            bang_bang_duration(delta[own], request.velocity[own], request.acceleration[own])
+        )
+    return times[0], times[1]
+
+
+def coordinated(request: Request) -> Motion:
+    """Each arm on its own straight joint line, one yielding to the other where they meet."""
+    tick = time.perf_counter()
+    points = coordinate(request.start, request.goal, request.validity(), _arm_times(request))
+    if points is None:
+        raise PlanningError(
+            NO_COLLISION_FREE_PATH,
+            "coordinated: no timing of the two straight joint lines keeps the arms apart",
+            {"method": "coordinated"},
+        )
+    motion = _polyline_motion(request, "coordinated", points)
+    motion.stages["coordinated"] = time.perf_counter() - tick
+    return motion
+
+
+def fallback(request: Request) -> Motion:
+    """RRT-Connect in the 14-D joint space, shortcut, blended and verified, within the budget."""
+    tick = time.perf_counter()
+    validity = request.validity()
+    limits = request.model.position_limits
+    points = connect(
+        request.start,
+        request.goal,
+        validity,
+        limits,
+        request.seed,
+        request.budget,
+        weights=1.0 / request.velocity,
+    )
+    if points is None:
+        raise PlanningError(
+            NO_COLLISION_FREE_PATH,
+            f"fallback: no collision-free joint path found within the budget of "
+            f"{request.budget:g} s",
+            {"method": "fallback", "budget": request.budget},
+        )
+    points = shortcut(points, validity, request.seed, request.velocity, request.acceleration)
+    motion = _polyline_motion(request, "fallback", points)
+    motion.stages["fallback"] = time.perf_counter() - tick
+    return motion
+
+
+# --- the paper's method -------------------------------------------------------------------------
+
+
+def _same(a: WristPath, b: WristPath) -> bool:
+    """Whether two stage-1 results are the same path."""
+    return np.array_equal(a.times, b.times) and np.array_equal(a.points, b.points)
+
+
+def _paper_motion(request: Request, method: str, least_intervention: bool) -> Motion:
+    """Stage 1 at each of :data:`PUSH_FACTORS`, then the path and its repairs, timed and
+    verified; the first that verifies."""
+    model = request.model
+    ends = arm_points(model, np.stack([request.start, request.goal]))
+    shoulder_line = model.arms[1].shoulder - model.arms[0].shoulder
+    shells = (
+        np.stack([arm.shoulder for arm in model.arms]),
+        np.array([wrist_shell(arm) for arm in model.arms]),
+    )
+    first_error: PlanningError | None = None
+    tried: list[WristPath] = []
+    for factor in PUSH_FACTORS:
+        separation = request.safety * factor
+        push = separation * (1.0 + PUSH_MARGIN)
+        stages: dict[str, float] = {}
+        try:
+            tick = time.perf_counter()
+            wrists = plan_wrists(
+                ends[0, :, WRIST], ends[1, :, WRIST], separation, shoulder_line, push, shells
+            )
+            stages["wrists"] = time.perf_counter() - tick
+            if any(_same(wrists, other) for other in tried):
+                continue
+            tried.append(wrists)
+            if wrists.pushes:
+                try:
+                    blended = replace(wrists, blend_share=BLEND_SHARE)
+                    return _paper_attempt(
+                        request, method, blended, push, least_intervention, stages
+                    )
+                except PlanningError as error:
+                    if error.code not in RETRIED_CODES:
+                        raise
+            return _paper_attempt(request, method, wrists, push, least_intervention, stages)
+        except PlanningError as error:
+            if error.code not in RETRIED_CODES:
+                raise
+            first_error = first_error or error
+    assert first_error is not None
+    raise first_error
+
+
+def _paper_attempt(
+    request: Request,
+    method: str,
+    wrists: WristPath,
+    push: float,
+    least_intervention: bool,
+    stages: dict[str, float],
+) -> Motion:
+    """Build, time-parameterise and verify the motion along one stage-1 result."""
+    model = request.model
+    tick = time.perf_counter()
+    path = ArmPath(model, request.start, request.goal, wrists, least_intervention, request.safety)
+    path.respect_limits(model.position_limits)
+    path.keep_clear(request.safety, model.position_limits)
+    stages["path"] = time.perf_counter() - tick
+    tick = time.perf_counter()
+    samples = _pin_ends(
+        request,
+        parameterise(
+            lambda t: path.evaluate(t)[0],
+            wrists.breakpoints,
+            request.velocity,
+            request.acceleration,
+            request.period,
+            len(wrists.times) - len(wrists.breakpoints) + 1,
+        ),
+    )
+    stages["time_law"] = time.perf_counter() - tick
+    tick = time.perf_counter()
+    approach = verify(request, samples)
+    stages["verification"] = time.perf_counter() - tick
+    return Motion(
+        method,
+        samples,
+        approach,
+        waypoints=_wrist_waypoints(model, path, samples),
+        pushes=wrists.pushes,
+        push_distance=push if wrists.pushes else 0.0,
+        goal_transition=path.goal_transition,
+        arm_angle_adjusted=path.arm_angle_adjusted,
+        stages={f"{method}.{name}": value for name, value in stages.items()},
+    )
+
+
+def _wrist_waypoints(model: RobotModel, path: ArmPath, samples: Samples) -> Waypoints:
+    """Per arm, stage 1's intermediate points with the path's elbow and hand there."""
+    interior = path.wrists.times[1:-1]
+    wrists, elbows, hands = path.geometry(interior)
+    when = np.interp(interior, samples.path_parameter, samples.time)
+    return tuple(
+        tuple(
+            Waypoint(
+                float(t),
+                float(when[k]),
+                _xyz(wrists[k, i]),
+                _xyz(elbows[k, i]),
+                _xyz(wrists[k, i] + arm.hand * hands[k, i]),
+            )
+            for k, t in enumerate(interior)
+        )
+        for i, arm in enumerate(model.arms)
+    )  # type: ignore[return-value]
+
+
+def paper(request: Request) -> Motion:
+    """The paper's method with least intervention (see :mod:`.path`)."""
+    return _paper_motion(request, "paper", least_intervention=True)
+
+
+def paper_strategy(request: Request) -> Motion:
+    """The paper's full strategy: the motion passes through the strategy's posture."""
+    return _paper_motion(request, "paper_strategy", least_intervention=False)
+
+
+def _xyz(v: np.ndarray) -> tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+CANDIDATES: dict[str, Callable[[Request], Motion]] = {
+    "direct": direct,
+    "coordinated": coordinated,
+    "paper": paper,
+    "paper_strategy": paper_strategy,
+    "fallback": fallback,
+}
+"""Each candidate by its name in :data:`~.result.STRATEGIES`."""

@@ -1,0 +1,114 @@
+"""The candidates of plan(): each strategy on its own, auto's order, the report of what was
+tried, and the contract of the strategy and budget options. Every plan is judged by the oracle."""
+
+from __future__ import annotations
+
+import numpy as np
+import oracle
+import pytest
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.planner import PlanningError, PlanOptions, plan, preset
+from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH
+from twinarm.planner.line_profile import bang_bang_duration
+from twinarm.planner.result import STRATEGIES, VERIFIED
+from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
+from twinarm.schemas import messages
+
+MODEL = preset("dual-iiwa14")
+DOCUMENT = MODEL.to_document()
+START, GOAL = np.array(SAMPLE_START), np.array(SAMPLE_GOAL)
+METHODS = tuple(name for name in STRATEGIES if name != "auto")
+DIRECT_OVERHEAD = 1.1
+"""Largest ratio of a direct plan's duration to the time-optimal bang-bang duration of its
+straight line (the issue's aim, per plan here; the closed form adds one filter width)."""
+
+
+def violations(start: np.ndarray, goal: np.ndarray, options: PlanOptions) -> list[str]:
+    result = plan(MODEL, start, goal, options)
+    t = result.trajectory
+    return oracle.check_trajectory(DOCUMENT, start, goal, t.time_from_start, t.positions,
+                                   t.velocities, t.accelerations)
+
+
+def crossing() -> tuple[np.ndarray, np.ndarray]:
+    """A seeded crossing whose straight line collides (the case the other candidates are for)."""
+    scenario = crossing_scenarios(MODEL, 3, 0)[2]
+    return scenario.start, scenario.goal
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_each_candidate_alone_returns_a_plan_the_oracle_accepts(method: str) -> None:
+    start, goal = (START, GOAL) if method != "fallback" else crossing()
+    result = plan(MODEL, start, goal, PlanOptions(strategy=method))
+    assert result.report.method == method
+    assert [(a.method, a.outcome) for a in result.report.tried] == [(method, VERIFIED)]
+    assert result.report.tried[0].duration == result.report.duration
+    assert violations(start, goal, PlanOptions(strategy=method)) == []
+
+
+def test_auto_returns_the_straight_line_where_it_is_clear() -> None:
+    result = plan(MODEL, START, GOAL)
+    assert result.report.method == "direct"
+    assert len(result.report.tried) == 1
+    line = bang_bang_duration(GOAL - START, MODEL.velocity_limits, MODEL.acceleration_limits)
+    assert line < result.report.duration <= DIRECT_OVERHEAD * line
+
+
+def test_auto_reports_every_refused_candidate_before_the_one_it_returns() -> None:
+    start, goal = crossing()
+    result = plan(MODEL, start, goal)
+    tried = result.report.tried
+    assert tried[0].method == "direct" and tried[0].outcome == NO_COLLISION_FREE_PATH
+    assert "apart" in tried[0].message and tried[0].duration is None
+    assert tried[-1].outcome == VERIFIED or result.report.method != "fallback"
+    verified = [a for a in tried if a.outcome == VERIFIED]
+    assert result.report.method in {a.method for a in verified}
+    assert result.report.duration == min(a.duration for a in verified)
+    assert violations(start, goal, PlanOptions()) == []
+
+
+def test_a_direct_request_through_a_collision_is_refused_with_the_links() -> None:
+    start, goal = crossing()
+    with pytest.raises(PlanningError) as caught:
+        plan(MODEL, start, goal, PlanOptions(strategy="direct"))
+    assert caught.value.code == NO_COLLISION_FREE_PATH
+    assert caught.value.detail["tried"] == [
+        {"method": "direct", "code": NO_COLLISION_FREE_PATH, "message": caught.value.message}]
+
+
+@pytest.mark.parametrize(("options", "message", "field"), [
+    (PlanOptions(strategy="teleport"),
+     "options.strategy must be one of auto, direct, coordinated, paper, paper_strategy, "
+     "fallback, got 'teleport'", "options.strategy"),
+    (PlanOptions(budget=0.0), "options.budget must be in (0, 60] s, got 0.0", "options.budget"),
+    (PlanOptions(budget=61.0), "options.budget must be in (0, 60] s, got 61.0",
+     "options.budget"),
+])
+def test_bad_strategy_and_budget_are_named(options: PlanOptions, message: str,
+                                           field: str) -> None:
+    with pytest.raises(PlanningError) as caught:
+        plan(MODEL, START, GOAL, options)
+    assert (caught.value.code, caught.value.message) == (INVALID_INPUT, message)
+    assert caught.value.detail["field"] == field
+
+
+def test_the_contract_names_the_same_strategies_as_the_planner() -> None:
+    from typing import get_args
+
+    assert get_args(messages.Strategy) == STRATEGIES
+    assert get_args(messages.Method) == METHODS
+
+
+def test_direct_plans_stay_within_ten_percent_of_the_bang_bang_line() -> None:
+    """On every seeded random request that auto plans directly, the duration is at most
+    DIRECT_OVERHEAD times the time-optimal straight line's."""
+    count = 0
+    for scenario in random_scenarios(MODEL, 30, 5):
+        result = plan(MODEL, scenario.start, scenario.goal)
+        if result.report.method != "direct":
+            continue
+        line = bang_bang_duration(scenario.goal - scenario.start, MODEL.velocity_limits,
+                                  MODEL.acceleration_limits)
+        assert result.report.duration <= DIRECT_OVERHEAD * line
+        count += 1
+    assert count >= 20

@@ -55,6 +55,23 @@ def quintic_duration(delta: np.ndarray, velocity: np.ndarray, acceleration: np.n
     return float(max(by_speed.max(initial=0.0), by_acceleration.max(initial=0.0)))
 
 
+def bang_bang_duration(
+    delta: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+) -> float:
+    """Time-optimal duration (s) of the straight joint line ``delta`` (14,) rad, rest to rest,
+    under ``velocity`` (14,) rad/s and ``acceleration`` (14,) rad/s^2 limits: the slowest
+    joint's own bang-bang time (accelerate, cruise if the speed limit is reached, decelerate),
+    which every other joint can match by moving proportionally slower; 0 for no motion."""
+    step = np.abs(np.asarray(delta, dtype=float))
+    reaches_cruise = step >= velocity**2 / acceleration
+    times = np.where(
+        reaches_cruise,
+        step / velocity + velocity / acceleration,
+        2.0 * np.sqrt(step / acceleration),
+    )
+    return float(times.max(initial=0.0))
+
+
 def sample_times(duration: float, period: float) -> np.ndarray:
     """0, period, 2 period, ... and ``duration`` itself (shape (N,), s; N >= 2)."""
     count = max(math.ceil(duration / period - 1e-9), 1)

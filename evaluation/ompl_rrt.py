@@ -300,6 +300,10 @@ def evaluate(
             [r["twinarm_duration"] for r in both if "duration" in r],
             [r["duration"] for r in both if "duration" in r],
         ),
+        "durations_both_solved": {
+            "twinarm": distribution([r["twinarm_duration"] for r in both if "duration" in r]),
+            "ompl": distribution([r["duration"] for r in both if "duration" in r]),
+        },
         "notes": "; ".join(f"{n} x {why}" for why, n in sorted(notes.items())),
         "queries": rows,
     }

@@ -80,6 +80,18 @@ def summarise(
         o.duration / o.toppra_duration for o in ok if o.toppra_duration and o.duration is not None
     ]
     toppra_notes = Counter(o.toppra_note for o in ok if o.toppra_note)
+    methods = {
+        name: {
+            "count": sum(o.method == name for o in ok),
+            "planning_time": distribution([o.wall for o in ok if o.method == name]),
+            "duration": distribution([o.duration for o in ok if o.method == name]),
+        }
+        for name in sorted({o.method for o in ok if o.method})
+    }
+    clear = [
+        o for o in ok
+        if not o.baseline_collides and not o.baseline_other and o.line_duration > 0.0
+    ]
     total = len(outcomes)
     return {
         "tool": "twinarm evaluate",
@@ -109,6 +121,13 @@ def summarise(
             "min_clearance": distribution(
                 [o.min_clearance for o in ok if o.min_clearance is not None]
             ),
+            "methods": methods,
+            "where_the_line_is_clear": {
+                "scenarios": len(clear),
+                "duration_over_bang_bang": distribution(
+                    [o.duration / o.line_duration for o in clear if o.duration is not None]
+                ),
+            },
         },
         "baseline": {
             "method": "both arms on the straight joint-space line, one quintic rest-to-rest law "
@@ -258,6 +277,27 @@ def markdown(report: dict[str, Any], figures: list[str] | None = None) -> str:
             f"| {name} | {fam['scenarios']} | {_pct(fam['success'], fam['scenarios'])}"
             f" | {_pct(fam['baseline_collisions'], fam['scenarios'])} |"
         )
+    lines += [
+        "",
+        "## Candidates returned",
+        "",
+        "| method | plans | planning time median / p99 | duration median |",
+        "| --- | ---: | ---: | ---: |",
+    ]
+    for name, m in p.get("methods", {}).items():
+        lines.append(
+            f"| {name} | {m['count']} | {_ms(m['planning_time']['median'])} / "
+            f"{_ms(m['planning_time']['p99'])} | {_s(m['duration']['median'])} |"
+        )
+    clear = p.get("where_the_line_is_clear")
+    if clear and clear["scenarios"]:
+        r = clear["duration_over_bang_bang"]
+        lines += [
+            "",
+            f"Where the straight joint line is collision-free ({clear['scenarios']} planned "
+            f"scenarios): duration / its time-optimal bang-bang duration median "
+            f"{r['median']:.3f}, p99 {r['p99']:.3f}, max {r['max']:.3f}.",
+        ]
     lines += ["", "## Planner failures by code", ""]
     if p["failures"]:
         lines += [
@@ -294,6 +334,12 @@ def markdown(report: dict[str, Any], figures: list[str] | None = None) -> str:
             f"{_x(o.get('solve_time_ratio'))}); duration twinarm / OMPL "
             f"{_x(o.get('duration_ratio'))}.",
         ]
+        both = o.get("durations_both_solved")
+        if both and both["twinarm"]["n"]:
+            lines.append(
+                f"Duration medians on those scenarios: twinarm {_s(both['twinarm']['median'])}, "
+                f"OMPL + TOPP-RA {_s(both['ompl']['median'])}."
+            )
         if o.get("notes"):
             lines.append(f"Notes: {o['notes']}")
     else:

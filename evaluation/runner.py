@@ -54,6 +54,9 @@ class Outcome:
         baseline_other: the checker's other messages on the naive motion (e.g. hand angle).
         toppra_duration: s, TOPP-RA along the plan's path (``None``: not run or failed).
         toppra_note: why ``toppra_duration`` is missing (empty otherwise).
+        method: the candidate the plan came from (``None`` on failure).
+        tried: the candidates tried, in order.
+        line_duration: s, the time-optimal (bang-bang) duration of the straight joint line.
     """
 
     scenario: str
@@ -73,6 +76,9 @@ class Outcome:
     baseline_other: list[str] = field(default_factory=list)
     toppra_duration: float | None = None
     toppra_note: str = ""
+    method: str | None = None
+    tried: list[str] = field(default_factory=list)
+    line_duration: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -108,6 +114,8 @@ def evaluate_scenario(
         trajectory = result.trajectory
         outcome.planner_total = result.report.timing.total
         outcome.duration = trajectory.duration
+        outcome.method = result.report.method
+        outcome.tried = [attempt.method for attempt in result.report.tried]
         outcome.violations = checker.check_trajectory(
             model_doc,
             scenario.start,
@@ -124,6 +132,9 @@ def evaluate_scenario(
         scenario.start, scenario.goal, model.velocity_limits, model.acceleration_limits
     )
     outcome.baseline_duration = naive.duration
+    outcome.line_duration = baseline.bang_bang_duration(
+        scenario.goal - scenario.start, model.velocity_limits, model.acceleration_limits
+    )
     outcome.baseline_min_clearance = _least_distance(model_doc, naive.positions)
     messages = checker.check_trajectory(
         model_doc,

@@ -73,7 +73,12 @@ def _corrupt_plan(model: Any, start: Any, goal: Any, options: Any = None) -> Any
         duration=motion.duration,
     )
     return SimpleNamespace(
-        trajectory=trajectory, report=SimpleNamespace(timing=SimpleNamespace(total=1e-3))
+        trajectory=trajectory,
+        report=SimpleNamespace(
+            timing=SimpleNamespace(total=1e-3),
+            method="direct",
+            tried=[SimpleNamespace(method="direct")],
+        ),
     )
 
 

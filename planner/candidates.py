@@ -29,7 +29,7 @@ from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, Planning
 from .kinematics import ELBOW, HAND, WRIST, wrist_shell
 from .line_profile import bang_bang_duration, line_samples
 from .model import RobotModel
-from .path import ArmPath
+from .path import ArmPath, keep_clear, respect_limits, toward_strategy
 from .polyline import BLEND_SHARE, Polyline
 from .result import Waypoint
 from .rrt import connect, shortcut
@@ -354,9 +354,11 @@ def _paper_attempt(
     """Build, time-parameterise and verify the motion along one stage-1 result."""
     model = request.model
     tick = time.perf_counter()
-    path = ArmPath(model, request.start, request.goal, wrists, least_intervention, request.safety)
-    path.respect_limits(model.position_limits)
-    path.keep_clear(request.safety, model.position_limits)
+    path = ArmPath(model, request.start, request.goal, wrists, least_intervention)
+    if least_intervention:
+        path = toward_strategy(path, request.safety)
+    path = respect_limits(path, model.position_limits)
+    path = keep_clear(path, request.safety, model.position_limits)
     stages["path"] = time.perf_counter() - tick
     tick = time.perf_counter()
     samples = _pin_ends(

@@ -33,7 +33,9 @@ visits the strategy's posture.
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -75,7 +77,39 @@ PROXIMITY_FAR = 1.5
 least-intervention path turns its elbows and hands towards the strategy's."""
 
 
-def _bump(t: np.ndarray, span: tuple[float, float, float]) -> np.ndarray:
+Span = tuple[float, float, float]
+"""Where a weight applies on the path: (lo, hi, ramp) in t, 1 on [lo, hi], fading (C2) over
+``ramp`` on each side; ramp 0 is no weight anywhere."""
+NO_SPAN: Span = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Offsets:
+    """What the repairs and the least-intervention turn change on a path.
+
+    Attributes:
+        arm_angle: per arm, the elbow's arm-angle offset, rad.
+        hand: per arm, the hand's azimuth offset about the forearm, rad.
+        spans: per arm, where its offsets apply.
+        strategy: where the least-intervention path turns towards the strategy.
+    """
+
+    arm_angle: tuple[float, float] = (0.0, 0.0)
+    hand: tuple[float, float] = (0.0, 0.0)
+    spans: tuple[Span, Span] = (NO_SPAN, NO_SPAN)
+    strategy: Span = NO_SPAN
+
+    def offset(self, kind: str, arm: int, value: float, span: Span) -> Offsets:
+        """These offsets with arm ``arm``'s ``kind`` (``"arm_angle"`` or ``"hand"``) set to
+        ``value`` over ``span``."""
+        values = list(getattr(self, kind))
+        values[arm] = value
+        spans = list(self.spans)
+        spans[arm] = span
+        return replace(self, **{kind: tuple(values)}, spans=tuple(spans))  # type: ignore[arg-type]
+
+
+def _bump(t: np.ndarray, span: Span) -> np.ndarray:
     """Weight (N,) at t of a span (lo, hi, ramp): 1 on [lo, hi], fading (C2) over ``ramp`` on
     each side; 0 everywhere for ramp 0."""
     lo, hi, ramp = span
@@ -95,15 +129,19 @@ def _arm(i: int) -> slice:
 
 
 class ArmPath:
-    """Both arms' geometric path ``q(t)``; see the module docstring.
+    """Both arms' geometric path ``q(t)``, an immutable value; see the module docstring.
+
+    Nothing changes a path once it is made: the repairs (:func:`respect_limits`,
+    :func:`keep_clear`, :func:`toward_strategy`) return new paths, made by
+    :meth:`with_offsets`, which share everything that does not depend on the offsets.
 
     Args:
         model: the robot.
         start, goal: shape (14,), rad.
         wrists: stage 1's wrist polygon.
         least_intervention: follow the arms' own redundancy, turned towards the strategy only
-            where the arms come close (see the module docstring).
-        safety: the safety distance, model units (where the proximity weight applies).
+            over ``offsets.strategy`` (see the module docstring).
+        offsets: the repairs' offsets and the strategy's span.
     """
 
     def __init__(
@@ -113,11 +151,10 @@ class ArmPath:
         goal: np.ndarray,
         wrists: WristPath,
         least_intervention: bool = False,
-        safety: float = 0.0,
+        offsets: Offsets = Offsets(),
     ) -> None:
         self.model = model
         self.least_intervention = least_intervention
-        self.strategy_span = (0.0, 0.0, 0.0)
         self.arms = model.arms
         self.start = start
         self.goal = goal
@@ -128,9 +165,6 @@ class ArmPath:
             branches_of(arm, start[7 * i : 7 * i + 7]) for i, arm in enumerate(self.arms)
         ]
         self.over, self.sides = self._sides()
-        self.arm_angle_offset = np.zeros(2)
-        self.hand_offset = np.zeros(2)
-        self.arm_angle_bumps = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         ends = np.array([0.0, 1.0])
         self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
         if least_intervention:
@@ -142,12 +176,15 @@ class ArmPath:
             ]
             + [[1.0]]
         )
+        self.offsets = offsets
         self._rebuild()
-        if least_intervention:
-            close = self._clearance() < PROXIMITY_FAR * safety
-            if close.any():
-                self.strategy_span = self._span(close)
-                self._rebuild()
+
+    def with_offsets(self, offsets: Offsets) -> ArmPath:
+        """The same path with other offsets (a new path; this one is unchanged)."""
+        path = copy.copy(self)
+        path.offsets = offsets
+        path._rebuild()
+        return path
 
     def _rebuild(self) -> None:
         """Unwrap the reference path, derive the goal's joint-space correction, and keep the
@@ -162,67 +199,12 @@ class ArmPath:
 
     @property
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
-        """Per arm: whether the elbow or the hand leaves the strategy to respect joint limits."""
-        moved = (self.arm_angle_offset != 0.0) | (self.hand_offset != 0.0)
-        return bool(moved[0]), bool(moved[1])
+        """Per arm: whether a repair turned the elbow or the hand off its rule."""
+        moved = [a != 0.0 or h != 0.0 for a, h in zip(self.offsets.arm_angle, self.offsets.hand,
+                                                      strict=True)]
+        return moved[0], moved[1]
 
-    def respect_limits(self, limits: np.ndarray) -> None:
-        """Turn an elbow, then a hand, off the strategy where the path leaves a joint's limits.
-
-        On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape
-        (14, 2), rad) on the reference path, the arm angle is offset by the smallest of
-        :data:`ARM_ANGLE_STEPS` that brings that arm's whole reference path back within limits
-        without adding violations to the other arm (whose hand follows this arm's plane); if
-        none does, the hand's azimuth about the forearm is offset the same way (the wrist
-        joints follow the hand). See :meth:`_offset_span` for where an offset applies; an
-        offset that would change the goal's joint-space transition (a joint winding a full
-        turn) is not taken. Leaves the path unchanged if nothing works (the verification then
-        reports the violation).
-        """
-        for i in range(2):
-            own, other = _arm(i), _arm(1 - i)
-            outside = self._outside(limits, own)
-            if not outside.any() or not self._offset_span(i, outside):
-                continue
-            allowed = int(self._outside(limits, other).sum())
-
-            def accept(own: slice = own, other: slice = other, allowed: int = allowed) -> bool:
-                return (
-                    not self._outside(limits, own).any()
-                    and int(self._outside(limits, other).sum()) <= allowed
-                )
-
-            self._search(i, accept)
-
-    def keep_clear(self, safety: float, limits: np.ndarray) -> None:
-        """Turn a hand, then an elbow, off the strategy where the arms come too close.
-
-        Where the least link distance on the reference path drops below ``safety`` times
-        :data:`CLEARANCE_MARGIN`, each arm not yet offset for its limits in turn tries the hand
-        azimuth offsets, then the arm-angle offsets, of :data:`ARM_ANGLE_STEPS` over the span
-        of :meth:`_offset_span`, and keeps the first that clears the whole reference path without
-        adding joint-limit violations. The stage-1 wrists are not moved. The reference path is
-        only sampled: the verification of the timed trajectory stays the judge.
-        """
-        target = safety * CLEARANCE_MARGIN
-        for i in range(2):
-            if self.arm_angle_adjusted[i]:
-                continue
-            close = self._clearance() < target
-            if not close.any() or not self._offset_span(i, close):
-                continue
-            allowed = int(self._outside(limits, slice(0, 14)).sum())
-
-            def accept(allowed: int = allowed) -> bool:
-                return (
-                    bool(np.all(self._clearance() >= target))
-                    and int(self._outside(limits, slice(0, 14)).sum()) <= allowed
-                )
-
-            if self._search(i, accept, (self.hand_offset, self.arm_angle_offset)):
-                return
-
-    def _span(self, mask: np.ndarray) -> tuple[float, float, float]:
+    def span(self, mask: np.ndarray) -> Span:
         """The span (lo, hi, ramp) of the reference samples in ``mask``: full weight over their
         span of t widened by half its distance to the start and to the goal, fading (C2) over
         the other half, so start and goal keep their own elbow and hand; ramp 0 (no weight)
@@ -233,34 +215,7 @@ class ArmPath:
             return 0.0, 0.0, 0.0
         return float(t.min()) - ramp, float(t.max()) + ramp, ramp
 
-    def _offset_span(self, i: int, mask: np.ndarray) -> bool:
-        """Set arm i's offset span from the reference samples in ``mask`` (:meth:`_span`).
-        False where the span touches the start or the goal."""
-        span = self._span(mask)
-        if span[2] <= 0.0:
-            return False
-        self.arm_angle_bumps[i] = span
-        return True
-
-    def _search(
-        self, i: int, accept: Callable[[], bool], kinds: tuple[np.ndarray, ...] | None = None
-    ) -> bool:
-        """Try :data:`ARM_ANGLE_STEPS` on arm i's arm-angle, then hand-azimuth offset (or the
-        ``kinds`` given); keep the first step that ``accept`` takes and that leaves the goal's
-        joint-space transition as it was. Restores the offset if none does."""
-        own = _arm(i)
-        transition = self.correction[own].copy()
-        for offsets in kinds or (self.arm_angle_offset, self.hand_offset):
-            for step in ARM_ANGLE_STEPS:
-                offsets[i] = step
-                self._rebuild()
-                if np.array_equal(self.correction[own], transition) and accept():
-                    return True
-            offsets[i] = 0.0
-            self._rebuild()
-        return False
-
-    def _clearance(self) -> np.ndarray:
+    def clearance(self) -> np.ndarray:
         """Least inter-arm link distance (model units) at each reference sample."""
         if self._reference_clearance is None:
             q = self._reference_path
@@ -268,7 +223,7 @@ class ArmPath:
             self._reference_clearance = distances.reshape(len(q), -1).min(axis=1)
         return self._reference_clearance
 
-    def _outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
+    def outside(self, limits: np.ndarray, own: slice) -> np.ndarray:
         """Mask (reference samples,) where the arm's joints come within
         :data:`LIMIT_CLEARANCE` of their limits."""
         q = self._reference_path[:, own]
@@ -350,7 +305,7 @@ class ArmPath:
     def bump(self, t: np.ndarray, arm: int) -> np.ndarray:
         """Weight (N,) of an arm's joint-limit arm-angle offset at t: 1 on [lo, hi], fading
         over ``ramp`` on each side."""
-        return _bump(t, self.arm_angle_bumps[arm])
+        return _bump(t, self.offsets.spans[arm])
 
     def _own_redundancy(self) -> tuple[np.ndarray, np.ndarray]:
         """The start's and the goal's arm angles and hand azimuths about the forearm from the
@@ -379,7 +334,7 @@ class ArmPath:
 
     def proximity(self, t: np.ndarray) -> np.ndarray:
         """Weight (N,) in [0, 1] of the strategy in the least-intervention path at times t."""
-        return _bump(t, self.strategy_span)
+        return _bump(t, self.offsets.strategy)
 
     def _least_intervention(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`geometry` of the least-intervention path."""
@@ -393,7 +348,7 @@ class ArmPath:
             start, goal = self._own_arm_angles[:, i]
             own = start + t * _wrap(goal - start)
             strategy = signed_angle(reference, u, axis)
-            psi = own + weight * _wrap(strategy - own) + self.bump(t, i) * self.arm_angle_offset[i]
+            psi = own + weight * _wrap(strategy - own) + self.bump(t, i) * self.offsets.arm_angle[i]
             elbows[:, i] = centre + radius[:, None] * rotate(reference, axis, psi)
         hands = np.empty_like(wrists)
         for i in range(2):
@@ -403,7 +358,7 @@ class ArmPath:
             start, goal = self._own_azimuths[:, i]
             own = start + t * _wrap(goal - start)
             towards = signed_angle(normal, strategy, forearm)
-            azimuth = own + weight * _wrap(towards - own) + self.bump(t, i) * self.hand_offset[i]
+            azimuth = own + weight * _wrap(towards - own) + self.bump(t, i) * self.offsets.hand[i]
             own_bend = self._bends[0, i] + t * (self._bends[1, i] - self._bends[0, i])
             bend = own_bend + weight * (HAND_BEND - own_bend)
             away = rotate(normal, forearm, azimuth)
@@ -423,7 +378,7 @@ class ArmPath:
             offset = (
                 fade_start * self._elbow_offsets[0, i]
                 + fade_goal * self._elbow_offsets[1, i]
-                + self.bump(t, i) * self.arm_angle_offset[i]
+                + self.bump(t, i) * self.offsets.arm_angle[i]
             )
             elbows[:, i] = centre + radius[:, None] * rotate(u, axis, offset)
         hands = np.empty_like(wrists)
@@ -433,7 +388,7 @@ class ArmPath:
             azimuth = (
                 fade_start * self._azimuths[0, i]
                 + fade_goal * self._azimuths[1, i]
-                + self.bump(t, i) * self.hand_offset[i]
+                + self.bump(t, i) * self.offsets.hand[i]
             )
             bend = (
                 HAND_BEND
@@ -481,3 +436,99 @@ class ArmPath:
                 self.start[own],
             )
         return q
+
+
+# --- repairs: functions from a path to a new one ---------------------------------------------
+
+
+def toward_strategy(path: ArmPath, safety: float) -> ArmPath:
+    """The least-intervention path turned towards the strategy over the span where its links
+    come within :data:`PROXIMITY_FAR` times ``safety`` (model units); unchanged elsewhere."""
+    close = path.clearance() < PROXIMITY_FAR * safety
+    if not close.any():
+        return path
+    return path.with_offsets(replace(path.offsets, strategy=path.span(close)))
+
+
+def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
+    """Turn an elbow, then a hand, off its rule where the path leaves a joint's limits.
+
+    On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape (14, 2),
+    rad) on the reference path, the arm angle is offset by the smallest of
+    :data:`ARM_ANGLE_STEPS` that brings that arm's whole reference path back within limits
+    without adding violations to the other arm (whose hand follows this arm's plane); if none
+    does, the hand's azimuth about the forearm is offset the same way (the wrist joints follow
+    the hand). An offset applies over :meth:`ArmPath.span` of the violating samples; one that
+    would change the goal's joint-space transition (a joint winding a full turn) is not taken.
+    Returns the path unchanged where nothing works (the verification then reports it).
+    """
+    for i in range(2):
+        own, other = _arm(i), _arm(1 - i)
+        outside = path.outside(limits, own)
+        span = path.span(outside) if outside.any() else NO_SPAN
+        if span[2] <= 0.0:
+            continue
+        allowed = int(path.outside(limits, other).sum())
+
+        def accept(candidate: ArmPath, own: slice = own, other: slice = other,
+                   allowed: int = allowed) -> bool:
+            return (
+                not candidate.outside(limits, own).any()
+                and int(candidate.outside(limits, other).sum()) <= allowed
+            )
+
+        path = _search(path, i, span, accept, ("arm_angle", "hand")) or path
+    return path
+
+
+def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
+    """Turn a hand, then an elbow, off its rule where the arms come too close.
+
+    Where the least link distance on the reference path drops below ``safety`` times
+    :data:`CLEARANCE_MARGIN`, each arm not yet offset for its limits in turn tries the hand
+    azimuth offsets, then the arm-angle offsets, of :data:`ARM_ANGLE_STEPS` over
+    :meth:`ArmPath.span` of the close samples, and keeps the first that clears the whole
+    reference path without adding joint-limit violations. The stage-1 wrists are not moved.
+    The reference path is only sampled: the verification of the timed trajectory stays the
+    judge.
+    """
+    target = safety * CLEARANCE_MARGIN
+    for i in range(2):
+        if path.arm_angle_adjusted[i]:
+            continue
+        close = path.clearance() < target
+        span = path.span(close) if close.any() else NO_SPAN
+        if span[2] <= 0.0:
+            continue
+        allowed = int(path.outside(limits, slice(0, 14)).sum())
+
+        def accept(candidate: ArmPath, allowed: int = allowed) -> bool:
+            return (
+                bool(np.all(candidate.clearance() >= target))
+                and int(candidate.outside(limits, slice(0, 14)).sum()) <= allowed
+            )
+
+        found = _search(path, i, span, accept, ("hand", "arm_angle"))
+        if found is not None:
+            return found
+    return path
+
+
+def _search(
+    path: ArmPath,
+    i: int,
+    span: Span,
+    accept: Callable[[ArmPath], bool],
+    kinds: tuple[str, ...],
+) -> ArmPath | None:
+    """The first path, trying :data:`ARM_ANGLE_STEPS` on arm i's offsets of each of ``kinds``
+    in turn over ``span``, that ``accept`` takes and that keeps the goal's joint-space
+    transition as it was; None if there is none."""
+    own = _arm(i)
+    transition = path.correction[own]
+    for kind in kinds:
+        for step in ARM_ANGLE_STEPS:
+            candidate = path.with_offsets(path.offsets.offset(kind, i, float(step), span))
+            if np.array_equal(candidate.correction[own], transition) and accept(candidate):
+                return candidate
+    return None

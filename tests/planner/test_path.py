@@ -8,7 +8,7 @@ import oracle
 import pytest
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
-from twinarm.planner.path import ArmPath
+from twinarm.planner.path import ArmPath, keep_clear, respect_limits
 from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner.wrists import plan_wrists
 
@@ -44,8 +44,7 @@ def first_attempt(start: np.ndarray, goal: np.ndarray) -> ArmPath:
 def path_of(index: int) -> tuple[ArmPath, np.ndarray, np.ndarray]:
     """The first attempt's path of seeded random scenario ``index``, limits already repaired."""
     scenario = random_scenarios(MODEL, 12, 0)[index]
-    path = first_attempt(scenario.start, scenario.goal)
-    path.respect_limits(MODEL.position_limits)
+    path = respect_limits(first_attempt(scenario.start, scenario.goal), MODEL.position_limits)
     return path, scenario.start, scenario.goal
 
 
@@ -58,7 +57,10 @@ def test_keep_clear_turns_a_hand_or_elbow_until_the_links_keep_their_distance() 
     path, start, goal = path_of(0)
     assert path.arm_angle_adjusted == (False, False)
     assert least_distance(path) < SAFETY  # the strategy alone brings the links too close
-    path.keep_clear(SAFETY, MODEL.position_limits)
+    repaired = keep_clear(path, SAFETY, MODEL.position_limits)
+    assert path.arm_angle_adjusted == (False, False)  # a repair makes a new path
+    assert least_distance(path) < SAFETY
+    path = repaired
     assert any(path.arm_angle_adjusted)
     assert least_distance(path) >= SAFETY
     q = path.evaluate(np.array([0.0, 1.0]))[0]
@@ -78,7 +80,7 @@ def test_respect_limits_keeps_every_joint_inside_its_range(index: int) -> None:
 def test_a_path_within_limits_and_clear_is_left_as_the_strategy_made_it() -> None:
     path, _, _ = path_of(2)
     before = path.evaluate(DENSE)[0]
-    path.keep_clear(SAFETY, MODEL.position_limits)
+    path = keep_clear(path, SAFETY, MODEL.position_limits)
     assert path.arm_angle_adjusted == (False, False)
     np.testing.assert_array_equal(path.evaluate(DENSE)[0], before)
 

@@ -90,6 +90,10 @@ MAX_SAMPLES = 200_000
 rather than sampled, which bounds memory (about 70 MB of float64 arrays)."""
 MAX_SCALINGS = 6
 """Rounds of check-and-scale over the output samples."""
+LOCAL_ROUNDS = 4
+"""Rounds of local slowing (profiles recomputed with the speed capped around the samples that
+exceed a limit, :func:`_cap_where_needed`) before the check-and-scale rounds slow whole
+segments uniformly."""
 
 PathFunction = Callable[[np.ndarray], np.ndarray]
 """Maps sorted conditional times t (N,) to joint values q (N, 14), rad."""
@@ -165,6 +169,10 @@ def parameterise(
 ) -> Samples:
     """Sample both arms' motion along ``path`` at a fixed period, plus the final sample.
 
+    Where samples exceed a limit, the profiles are recomputed with the speed capped around
+    them (:data:`LOCAL_ROUNDS`), and, should that not settle, slowed uniformly per segment;
+    the shorter of that and the uncapped profile slowed uniformly is returned.
+
     Args:
         path: q(t), see :data:`PathFunction`.
         breakpoints: shape (K,), conditional times 0 = t_0 < ... < t_K-1 = 1 of the corners.
@@ -177,13 +185,36 @@ def parameterise(
     amax = np.asarray(acceleration_limits, dtype=float)
     width = filter_width(period)
     splines = _splines(path, np.asarray(breakpoints, dtype=float), resolution)
-    profiles = _profiles(
-        splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period, resolution
-    )
-    segments = [
-        _Segment(spline, profile, width, 1.0)
-        for spline, profile in zip(splines, profiles, strict=True)
-    ]
+    caps = np.full((len(splines), GRID_INTERVALS * resolution + 1), np.inf)
+    first: list[_Segment] | None = None
+    for attempt in range(LOCAL_ROUNDS):
+        profiles = _profiles(
+            splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period, resolution, caps
+        )
+        segments = [
+            _Segment(spline, profile, width, 1.0)
+            for spline, profile in zip(splines, profiles, strict=True)
+        ]
+        first = first or segments
+        samples, owner = _concatenate(segments, period)
+        needed = _sample_ratios(samples, owner, vmax, amax)
+        if needed.max(initial=0.0) <= 1.0:
+            if attempt == 0:
+                return samples
+            break
+        _cap_where_needed(caps, segments, samples, owner, needed, width, period)
+    else:
+        samples = _scaled_uniformly(segments, period, vmax, amax)
+    assert first is not None
+    uniform = _scaled_uniformly(first, period, vmax, amax)
+    return uniform if uniform.time[-1] < samples.time[-1] else samples
+
+
+def _scaled_uniformly(
+    segments: list[_Segment], period: float, vmax: np.ndarray, amax: np.ndarray
+) -> Samples:
+    """The samples of ``segments``, each slowed uniformly (time scaled) until its samples
+    respect the limits and the consistency of :func:`_sample_ratios`."""
     for _ in range(MAX_SCALINGS):
         samples, owner = _concatenate(segments, period)
         ratios = _limit_ratios(samples, owner, vmax, amax, len(segments))
@@ -389,6 +420,7 @@ def _profiles(
     amax: np.ndarray,
     period: float,
     resolution: int,
+    caps: np.ndarray,
 ) -> list[PhaseProfile | None]:
     """The bang-bang phase-plane profile of every segment (None for a segment that stands
     still), by a backward and a forward pass over all segments at once, on
@@ -410,7 +442,7 @@ def _profiles(
         e1[i] = first[n + 1 :].reshape(n, shares.size, 14)
         e2[i] = second[n + 1 :].reshape(n, shares.size, 14)
     cap = (spans / FASTEST_SEGMENT_S) ** 2
-    mvc = np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None])
+    mvc = np.minimum(np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None]), caps)
     for i, spline in enumerate(splines):
         mvc[i] = np.minimum(mvc[i], _kink_caps(spline, grids[i], amax, period))
     floor = SPEED_FLOOR_SHARE * mvc
@@ -518,11 +550,44 @@ def _sample(
     return q, d1 * rate[:, None], d2 * (rate**2)[:, None] + d1 * accel[:, None], t
 
 
-def _limit_ratios(
-    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray, count: int
-) -> list[float]:
-    """Per segment, the time scale its output samples need to respect the limits, and to keep
-    each sample interval's mean acceleration (velocity change over the period) within
+def _cap_where_needed(
+    caps: np.ndarray,
+    segments: list[_Segment],
+    samples: Samples,
+    owner: np.ndarray,
+    needed: np.ndarray,
+    width: float,
+    period: float,
+) -> None:
+    """Lower ``caps`` (S, grid points) of x = t_dot^2 where samples need a slower motion.
+
+    Around each sample whose ``needed`` time scale is above 1, the grid points of its segment
+    whose t lies within the smoothing's reach (two filter widths each way, in time) get the
+    profile's own x there divided by the scale squared (times :data:`SCALE_MARGIN`): the next
+    profile slows down there only, not over the whole segment.
+    """
+    reach = int(np.ceil(2.0 * width / period)) + 1
+    for k in np.flatnonzero(needed > 1.0):
+        i = int(owner[k])
+        profile = segments[i].profile
+        if profile is None:
+            continue
+        lo, hi = max(k - reach, 0), min(k + reach + 1, len(owner))
+        near = slice(lo, hi)
+        t = samples.path_parameter[near][owner[near] == i] - segments[i].spline.knots[0]
+        grid = profile.offset
+        j0 = max(int(np.searchsorted(grid, t.min(), side="right")) - 1, 0)
+        j1 = min(int(np.searchsorted(grid, t.max(), side="left")) + 1, len(grid))
+        x = profile.rate[j0:j1] ** 2
+        scale = (needed[k] * SCALE_MARGIN) ** 2
+        caps[i, j0:j1] = np.minimum(caps[i, j0:j1], x / scale)
+
+
+def _sample_ratios(
+    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray
+) -> np.ndarray:
+    """Per sample (N,), the time scale it needs to respect the limits, and to keep its
+    interval's mean acceleration (velocity change over the period) within
     :data:`CONSISTENCY_SHARE` of the acceleration limit of the two sampled accelerations: a
     deviation shrinks with the square of a uniform time scale."""
     v = np.max(np.abs(samples.velocities) / vmax, axis=1)
@@ -537,6 +602,14 @@ def _limit_ratios(
         consistency = np.sqrt(np.maximum(deviation, 0.0) / CONSISTENCY_SHARE)
         inside = owner[:-1] == owner[1:]
         needed[:-1] = np.where(inside, np.maximum(needed[:-1], consistency), needed[:-1])
+    return needed
+
+
+def _limit_ratios(
+    samples: Samples, owner: np.ndarray, vmax: np.ndarray, amax: np.ndarray, count: int
+) -> list[float]:
+    """Per segment, the largest time scale its samples need (:func:`_sample_ratios`)."""
+    needed = _sample_ratios(samples, owner, vmax, amax)
     return [float(needed[owner == i].max(initial=0.0)) for i in range(count)]
 
 

@@ -163,3 +163,25 @@ def test_a_motion_that_needs_too_many_samples_is_refused_not_sampled() -> None:
     assert caught.value.code == "OUT_OF_LIMITS"
     assert caught.value.message.startswith("the motion would take ")
     assert f"more than {MAX_SAMPLES} samples at 1e-06 s" in caught.value.message
+
+
+def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) -> None:
+    """A paper plan of crossing-s1-0001 (seven pushes, blended): the first profile breaks the
+    samples' consistency in a few places; slowing there (local rounds) gives a shorter motion
+    than slowing the whole segment uniformly (one round), and both pass the oracle."""
+    from twinarm.planner import PlanOptions, plan
+    from twinarm.planner import time_law as law
+    from twinarm.planner.scenarios import crossing_scenarios
+
+    model = preset("dual-iiwa14")
+    scenario = crossing_scenarios(model, 2, 1)[1]
+    options = PlanOptions(strategy="paper")
+    local = plan(model, scenario.start, scenario.goal, options)
+    monkeypatch.setattr(law, "LOCAL_ROUNDS", 1)
+    uniform = plan(model, scenario.start, scenario.goal, options)
+    assert local.report.duration < 0.8 * uniform.report.duration
+    for result in (local, uniform):
+        t = result.trajectory
+        assert oracle.check_trajectory(model.to_document(), scenario.start, scenario.goal,
+                                       t.time_from_start, t.positions, t.velocities,
+                                       t.accelerations) == []

@@ -88,7 +88,8 @@ def add_parser(commands: Any) -> None:
         type=int,
         default=50,
         metavar="N",
-        help="scenarios (the suite's first N) for OMPL RRT-Connect; 0 skips (default 50)",
+        help="scenarios (N spread evenly over the suite) for OMPL RRT-Connect; 0 skips "
+        "(default 50)",
     )
     p.add_argument(
         "--ompl-budget",
@@ -141,10 +142,12 @@ def run(args: argparse.Namespace) -> int:
     if args.ompl:
         from twinarm.evaluation import ompl_rrt
 
+        picked = spread(len(chosen.scenarios), args.ompl)
+
         ompl = ompl_rrt.evaluate(
             model,
-            chosen.scenarios[: args.ompl],
-            outcomes[: args.ompl],
+            [chosen.scenarios[i] for i in picked],
+            [outcomes[i] for i in picked],
             budget=args.ompl_budget,
             seed=args.ompl_seed,
             progress=None if args.quiet else runner.ProgressBar("ompl   "),
@@ -191,6 +194,14 @@ def _command(args: argparse.Namespace) -> str:
     if not args.toppra:
         words.append("--no-toppra")
     return shlex.join(words)
+
+
+def spread(total: int, count: int) -> list[int]:
+    """``count`` indices (at most ``total``) spread evenly over ``range(total)``, first and
+    last included, so that every family of a generated suite is among them."""
+    if count >= total:
+        return list(range(total))
+    return sorted({round(i * (total - 1) / max(count - 1, 1)) for i in range(count)})
 
 
 def _usage(message: str, command: str = "evaluate") -> int:

@@ -320,7 +320,7 @@ def markdown(report: dict[str, Any], figures: list[str] | None = None) -> str:
     lines += ["", "## OMPL RRT-Connect", ""]
     if ompl_ok:
         lines += [
-            f"{o['scenarios']} scenarios (the first of the suite), {o['budget']:g} s per "
+            f"{o['scenarios']} scenarios (spread evenly over the suite), {o['budget']:g} s per "
             f"query, seed {o['seed']}: {o['method']}.",
             f"Solved within the budget: {_pct(o['success'], o['scenarios'])}; "
             f"time-parameterised paths the checker rejects: {o['checker_rejections']}; "

@@ -194,3 +194,17 @@ def test_checker_imports_nothing_of_the_planner() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_the_ompl_scenarios_are_spread_over_every_family() -> None:
+    from twinarm.clients.evaluate import spread
+    from twinarm.evaluation.suite import family_counts
+
+    picked = spread(3000, 50)
+    assert len(picked) == 50 and picked[0] == 0 and picked[-1] == 2999
+    assert picked == sorted(set(picked))
+    counts = family_counts(3000)
+    bounds = np.cumsum([counts["random"], counts["crossing"], counts["uniform"]])
+    per_family = np.bincount(np.searchsorted(bounds, picked, side="right"), minlength=3)
+    assert per_family.min() >= 16
+    assert spread(10, 50) == list(range(10))

@@ -17,21 +17,21 @@ POINT_FRAMES = (0, 2, 4, 6, 7)
 """Frame index of each characteristic point (0 is the base)."""
 
 
-def dh_transforms(arm: ArmModel, q: np.ndarray) -> np.ndarray:
-    """Per-joint DH transforms.
+def dh_matrices(
+    theta: np.ndarray, a: np.ndarray, alpha: np.ndarray, d: np.ndarray
+) -> np.ndarray:
+    """Standard DH transforms ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``.
 
     Args:
-        q: shape (N, 7), rad.
+        theta: shape (..., 7), rad (joint values plus offsets).
+        a, alpha, d: the DH rows' fields, broadcastable to ``theta``'s shape.
 
     Returns:
-        shape (N, 7, 4, 4): ``T_i`` of each joint.
+        shape (..., 7, 4, 4).
     """
-    a, alpha, d, offset = arm.dh.T
-    theta = q + offset
     ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(alpha), np.sin(alpha)
-    n = q.shape[0]
-    T = np.zeros((n, 7, 4, 4))
+    T = np.zeros((*theta.shape, 4, 4))
     T[..., 0, 0] = ct
     T[..., 0, 1] = -st * ca
     T[..., 0, 2] = st * sa
@@ -45,6 +45,19 @@ def dh_transforms(arm: ArmModel, q: np.ndarray) -> np.ndarray:
     T[..., 2, 3] = d
     T[..., 3, 3] = 1.0
     return T
+
+
+def dh_transforms(arm: ArmModel, q: np.ndarray) -> np.ndarray:
+    """Per-joint DH transforms.
+
+    Args:
+        q: shape (N, 7), rad.
+
+    Returns:
+        shape (N, 7, 4, 4): ``T_i`` of each joint.
+    """
+    a, alpha, d, offset = arm.dh.T
+    return dh_matrices(q + offset, a, alpha, d)
 
 
 def base_transform(arm: ArmModel) -> np.ndarray:

@@ -41,7 +41,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
-from .kinematics import POINT_FRAMES, base_transform
+from .kinematics import POINT_FRAMES, base_transform, dh_matrices
 from .model import JOINTS_PER_ARM, RobotModel
 from .verification import (
     POSITION_TOLERANCE,
@@ -110,21 +110,7 @@ class Validity:
         :func:`~twinarm.planner.kinematics.points` (bit-identical results, half the calls)."""
         a, alpha, d, offsets = np.moveaxis(self._dh, -1, 0)
         theta = q.reshape(-1, 2, JOINTS_PER_ARM) + offsets
-        ct, st = np.cos(theta), np.sin(theta)
-        ca, sa = np.cos(alpha), np.sin(alpha)
-        T = np.zeros((*theta.shape, 4, 4))
-        T[..., 0, 0] = ct
-        T[..., 0, 1] = -st * ca
-        T[..., 0, 2] = st * sa
-        T[..., 0, 3] = a * ct
-        T[..., 1, 0] = st
-        T[..., 1, 1] = ct * ca
-        T[..., 1, 2] = -ct * sa
-        T[..., 1, 3] = a * st
-        T[..., 2, 1] = sa
-        T[..., 2, 2] = ca
-        T[..., 2, 3] = d
-        T[..., 3, 3] = 1.0
+        T = dh_matrices(theta, a, alpha, d)
         out = np.empty((theta.shape[0], 2, len(POINT_FRAMES), 3))
         frame = np.broadcast_to(self._bases, (theta.shape[0], 2, 4, 4))
         out[:, :, 0] = frame[..., :3, 3]

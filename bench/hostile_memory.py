@@ -61,8 +61,19 @@ def main() -> int:
         stderr_path = Path(folder) / "stderr.txt"
         with open(stderr_path, "wb") as err:
             service = subprocess.Popen(
-                [sys.executable, "-m", "twinarm.clients.cli", "serve", "--listen", endpoint,
-                 "--log-dir", str(logs)], stdin=subprocess.DEVNULL, stderr=err)
+                [
+                    sys.executable,
+                    "-m",
+                    "twinarm.clients.cli",
+                    "serve",
+                    "--listen",
+                    endpoint,
+                    "--log-dir",
+                    str(logs),
+                ],
+                stdin=subprocess.DEVNULL,
+                stderr=err,
+            )
             try:
                 deadline = time.monotonic() + STARTUP_TIMEOUT_S
                 while b" serving model " not in stderr_path.read_bytes():
@@ -76,8 +87,11 @@ def main() -> int:
                     def report(phase: str, began: float) -> None:
                         took = time.monotonic() - began
                         time.sleep(SETTLE_S)
-                        print(f"{phase:<34} {took:7.2f} s   RSS {rss_mb(pid):6.1f} MB   "
-                              f"log {folder_mb(logs):8.3f} MB", flush=True)
+                        print(
+                            f"{phase:<34} {took:7.2f} s   RSS {rss_mb(pid):6.1f} MB   "
+                            f"log {folder_mb(logs):8.3f} MB",
+                            flush=True,
+                        )
 
                     began = time.monotonic()
                     client.plan(request()["start"], request()["goal"])
@@ -107,8 +121,9 @@ def main() -> int:
             finally:
                 service.terminate()
                 service.wait(timeout=10)
-        print(f"service stderr beyond its ready line: {len(stderr_path.read_bytes()) - ready} "
-              f"bytes")
+        print(
+            f"service stderr beyond its ready line: {len(stderr_path.read_bytes()) - ready} bytes"
+        )
     return 0
 
 

@@ -51,8 +51,9 @@ def payload(query: str, encoding: str) -> tuple[str, bytes]:
     return "plan", encode(request, encoding)
 
 
-def client_run(endpoint: str, query: str, encoding: str, count: int,
-               results: Any = None, barrier: Any = None) -> list[float]:
+def client_run(
+    endpoint: str, query: str, encoding: str, count: int, results: Any = None, barrier: Any = None
+) -> list[float]:
     """Send ``WARMUP + count`` queries one at a time; returns the ``count`` round trips, s.
 
     With ``barrier``, waits there after the warm-up, and puts ``(began, ended, count)``
@@ -79,15 +80,19 @@ def client_run(endpoint: str, query: str, encoding: str, count: int,
     return times
 
 
-def parallel_throughput(endpoint: str, query: str, encoding: str, clients: int,
-                        count: int) -> float:
+def parallel_throughput(
+    endpoint: str, query: str, encoding: str, clients: int, count: int
+) -> float:
     """Queries per second with ``clients`` client processes querying at once (wall clock)."""
     context = multiprocessing.get_context("spawn")  # never fork a process holding Zenoh
     results = context.Queue()
     barrier = context.Barrier(clients)
-    workers = [context.Process(target=client_run,
-                               args=(endpoint, query, encoding, count, results, barrier))
-               for _ in range(clients)]
+    workers = [
+        context.Process(
+            target=client_run, args=(endpoint, query, encoding, count, results, barrier)
+        )
+        for _ in range(clients)
+    ]
     for worker in workers:
         worker.start()
     spans = [results.get(timeout=300) for _ in workers]
@@ -99,10 +104,23 @@ def parallel_throughput(endpoint: str, query: str, encoding: str, clients: int,
 
 
 def start_service(endpoint: str, log: bool, folder: Path) -> subprocess.Popen:
-    args = [sys.executable, "-m", "twinarm.clients.cli", "serve", "--listen", endpoint,
-            "--log-dir", str(folder)] + ([] if log else ["--no-log"])
-    process = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                               stderr=subprocess.PIPE, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    args = [
+        sys.executable,
+        "-m",
+        "twinarm.clients.cli",
+        "serve",
+        "--listen",
+        endpoint,
+        "--log-dir",
+        str(folder),
+    ] + ([] if log else ["--no-log"])
+    process = subprocess.Popen(
+        args,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
     deadline = time.monotonic() + STARTUP_TIMEOUT_S
     assert process.stderr is not None
     while time.monotonic() < deadline:
@@ -136,27 +154,37 @@ def main() -> int:
             try:
                 for encoding in (MSGPACK, JSON):
                     times = client_run(endpoint, args.query, encoding, args.count)
-                    parallel = parallel_throughput(endpoint, args.query, encoding, args.clients,
-                                                   args.count // 2)
-                    rows.append({
-                        "log": log, "encoding": encoding.split("/")[1],
-                        "median_ms": statistics.median(times) * 1e3,
-                        "p99_ms": quantile(times, 0.99) * 1e3,
-                        "one_client_per_s": len(times) / sum(times),
-                        f"{args.clients}_clients_per_s": parallel,
-                    })
+                    parallel = parallel_throughput(
+                        endpoint, args.query, encoding, args.clients, args.count // 2
+                    )
+                    rows.append(
+                        {
+                            "log": log,
+                            "encoding": encoding.split("/")[1],
+                            "median_ms": statistics.median(times) * 1e3,
+                            "p99_ms": quantile(times, 0.99) * 1e3,
+                            "one_client_per_s": len(times) / sum(times),
+                            f"{args.clients}_clients_per_s": parallel,
+                        }
+                    )
             finally:
                 service.terminate()
                 service.wait(timeout=10)
-    print(f"twinarm service round trip, query={args.query}, {args.count} timed queries per "
-          f"client after {WARMUP} warm-up, TCP loopback, service in its own process; "
-          f"{os.cpu_count()} cores")
-    print(f"{'log':<4} {'encoding':<8} {'median ms':>9} {'p99 ms':>8} {'1 client/s':>11} "
-          f"{f'{args.clients} clients/s':>12}")
+    print(
+        f"twinarm service round trip, query={args.query}, {args.count} timed queries per "
+        f"client after {WARMUP} warm-up, TCP loopback, service in its own process; "
+        f"{os.cpu_count()} cores"
+    )
+    print(
+        f"{'log':<4} {'encoding':<8} {'median ms':>9} {'p99 ms':>8} {'1 client/s':>11} "
+        f"{f'{args.clients} clients/s':>12}"
+    )
     for row in rows:
-        print(f"{'on' if row['log'] else 'off':<4} {row['encoding']:<8} {row['median_ms']:>9.3f} "
-              f"{row['p99_ms']:>8.3f} {row['one_client_per_s']:>11.0f} "
-              f"{row[f'{args.clients}_clients_per_s']:>12.0f}")
+        print(
+            f"{'on' if row['log'] else 'off':<4} {row['encoding']:<8} {row['median_ms']:>9.3f} "
+            f"{row['p99_ms']:>8.3f} {row['one_client_per_s']:>11.0f} "
+            f"{row[f'{args.clients}_clients_per_s']:>12.0f}"
+        )
     print(json.dumps(rows))
     return 0
 

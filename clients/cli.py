@@ -57,12 +57,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"twinarm {args.command}: {printable(str(error))}", file=sys.stderr)
         return EXIT_USAGE
     except ServiceUnavailable as error:
-        print(f"twinarm {args.command}: service unavailable: {printable(error.message)}",
-              file=sys.stderr)
+        print(
+            f"twinarm {args.command}: service unavailable: {printable(error.message)}",
+            file=sys.stderr,
+        )
         return EXIT_UNAVAILABLE
     except PlannerError as error:  # the service's text: escaped before it reaches a terminal
-        print(f"twinarm {args.command}: error {printable(error.code)}: "
-              f"{printable(error.message)}", file=sys.stderr)
+        print(
+            f"twinarm {args.command}: error {printable(error.code)}: {printable(error.message)}",
+            file=sys.stderr,
+        )
         return EXIT_FAILED
     except KeyboardInterrupt:
         return 130
@@ -74,7 +78,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
-        prog="twinarm", description="Dual-arm motion planning served over Zenoh, logged to MCAP.")
+        prog="twinarm", description="Dual-arm motion planning served over Zenoh, logged to MCAP."
+    )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
     _serve_parser(commands)
     _plan_parser(commands)
@@ -94,23 +99,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _connection_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("connection")
-    group.add_argument("--connect", "-e", metavar="ENDPOINT", action="append",
-                       help="Zenoh endpoint of the service (repeatable; default "
-                            "tcp/127.0.0.1:7447)")
-    group.add_argument("--zenoh-config", metavar="FILE", type=Path,
-                       help="Zenoh configuration file (TLS, authentication, routers)")
-    group.add_argument("--namespace", "-n", default=DEFAULT_NAMESPACE,
-                       help=f"the service's namespace (default {DEFAULT_NAMESPACE})")
-    group.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S,
-                       help=f"seconds to wait for a reply (default {DEFAULT_TIMEOUT_S:g})")
+    group.add_argument(
+        "--connect",
+        "-e",
+        metavar="ENDPOINT",
+        action="append",
+        help="Zenoh endpoint of the service (repeatable; default tcp/127.0.0.1:7447)",
+    )
+    group.add_argument(
+        "--zenoh-config",
+        metavar="FILE",
+        type=Path,
+        help="Zenoh configuration file (TLS, authentication, routers)",
+    )
+    group.add_argument(
+        "--namespace",
+        "-n",
+        default=DEFAULT_NAMESPACE,
+        help=f"the service's namespace (default {DEFAULT_NAMESPACE})",
+    )
+    group.add_argument(
+        "--timeout",
+        type=float,
+        default=DEFAULT_TIMEOUT_S,
+        help=f"seconds to wait for a reply (default {DEFAULT_TIMEOUT_S:g})",
+    )
 
 
 def _client(args: argparse.Namespace, encoding: str = JSON) -> PlannerClient:
     import zenoh
 
     try:
-        return PlannerClient(connect=args.connect, config_file=args.zenoh_config,
-                             namespace=args.namespace, timeout=args.timeout, encoding=encoding)
+        return PlannerClient(
+            connect=args.connect,
+            config_file=args.zenoh_config,
+            namespace=args.namespace,
+            timeout=args.timeout,
+            encoding=encoding,
+        )
     except FileNotFoundError as error:
         raise UsageError(str(error)) from error
     except zenoh.ZError as error:  # a Zenoh file or an endpoint that Zenoh cannot read
@@ -127,40 +153,84 @@ def _print_json(value: Any, out: TextIO | None = None) -> None:
 
 
 def _serve_parser(commands: Any) -> None:
-    p = commands.add_parser("serve", help="run the planning service",
-                            description="Serve <ns>/plan and <ns>/model over Zenoh until "
-                                        "SIGINT or SIGTERM. Defaults: the embedded default "
-                                        "model, loopback only, no multicast scouting, log in "
-                                        "./twinarm-logs. Flags override the --config file.")
-    p.add_argument("--config", "-c", metavar="FILE", type=Path,
-                   help="TOML file with the same settings as these flags")
-    p.add_argument("--model", "-m", help="model preset (default, paper, dual-iiwa14) or a "
-                                         ".json/.toml model file")
+    p = commands.add_parser(
+        "serve",
+        help="run the planning service",
+        description="Serve <ns>/plan and <ns>/model over Zenoh until "
+        "SIGINT or SIGTERM. Defaults: the embedded default "
+        "model, loopback only, no multicast scouting, log in "
+        "./twinarm-logs. Flags override the --config file.",
+    )
+    p.add_argument(
+        "--config",
+        "-c",
+        metavar="FILE",
+        type=Path,
+        help="TOML file with the same settings as these flags",
+    )
+    p.add_argument(
+        "--model",
+        "-m",
+        help="model preset (default, paper, dual-iiwa14) or a .json/.toml model file",
+    )
     p.add_argument("--namespace", "-n", help="key-expression prefix (default twinarm)")
-    p.add_argument("--zenoh-config", metavar="FILE", type=Path,
-                   help="Zenoh configuration file (TLS, authentication, access control, "
-                        "routers)")
-    p.add_argument("--listen", "-l", metavar="ENDPOINT", action="append",
-                   help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447)")
-    p.add_argument("--connect", "-e", metavar="ENDPOINT", action="append",
-                   help="endpoint to connect to (repeatable)")
-    p.add_argument("--multicast-scouting", action="store_true", default=None,
-                   help="turn Zenoh multicast scouting on (off by default)")
+    p.add_argument(
+        "--zenoh-config",
+        metavar="FILE",
+        type=Path,
+        help="Zenoh configuration file (TLS, authentication, access control, routers)",
+    )
+    p.add_argument(
+        "--listen",
+        "-l",
+        metavar="ENDPOINT",
+        action="append",
+        help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447)",
+    )
+    p.add_argument(
+        "--connect",
+        "-e",
+        metavar="ENDPOINT",
+        action="append",
+        help="endpoint to connect to (repeatable)",
+    )
+    p.add_argument(
+        "--multicast-scouting",
+        action="store_true",
+        default=None,
+        help="turn Zenoh multicast scouting on (off by default)",
+    )
     p.add_argument("--log-dir", metavar="DIR", type=Path, help="log folder")
-    p.add_argument("--no-log", dest="log", action="store_false", default=None,
-                   help="write no MCAP log")
-    p.add_argument("--scene", action="store_true", default=None,
-                   help="also log a foxglove.SceneUpdate channel of both arms moving through "
-                        "every plan (for Foxglove's 3D panel)")
-    p.add_argument("--rotate-mb", type=float, metavar="MIB",
-                   help="start a new log file past this size (default 64)")
-    p.add_argument("--log-max-mb", type=float, metavar="MIB",
-                   help="cap of the log folder's twinarm-*.mcap files, earlier runs included "
-                        "(default 1024); when reached, logging stops and the service keeps "
-                        "serving, saying so on stderr")
-    p.add_argument("--max-reply-mb", type=float, metavar="MIB",
-                   help="largest plan reply (default 8); a longer motion is refused with "
-                        "REPLY_TOO_LARGE")
+    p.add_argument(
+        "--no-log", dest="log", action="store_false", default=None, help="write no MCAP log"
+    )
+    p.add_argument(
+        "--scene",
+        action="store_true",
+        default=None,
+        help="also log a foxglove.SceneUpdate channel of both arms moving through "
+        "every plan (for Foxglove's 3D panel)",
+    )
+    p.add_argument(
+        "--rotate-mb",
+        type=float,
+        metavar="MIB",
+        help="start a new log file past this size (default 64)",
+    )
+    p.add_argument(
+        "--log-max-mb",
+        type=float,
+        metavar="MIB",
+        help="cap of the log folder's twinarm-*.mcap files, earlier runs included "
+        "(default 1024); when reached, logging stops and the service keeps "
+        "serving, saying so on stderr",
+    )
+    p.add_argument(
+        "--max-reply-mb",
+        type=float,
+        metavar="MIB",
+        help="largest plan reply (default 8); a longer motion is refused with REPLY_TOO_LARGE",
+    )
     p.add_argument("--workers", type=int, help="worker threads (default 4)")
     p.add_argument("--verbose", "-v", action="store_true", help="log every refused query")
     p.set_defaults(run=_run_serve)
@@ -174,18 +244,28 @@ def _run_serve(args: argparse.Namespace) -> int:
     from twinarm.service.config import ConfigError, ServiceConfig, load_config_file
     from twinarm.service.server import serve
 
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.ERROR,
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.ERROR,
+        format="%(asctime)s %(name)s %(levelname)s %(message)s",
+    )
     logging.captureWarnings(True)  # numpy's warnings: log records (shown with --verbose only)
     try:
         config = load_config_file(args.config) if args.config else ServiceConfig()
-        flags = {"model": args.model, "namespace": args.namespace,
-                 "zenoh_config": args.zenoh_config, "log_dir": args.log_dir, "log": args.log,
-                 "rotate_mb": args.rotate_mb, "log_max_mb": args.log_max_mb,
-                 "max_reply_mb": args.max_reply_mb, "workers": args.workers, "scene": args.scene,
-                 "multicast_scouting": args.multicast_scouting,
-                 "listen": tuple(args.listen) if args.listen else None,
-                 "connect": tuple(args.connect) if args.connect else None}
+        flags = {
+            "model": args.model,
+            "namespace": args.namespace,
+            "zenoh_config": args.zenoh_config,
+            "log_dir": args.log_dir,
+            "log": args.log,
+            "rotate_mb": args.rotate_mb,
+            "log_max_mb": args.log_max_mb,
+            "max_reply_mb": args.max_reply_mb,
+            "workers": args.workers,
+            "scene": args.scene,
+            "multicast_scouting": args.multicast_scouting,
+            "listen": tuple(args.listen) if args.listen else None,
+            "connect": tuple(args.connect) if args.connect else None,
+        }
         config = replace(config, **{k: v for k, v in flags.items() if v is not None})
         return serve(config.validated())
     except (ConfigError, PlanningError, FileNotFoundError) as error:
@@ -196,24 +276,37 @@ def _run_serve(args: argparse.Namespace) -> int:
 
 
 def _plan_parser(commands: Any) -> None:
-    p = commands.add_parser("plan", help="ask the service for a plan",
-                            description="Send a plan request (from a JSON file, or from "
-                                        "--start/--goal) and print the reply.")
-    p.add_argument("--request", "-r", metavar="FILE",
-                   help="JSON PlanRequest file ('-' for standard input)")
+    p = commands.add_parser(
+        "plan",
+        help="ask the service for a plan",
+        description="Send a plan request (from a JSON file, or from "
+        "--start/--goal) and print the reply.",
+    )
+    p.add_argument(
+        "--request", "-r", metavar="FILE", help="JSON PlanRequest file ('-' for standard input)"
+    )
     p.add_argument("--start", type=float, nargs=14, metavar="Q", help="14 start joints, rad")
     p.add_argument("--goal", type=float, nargs=14, metavar="Q", help="14 goal joints, rad")
     p.add_argument("--id", help="request id, echoed in the reply")
-    for name, what in (("safety-distance", "least link distance, model units"),
-                       ("velocity-scale", "fraction (0, 1] of the velocity limits"),
-                       ("acceleration-scale", "fraction (0, 1] of the acceleration limits"),
-                       ("sample-period", "output sample period, s"),
-                       ("budget", "time budget of the fallback, s (default 2)")):
+    for name, what in (
+        ("safety-distance", "least link distance, model units"),
+        ("velocity-scale", "fraction (0, 1] of the velocity limits"),
+        ("acceleration-scale", "fraction (0, 1] of the acceleration limits"),
+        ("sample-period", "output sample period, s"),
+        ("budget", "time budget of the fallback, s (default 2)"),
+    ):
         p.add_argument(f"--{name}", type=float, help=what)
-    p.add_argument("--strategy", choices=STRATEGY_NAMES,
-                   help="candidates to try (default auto: least intervention first)")
-    p.add_argument("--encoding", choices=sorted(ENCODING_NAMES), default="json",
-                   help="wire encoding (default json)")
+    p.add_argument(
+        "--strategy",
+        choices=STRATEGY_NAMES,
+        help="candidates to try (default auto: least intervention first)",
+    )
+    p.add_argument(
+        "--encoding",
+        choices=sorted(ENCODING_NAMES),
+        default="json",
+        help="wire encoding (default json)",
+    )
     p.add_argument("--json", action="store_true", help="print the reply as JSON")
     _connection_options(p)
     p.set_defaults(run=_run_plan)
@@ -234,10 +327,18 @@ def _plan_request(args: argparse.Namespace) -> dict[str, Any]:
         raise UsageError("give --request FILE, or both --start and --goal (14 values each)")
     if args.id is not None:
         request["id"] = args.id
-    options = {name: getattr(args, name) for name in
-               ("safety_distance", "velocity_scale", "acceleration_scale", "sample_period",
-                "budget", "strategy")
-               if getattr(args, name) is not None}
+    options = {
+        name: getattr(args, name)
+        for name in (
+            "safety_distance",
+            "velocity_scale",
+            "acceleration_scale",
+            "sample_period",
+            "budget",
+            "strategy",
+        )
+        if getattr(args, name) is not None
+    }
     if options:
         request["options"] = {**request.get("options", {}), **options}
     return request
@@ -268,8 +369,7 @@ def format_plan(reply: messages.PlanReply) -> str:
         f"at t = {clearance.time:.3f} s, links {printable(clearance.links[0])} / "
         f"{printable(clearance.links[1])}",
         f"intermediate points per arm: {points}; pushes {report.pushes}",
-        f"goal transition {report.goal_transition}, arm angle adjusted "
-        f"{report.arm_angle_adjusted}",
+        f"goal transition {report.goal_transition}, arm angle adjusted {report.arm_angle_adjusted}",
         f"method {report.method} (tried: "
         f"{', '.join(f'{a.method} {a.outcome}' for a in report.tried)})",
         f"planner {printable(report.planner_version)}, planned in "
@@ -294,14 +394,17 @@ def _run_model(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(msgspec.json.encode(document))
         return EXIT_OK
-    print(f"model {document.name!r} (units {printable(document.units)}), safety distance "
-          f"{document.safety_distance:g}")
+    print(
+        f"model {document.name!r} (units {printable(document.units)}), safety distance "
+        f"{document.safety_distance:g}"
+    )
     for index, arm in enumerate(document.arms):
-        names = document.joint_names[7 * index: 7 * index + 7]
-        print(f"arm {arm.name!r}: base xyz {arm.base.xyz}, rpy {arm.base.rpy}, "
-              f"link radius {arm.link_radius:g}")
-        for name, (lo, hi), v in zip(names, arm.position_limits, arm.velocity_limits,
-                                     strict=True):
+        names = document.joint_names[7 * index : 7 * index + 7]
+        print(
+            f"arm {arm.name!r}: base xyz {arm.base.xyz}, rpy {arm.base.rpy}, "
+            f"link radius {arm.link_radius:g}"
+        )
+        for name, (lo, hi), v in zip(names, arm.position_limits, arm.velocity_limits, strict=True):
             print(f"    {printable(name):<16} [{lo:+.3f}, {hi:+.3f}] rad, {v:.3f} rad/s")
     return EXIT_OK
 
@@ -310,15 +413,22 @@ def _run_model(args: argparse.Namespace) -> int:
 
 
 def _replay_parser(commands: Any) -> None:
-    p = commands.add_parser("replay", help="re-plan the requests of a log and compare",
-                            description="Re-plan every logged request (locally, or --remote "
-                                        "through the running service) and compare with the "
-                                        "logged replies, bit for bit or within --tolerance; "
-                                        "report.timing is excluded. Exits 1 on any difference.")
+    p = commands.add_parser(
+        "replay",
+        help="re-plan the requests of a log and compare",
+        description="Re-plan every logged request (locally, or --remote "
+        "through the running service) and compare with the "
+        "logged replies, bit for bit or within --tolerance; "
+        "report.timing is excluded. Exits 1 on any difference.",
+    )
     p.add_argument("logs", nargs="+", metavar="LOG.mcap", type=Path)
     p.add_argument("--remote", action="store_true", help="replay through the service")
-    p.add_argument("--tolerance", type=float, default=0.0,
-                   help="largest absolute difference accepted (default 0: bit for bit)")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=0.0,
+        help="largest absolute difference accepted (default 0: bit for bit)",
+    )
     p.add_argument("--verbose", "-v", action="store_true", help="list every case")
     _connection_options(p)
     p.set_defaults(run=_run_replay)

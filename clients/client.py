@@ -54,8 +54,13 @@ class PlannerError(Exception):
         request_id: the request's id, if any.
     """
 
-    def __init__(self, code: str, message: str, detail: dict[str, Any] | None = None,
-                 request_id: str | None = None) -> None:
+    def __init__(
+        self,
+        code: str,
+        message: str,
+        detail: dict[str, Any] | None = None,
+        request_id: str | None = None,
+    ) -> None:
         super().__init__(f"{code}: {message}")
         self.code = code
         self.message = message
@@ -141,15 +146,22 @@ class PlanResult:
         trajectory = reply.trajectory
         width = len(trajectory.joint_names)
         arrays = [decode_msgpack_floats(bytes(trajectory.time_from_start))] + [
-            decode_msgpack_floats(bytes(raw), width) for raw in
-            (trajectory.positions, trajectory.velocities, trajectory.accelerations)]
+            decode_msgpack_floats(bytes(raw), width)
+            for raw in (trajectory.positions, trajectory.velocities, trajectory.accelerations)
+        ]
         for array in arrays:
             if array is None or not (np.abs(array) <= messages.FLOAT_BOUND).all():
                 return None  # NaN fails the comparison too
         times, positions, velocities, accelerations = arrays
-        return cls(id=reply.id, joint_names=tuple(trajectory.joint_names),
-                   time_from_start=times, positions=positions, velocities=velocities,
-                   accelerations=accelerations, report=reply.report)
+        return cls(
+            id=reply.id,
+            joint_names=tuple(trajectory.joint_names),
+            time_from_start=times,
+            positions=positions,
+            velocities=velocities,
+            accelerations=accelerations,
+            report=reply.report,
+        )
 
 
 class _RawTrajectory(msgspec.Struct, forbid_unknown_fields=True):
@@ -188,10 +200,17 @@ class PlannerClient:
         ServiceUnavailable: if the session cannot be opened (nothing listens at ``connect``).
     """
 
-    def __init__(self, config: zenoh.Config | None = None, *,
-                 session: zenoh.Session | None = None, connect: Sequence[str] | None = None,
-                 config_file: str | Path | None = None, namespace: str = DEFAULT_NAMESPACE,
-                 timeout: float = DEFAULT_TIMEOUT_S, encoding: str = MSGPACK) -> None:
+    def __init__(
+        self,
+        config: zenoh.Config | None = None,
+        *,
+        session: zenoh.Session | None = None,
+        connect: Sequence[str] | None = None,
+        config_file: str | Path | None = None,
+        namespace: str = DEFAULT_NAMESPACE,
+        timeout: float = DEFAULT_TIMEOUT_S,
+        encoding: str = MSGPACK,
+    ) -> None:
         if encoding not in ENCODINGS:
             raise ValueError(f"encoding must be one of {list(ENCODINGS)}, got {encoding!r}")
         if not timeout > 0:
@@ -209,17 +228,26 @@ class PlannerClient:
                 raise ServiceUnavailable(
                     f"cannot reach a Zenoh peer for the planning service: {reason}. Most "
                     f"likely nothing listens at {_endpoints(settings)}"
-                    f"{_security_hint(config_file, config is not None)}") from error
+                    f"{_security_hint(config_file, config is not None)}"
+                ) from error
         self._session = session
         self._zenoh_encoding = zenoh.Encoding(encoding)
 
     # --- the two queries ----------------------------------------------------------------------
 
-    def plan(self, start: Sequence[float], goal: Sequence[float], *, id: str | None = None,
-             safety_distance: float | None = None, velocity_scale: float | None = None,
-             acceleration_scale: float | None = None,
-             sample_period: float | None = None, strategy: str | None = None,
-             budget: float | None = None) -> PlanResult:
+    def plan(
+        self,
+        start: Sequence[float],
+        goal: Sequence[float],
+        *,
+        id: str | None = None,
+        safety_distance: float | None = None,
+        velocity_scale: float | None = None,
+        acceleration_scale: float | None = None,
+        sample_period: float | None = None,
+        strategy: str | None = None,
+        budget: float | None = None,
+    ) -> PlanResult:
         """Plan from ``start`` to ``goal`` (14 joint positions each, rad).
 
         Options left ``None`` keep the service's defaults: ``strategy`` names the candidates to
@@ -227,11 +255,17 @@ class PlannerClient:
         ``fallback``), ``budget`` the fallback's time budget, s. Raises :class:`PlannerError`
         with the service's code, or :class:`ServiceUnavailable`.
         """
-        options: dict[str, Any] = {name: float(value) for name, value in (
-            ("safety_distance", safety_distance), ("velocity_scale", velocity_scale),
-            ("acceleration_scale", acceleration_scale), ("sample_period", sample_period),
-            ("budget", budget),
-        ) if value is not None}
+        options: dict[str, Any] = {
+            name: float(value)
+            for name, value in (
+                ("safety_distance", safety_distance),
+                ("velocity_scale", velocity_scale),
+                ("acceleration_scale", acceleration_scale),
+                ("sample_period", sample_period),
+                ("budget", budget),
+            )
+            if value is not None
+        }
         if strategy is not None:
             options["strategy"] = str(strategy)
         request: dict[str, Any] = {"start": _floats(start), "goal": _floats(goal)}
@@ -258,8 +292,9 @@ class PlannerClient:
         """
         key = f"{self.namespace}/{kind}"
         zenoh_encoding = self._zenoh_encoding if encoding is None else zenoh.Encoding(encoding)
-        replies = self._session.get(key, payload=payload or None, encoding=zenoh_encoding,
-                                    timeout=self.timeout)
+        replies = self._session.get(
+            key, payload=payload or None, encoding=zenoh_encoding, timeout=self.timeout
+        )
         for reply in replies:
             if reply.ok is not None:
                 sample = reply.ok
@@ -270,22 +305,26 @@ class PlannerClient:
                 raise ServiceUnavailable(
                     f"no reply from {key} within the timeout of {self.timeout:g} s: a service "
                     "serves this key but did not answer in time (it is stalled, overloaded, or "
-                    "planning for longer than the timeout)")
+                    "planning for longer than the timeout)"
+                )
             return RawReply(False, error_payload, str(error.encoding))
         if self._instances_up():
             raise ServiceUnavailable(
                 f"no reply from {key}: a twinarm service is up under {self.namespace!r} (its "
                 f"liveliness token is seen) but this query got no reply: access control most "
-                f"likely denies it to this client")
+                f"likely denies it to this client"
+            )
         raise ServiceUnavailable(
             f"no reply from {key}: no twinarm service serves this namespace at the configured "
-            f"endpoints, or access control denies the query (timeout {self.timeout:g} s)")
+            f"endpoints, or access control denies the query (timeout {self.timeout:g} s)"
+        )
 
     def _instances_up(self) -> bool:
         """Whether a service instance's liveliness token is seen under the namespace."""
         try:
-            tokens = self._session.liveliness().get(f"{self.namespace}/instances/*",
-                                                    timeout=min(self.timeout, 1.0))
+            tokens = self._session.liveliness().get(
+                f"{self.namespace}/instances/*", timeout=min(self.timeout, 1.0)
+            )
             return any(reply.ok is not None for reply in tokens)
         except zenoh.ZError:
             return False
@@ -326,9 +365,11 @@ def _security_hint(config_file: str | Path | None, custom: bool) -> str:
     if config_file is None and not custom:
         return ""
     where = f"; see {Path(config_file).name}" if config_file is not None else ""
-    return (f", or the peer refused this session: a user/password it does not know, a TLS "
-            f"certificate it does not trust (or one that does not name its host), or another "
-            f"protocol than its own (tcp/ against tls/){where}")
+    return (
+        f", or the peer refused this session: a user/password it does not know, a TLS "
+        f"certificate it does not trust (or one that does not name its host), or another "
+        f"protocol than its own (tcp/ against tls/){where}"
+    )
 
 
 def _floats(values: Sequence[float]) -> list[float]:
@@ -347,18 +388,28 @@ def decode_reply(raw: RawReply, kind: type[Any]) -> Any:
     try:
         return codec(encoding).decode(raw.payload, kind)
     except msgspec.DecodeError as error:  # ValidationError included
-        raise PlannerError(codes.INTERNAL, f"the service's reply does not match the contract "
-                                           f"({kind.__name__}): {error}") from error
+        raise PlannerError(
+            codes.INTERNAL,
+            f"the service's reply does not match the contract ({kind.__name__}): {error}",
+        ) from error
 
 
 def _error(payload: bytes, encoding: str) -> PlannerError:
     try:
         error = codec(encoding).decode(payload, messages.ErrorReply)
     except msgspec.DecodeError as failure:
-        return PlannerError(codes.INTERNAL, f"unreadable error reply from the service: "
-                                            f"{failure}; payload {payload[:200]!r}")
+        return PlannerError(
+            codes.INTERNAL,
+            f"unreadable error reply from the service: {failure}; payload {payload[:200]!r}",
+        )
     return PlannerError(error.code, error.message, error.detail, error.id)
 
 
-__all__ = ["MSGPACK", "PlanResult", "PlannerClient", "PlannerError", "RawReply",
-           "ServiceUnavailable"]
+__all__ = [
+    "MSGPACK",
+    "PlanResult",
+    "PlannerClient",
+    "PlannerError",
+    "RawReply",
+    "ServiceUnavailable",
+]

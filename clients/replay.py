@@ -84,8 +84,10 @@ class CaseResult:
         """One line, plus one per shown difference."""
         if self.ok:
             return f"{self.name}: equal"
-        lines = [f"{self.name}: {len(self.differences)} difference(s), max |diff| "
-                 f"{self.max_abs_difference:.3g}"]
+        lines = [
+            f"{self.name}: {len(self.differences)} difference(s), max |diff| "
+            f"{self.max_abs_difference:.3g}"
+        ]
         lines += [f"    {d}" for d in self.differences[:SHOWN_DIFFERENCES]]
         if len(self.differences) > SHOWN_DIFFERENCES:
             lines.append(f"    ... and {len(self.differences) - SHOWN_DIFFERENCES} more")
@@ -110,17 +112,24 @@ class ReplayReport:
         lines = [case.describe() for case in self.cases if verbose or not case.ok]
         failed = sum(not case.ok for case in self.cases)
         skipped = ", ".join(f"{n} {why}" for why, n in sorted(self.skipped.items()))
-        lines.append(f"{self.path.name}: {len(self.cases)} replayed, {failed} differ"
-                     + (f", skipped {skipped}" if skipped else "")
-                     + " (report.timing excluded)")
+        lines.append(
+            f"{self.path.name}: {len(self.cases)} replayed, {failed} differ"
+            + (f", skipped {skipped}" if skipped else "")
+            + " (report.timing excluded)"
+        )
         return "\n".join(lines)
 
 
 # --- comparison -------------------------------------------------------------------------------
 
 
-def compare(logged: bytes, logged_encoding: str, replayed: bytes, replayed_encoding: str,
-            tolerance: float = 0.0) -> tuple[list[Difference], float]:
+def compare(
+    logged: bytes,
+    logged_encoding: str,
+    replayed: bytes,
+    replayed_encoding: str,
+    tolerance: float = 0.0,
+) -> tuple[list[Difference], float]:
     """Compare two encoded answers; returns the differences and the largest |difference|.
 
     Both are decoded without a schema; :data:`EXCLUDED_PATHS` are ignored. With
@@ -155,8 +164,9 @@ def _walk(path: str, left: Any, right: Any, tolerance: float, out: list[Differen
             sub = f"{path}.{key}"
             if key not in left or key not in right:
                 if sub not in EXCLUDED_PATHS:
-                    out.append(Difference(sub, left.get(key, "<absent>"),
-                                          right.get(key, "<absent>")))
+                    out.append(
+                        Difference(sub, left.get(key, "<absent>"), right.get(key, "<absent>"))
+                    )
                 continue
             largest = max(largest, _walk(sub, left[key], right[key], tolerance, out))
         return largest
@@ -164,8 +174,13 @@ def _walk(path: str, left: Any, right: Any, tolerance: float, out: list[Differen
         if len(left) != len(right):
             out.append(Difference(f"{path} (length)", len(left), len(right)))
             return math.inf
-        return max((_walk(f"{path}[{i}]", a, b, tolerance, out)
-                    for i, (a, b) in enumerate(zip(left, right, strict=True))), default=0.0)
+        return max(
+            (
+                _walk(f"{path}[{i}]", a, b, tolerance, out)
+                for i, (a, b) in enumerate(zip(left, right, strict=True))
+            ),
+            default=0.0,
+        )
     if _is_number(left) and _is_number(right):
         return _compare_numbers(path, left, right, tolerance, out)
     if type(left) is not type(right) or left != right:
@@ -177,8 +192,9 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-def _compare_numbers(path: str, left: float, right: float, tolerance: float,
-                     out: list[Difference]) -> float:
+def _compare_numbers(
+    path: str, left: float, right: float, tolerance: float, out: list[Difference]
+) -> float:
     gap = abs(float(left) - float(right))
     if tolerance > 0:
         equal = gap <= tolerance
@@ -205,8 +221,7 @@ class ReplayCase:
     @property
     def name(self) -> str:
         """``plan-0003`` or ``plan-0003-<id>``."""
-        return CaseResult(self.exchange.kind, self.exchange.sequence, self.request_id, (),
-                          0.0).name
+        return CaseResult(self.exchange.kind, self.exchange.sequence, self.request_id, (), 0.0).name
 
     @property
     def request_id(self) -> str | None:
@@ -221,8 +236,10 @@ def load_cases(path: str | Path) -> tuple[list[ReplayCase], dict[str, int]]:
     contents = read_log(path)
     document = contents.model_document
     if document is None:
-        raise ValueError(f"{Path(path).name}: the log holds no model document "
-                         "(model.json attachment); it cannot be replayed")
+        raise ValueError(
+            f"{Path(path).name}: the log holds no model document "
+            "(model.json attachment); it cannot be replayed"
+        )
     max_payload = int(contents.run.get("max_payload", 0)) or _default_max_payload()
     max_reply = int(contents.run.get("max_reply", 0))
     cases, skipped = [], {}
@@ -252,8 +269,9 @@ def replay_case_local(case: ReplayCase, tolerance: float = 0.0) -> CaseResult:
     return _result(case, outcome.ok, outcome.payload, outcome.encoding, tolerance)
 
 
-def replay_case_remote(case: ReplayCase, client: PlannerClient,
-                       tolerance: float = 0.0) -> CaseResult:
+def replay_case_remote(
+    case: ReplayCase, client: PlannerClient, tolerance: float = 0.0
+) -> CaseResult:
     """Replay one case through a running service (the same request bytes and encoding)."""
     exchange = case.exchange
     raw = client.request(exchange.kind, exchange.request, exchange.request_encoding)
@@ -261,8 +279,9 @@ def replay_case_remote(case: ReplayCase, client: PlannerClient,
     return _result(case, raw.ok, raw.payload, encoding, tolerance)
 
 
-def replay(paths: Iterable[str | Path], *, client: PlannerClient | None = None,
-           tolerance: float = 0.0) -> Iterator[ReplayReport]:
+def replay(
+    paths: Iterable[str | Path], *, client: PlannerClient | None = None, tolerance: float = 0.0
+) -> Iterator[ReplayReport]:
     """Replay each log file, locally or (with ``client``) remotely; one report per file."""
     for path in paths:
         cases, skipped = load_cases(path)
@@ -275,23 +294,33 @@ def replay(paths: Iterable[str | Path], *, client: PlannerClient | None = None,
         yield report
 
 
-def _result(case: ReplayCase, ok: bool, payload: bytes, encoding: str,
-            tolerance: float) -> CaseResult:
+def _result(
+    case: ReplayCase, ok: bool, payload: bytes, encoding: str, tolerance: float
+) -> CaseResult:
     exchange = case.exchange
     assert exchange.reply is not None and exchange.reply_encoding is not None
-    differences, largest = compare(exchange.reply, exchange.reply_encoding, payload, encoding,
-                                   tolerance)
+    differences, largest = compare(
+        exchange.reply, exchange.reply_encoding, payload, encoding, tolerance
+    )
     if ok != exchange.ok:
-        differences.insert(0, Difference("outcome", "reply" if exchange.ok else "error",
-                                         "reply" if ok else "error"))
-    return CaseResult(exchange.kind, exchange.sequence, case.request_id, tuple(differences),
-                      largest if differences else 0.0)
+        differences.insert(
+            0,
+            Difference("outcome", "reply" if exchange.ok else "error", "reply" if ok else "error"),
+        )
+    return CaseResult(
+        exchange.kind,
+        exchange.sequence,
+        case.request_id,
+        tuple(differences),
+        largest if differences else 0.0,
+    )
 
 
 def _request_id(exchange: LoggedExchange) -> str | None:
     try:
         value = codec(_wire(exchange.request_encoding, exchange.request)).decode_untyped(
-            exchange.request)
+            exchange.request
+        )
     except (msgspec.DecodeError, ValueError, RecursionError):
         return None
     found = value.get("id") if isinstance(value, dict) else None

@@ -30,5 +30,4 @@ def assert_replays(case: ReplayCase, tolerance: float = 0.0) -> None:
     """Replay ``case`` locally; raise ``AssertionError`` listing the differences if any."""
     result = replay_case_local(case, tolerance)
     if not result.ok:
-        raise AssertionError(f"{case.path.name}: replay differs from the log\n"
-                             f"{result.describe()}")
+        raise AssertionError(f"{case.path.name}: replay differs from the log\n{result.describe()}")

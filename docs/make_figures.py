@@ -45,10 +45,14 @@ def main() -> int:
     for scenario in crossing_scenarios(model, 20, 0):
         reply = reply_of(model, scenario.start, scenario.goal)
         if reply is not None:
-            render.draw(model.to_document(), reply, DOCS / "plan_default.png",
-                        title=f"twinarm plan of {scenario.name}: {reply['report']['duration']:.2f}"
-                              f" s, least clearance {reply['report']['clearance']['distance']:.3f}"
-                              " m")
+            render.draw(
+                model.to_document(),
+                reply,
+                DOCS / "plan_default.png",
+                title=f"twinarm plan of {scenario.name}: {reply['report']['duration']:.2f}"
+                f" s, least clearance {reply['report']['clearance']['distance']:.3f}"
+                " m",
+            )
             print(f"docs/plan_default.png: {scenario.name}")
             break
     paper = preset("paper")
@@ -57,9 +61,13 @@ def main() -> int:
         print("docs/paper_scenario.png: plan() refuses the paper's scenario", file=sys.stderr)
         return 1
     report = reply["report"]
-    render.draw(paper.to_document(), reply, DOCS / "paper_scenario.png",
-                title=f"the paper's scenario, twinarm plan: {report['duration']:.2f} s, least "
-                      f"clearance {report['clearance']['distance']:.2f} (safety 10)")
+    render.draw(
+        paper.to_document(),
+        reply,
+        DOCS / "paper_scenario.png",
+        title=f"the paper's scenario, twinarm plan: {report['duration']:.2f} s, least "
+        f"clearance {report['clearance']['distance']:.2f} (safety 10)",
+    )
     print("docs/paper_scenario.png: twinarm plan")
     return 0
 

@@ -55,9 +55,7 @@ def quintic_duration(delta: np.ndarray, velocity: np.ndarray, acceleration: np.n
     return float(max(by_speed.max(initial=0.0), by_acceleration.max(initial=0.0)))
 
 
-def bang_bang_duration(
-    delta: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
-) -> float:
+def bang_bang_duration(delta: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray) -> float:
     """Time-optimal duration (s) of the straight joint line ``delta`` (14,) rad, rest to rest,
     under ``velocity`` (14,) rad/s and ``acceleration`` (14,) rad/s^2 limits: the slowest
     joint's own bang-bang time (accelerate, cruise if the speed limit is reached, decelerate),

@@ -220,8 +220,9 @@ def hand_forearm_angle(arm_doc: Mapping[str, Any], q: np.ndarray) -> np.ndarray:
 # --- segment distance ---------------------------------------------------------------------------
 
 
-def _closest_on_segment(point: np.ndarray, origin: np.ndarray, direction: np.ndarray,
-                        length2: np.ndarray) -> np.ndarray:
+def _closest_on_segment(
+    point: np.ndarray, origin: np.ndarray, direction: np.ndarray, length2: np.ndarray
+) -> np.ndarray:
     """Clamped parameter in [0, 1] of the point of a segment closest to ``point``.
 
     Shapes (..., 3), (..., 3), (..., 3), (...,) -> (...,). A zero-length segment gives 0.
@@ -231,8 +232,9 @@ def _closest_on_segment(point: np.ndarray, origin: np.ndarray, direction: np.nda
     return np.where(length2 > 0, np.clip(u, 0.0, 1.0), 0.0)
 
 
-def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def segment_distance(
+    p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact least distance between segments P = [p0, p1] and Q = [q0, q1].
 
     With P(s) = p0 + s (p1 - p0) and Q(t) = q0 + t (q1 - q0), the squared distance
@@ -285,20 +287,25 @@ def segment_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndar
 
     s_all = np.stack(candidates_s, -1)
     t_all = np.stack(candidates_t, -1)
-    gap = (p0[..., None, :] + s_all[..., None] * u[..., None, :]
-           - q0[..., None, :] - t_all[..., None] * v[..., None, :])
+    gap = (
+        p0[..., None, :]
+        + s_all[..., None] * u[..., None, :]
+        - q0[..., None, :]
+        - t_all[..., None] * v[..., None, :]
+    )
     dist = np.sqrt(np.einsum("...ck,...ck->...c", gap, gap))
     best = np.argmin(dist, axis=-1)[..., None]
-    return (np.take_along_axis(dist, best, -1)[..., 0],
-            np.take_along_axis(s_all, best, -1)[..., 0],
-            np.take_along_axis(t_all, best, -1)[..., 0])
+    return (
+        np.take_along_axis(dist, best, -1)[..., 0],
+        np.take_along_axis(s_all, best, -1)[..., 0],
+        np.take_along_axis(t_all, best, -1)[..., 0],
+    )
 
 
 # --- link distance ------------------------------------------------------------------------------
 
 
-def link_distance(model_doc: Mapping[str, Any], q14: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def link_distance(model_doc: Mapping[str, Any], q14: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Least distance between a link of the first arm and a link of the second.
 
     Args:
@@ -317,8 +324,9 @@ def link_distance(model_doc: Mapping[str, Any], q14: np.ndarray
     pts1 = arm_points(arm1, q14[:, :JOINTS_PER_ARM])
     pts2 = arm_points(arm2, q14[:, JOINTS_PER_ARM:])
     # Links as (N, 4, 1, 3) against (N, 1, 4, 3): all 16 pairs at once.
-    dist, _, _ = segment_distance(pts1[:, :-1, None], pts1[:, 1:, None],
-                                  pts2[:, None, :-1], pts2[:, None, 1:])
+    dist, _, _ = segment_distance(
+        pts1[:, :-1, None], pts1[:, 1:, None], pts2[:, None, :-1], pts2[:, None, 1:]
+    )
     flat = dist.reshape(len(q14), -1)
     index = np.argmin(flat, axis=1)
     links = len(LINK_NAMES)
@@ -354,8 +362,9 @@ def _limits(model_doc: Mapping[str, Any], field: str) -> np.ndarray:
     return np.concatenate([np.asarray(arm[field], dtype=float) for arm in model_doc["arms"]])
 
 
-def _continuous_clearance(model_doc: Mapping[str, Any], times: np.ndarray, positions: np.ndarray,
-                          safety: float) -> list[str]:
+def _continuous_clearance(
+    model_doc: Mapping[str, Any], times: np.ndarray, positions: np.ndarray, safety: float
+) -> list[str]:
     """Check the link distance between samples, on the joint-space linear interpolant.
 
     Argument. Along q(lam) = q_k + lam (q_{k+1} - q_k), lam in [0, 1], the velocity of any point
@@ -380,8 +389,10 @@ def _continuous_clearance(model_doc: Mapping[str, Any], times: np.ndarray, posit
     sample_floor = safety * (1.0 - CLEARANCE_SAMPLE_TOLERANCE)
     reach = np.concatenate([joint_reach(arm) for arm in model_doc["arms"]])
     dq = np.abs(np.diff(positions, axis=0))
-    lipschitz = (dq[:, :JOINTS_PER_ARM] @ reach[:JOINTS_PER_ARM]
-                 + dq[:, JOINTS_PER_ARM:] @ reach[JOINTS_PER_ARM:])
+    lipschitz = (
+        dq[:, :JOINTS_PER_ARM] @ reach[:JOINTS_PER_ARM]
+        + dq[:, JOINTS_PER_ARM:] @ reach[JOINTS_PER_ARM:]
+    )
     dist, _ = link_distance(model_doc, positions)
     # Pending sub-intervals: interval index k, lam_a, lam_b, D_a, D_b.
     k = np.arange(len(positions) - 1)
@@ -398,27 +409,48 @@ def _continuous_clearance(model_doc: Mapping[str, Any], times: np.ndarray, posit
         q_m = positions[k] + lam_m[:, None] * (positions[k + 1] - positions[k])
         d_m, _ = link_distance(model_doc, q_m)
         bad = d_m < sample_floor
-        failures.extend(zip(times[k[bad]] + lam_m[bad] * (times[k[bad] + 1] - times[k[bad]]),
-                            d_m[bad], strict=True))
-        k, lam_a, lam_b, d_a, d_b = (np.concatenate(pair) for pair in (
-            (k, k), (lam_a, lam_m), (lam_m, lam_b), (d_a, d_m), (d_m, d_b)))
+        failures.extend(
+            zip(
+                times[k[bad]] + lam_m[bad] * (times[k[bad] + 1] - times[k[bad]]),
+                d_m[bad],
+                strict=True,
+            )
+        )
+        k, lam_a, lam_b, d_a, d_b = (
+            np.concatenate(pair)
+            for pair in ((k, k), (lam_a, lam_m), (lam_m, lam_b), (d_a, d_m), (d_m, d_b))
+        )
     else:
-        return [f"clearance between samples: could not certify {len(k)} sub-interval(s) in "
-                f"{CLEARANCE_MAX_BISECTIONS} bisections"]
+        return [
+            f"clearance between samples: could not certify {len(k)} sub-interval(s) in "
+            f"{CLEARANCE_MAX_BISECTIONS} bisections"
+        ]
     if not failures:
         return []
     failures.sort()
     worst = min(failures, key=lambda f: f[1])
-    return [f"clearance between samples: the interpolated motion comes closer than the safety "
-            f"distance {_fmt(safety)} at {len(failures)} point(s), first at "
-            f"t = {failures[0][0]:.6g} s (distance {failures[0][1]:.6g}), least "
-            f"{worst[1]:.6g} at t = {worst[0]:.6g} s"]
+    return [
+        f"clearance between samples: the interpolated motion comes closer than the safety "
+        f"distance {_fmt(safety)} at {len(failures)} point(s), first at "
+        f"t = {failures[0][0]:.6g} s (distance {failures[0][1]:.6g}), least "
+        f"{worst[1]:.6g} at t = {worst[0]:.6g} s"
+    ]
 
 
-def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_from_start: Any,
-                     positions: Any, velocities: Any, accelerations: Any, *,
-                     safety_distance: float | None = None, velocity_scale: float = 1.0,
-                     acceleration_scale: float = 1.0, sample_period: float = 0.01) -> list[str]:
+def check_trajectory(
+    model_doc: Mapping[str, Any],
+    start: Any,
+    goal: Any,
+    time_from_start: Any,
+    positions: Any,
+    velocities: Any,
+    accelerations: Any,
+    *,
+    safety_distance: float | None = None,
+    velocity_scale: float = 1.0,
+    acceleration_scale: float = 1.0,
+    sample_period: float = 0.01,
+) -> list[str]:
     """Every way the trajectory breaks the contract, as human-readable messages (empty = OK).
 
     Args:
@@ -461,17 +493,26 @@ def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_f
     pos, vel, acc = (np.asarray(x, dtype=float) for x in (positions, velocities, accelerations))
 
     n = times.shape[0] if times.ndim == 1 else -1
-    for name, array, shape in (("start", start, (JOINT_COUNT,)), ("goal", goal, (JOINT_COUNT,)),
-                               ("time_from_start", times, (max(n, 1),)),
-                               ("positions", pos, (max(n, 1), JOINT_COUNT)),
-                               ("velocities", vel, (max(n, 1), JOINT_COUNT)),
-                               ("accelerations", acc, (max(n, 1), JOINT_COUNT))):
+    for name, array, shape in (
+        ("start", start, (JOINT_COUNT,)),
+        ("goal", goal, (JOINT_COUNT,)),
+        ("time_from_start", times, (max(n, 1),)),
+        ("positions", pos, (max(n, 1), JOINT_COUNT)),
+        ("velocities", vel, (max(n, 1), JOINT_COUNT)),
+        ("accelerations", acc, (max(n, 1), JOINT_COUNT)),
+    ):
         if array.shape != shape:
             v.append(f"shape: {name} has shape {list(array.shape)}, expected {list(shape)}")
     if v:
         return v
-    for name, array in (("start", start), ("goal", goal), ("time_from_start", times),
-                        ("positions", pos), ("velocities", vel), ("accelerations", acc)):
+    for name, array in (
+        ("start", start),
+        ("goal", goal),
+        ("time_from_start", times),
+        ("positions", pos),
+        ("velocities", vel),
+        ("accelerations", acc),
+    ):
         if not np.all(np.isfinite(array)):
             bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
             v.append(f"finite: {name}{list(bad)} = {_fmt(array[bad])} is not finite")
@@ -486,40 +527,63 @@ def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_f
     dt = np.diff(times)
     if np.any(dt <= 0):
         k = int(np.argmax(dt <= 0))
-        v.append(f"time: not strictly increasing: time_from_start[{k + 1}] = "
-                 f"{_fmt(times[k + 1])} s <= time_from_start[{k}] = {_fmt(times[k])} s")
+        v.append(
+            f"time: not strictly increasing: time_from_start[{k + 1}] = "
+            f"{_fmt(times[k + 1])} s <= time_from_start[{k}] = {_fmt(times[k])} s"
+        )
     if len(dt) > 1:
         off = np.abs(dt[:-1] - sample_period) > TIME_TOLERANCE
         if off.any():
             k = int(np.argmax(off))
-            v.append(f"time: {int(off.sum())} interval(s) differ from the sample period "
-                     f"{_fmt(sample_period)} s, first time_from_start[{k + 1}] - "
-                     f"time_from_start[{k}] = {_fmt(dt[k])} s")
+            v.append(
+                f"time: {int(off.sum())} interval(s) differ from the sample period "
+                f"{_fmt(sample_period)} s, first time_from_start[{k + 1}] - "
+                f"time_from_start[{k}] = {_fmt(dt[k])} s"
+            )
     if len(dt) and dt[-1] > sample_period + TIME_TOLERANCE:
-        v.append(f"time: the last interval {_fmt(dt[-1])} s is longer than the sample period "
-                 f"{_fmt(sample_period)} s")
+        v.append(
+            f"time: the last interval {_fmt(dt[-1])} s is longer than the sample period "
+            f"{_fmt(sample_period)} s"
+        )
 
     # End points.
     for kind, sample, target in (("start", 0, start), ("goal", len(pos) - 1, goal)):
-        _report(v, kind, (np.abs(pos[sample] - target) > ENDPOINT_TOLERANCE)[None],
-                lambda _, j, sample=sample, target=target, kind=kind:
+        _report(
+            v,
+            kind,
+            (np.abs(pos[sample] - target) > ENDPOINT_TOLERANCE)[None],
+            lambda _, j, sample=sample, target=target, kind=kind: (
                 f"positions[{sample}][{j}] = {_fmt(pos[sample, j])} rad but {kind} "
-                f"{label(j)} is {_fmt(target[j])} rad")
+                f"{label(j)} is {_fmt(target[j])} rad"
+            ),
+        )
 
     # Limits.
     lim = np.vstack([np.asarray(arm["position_limits"], dtype=float) for arm in arms])
-    _report(v, "position limit", (pos < lim[:, 0] - POSITION_LIMIT_TOLERANCE)
-            | (pos > lim[:, 1] + POSITION_LIMIT_TOLERANCE),
-            lambda k, j: f"positions[{k}][{j}] = {_fmt(pos[k, j])} rad of {label(j)} is outside "
-            f"[{_fmt(lim[j, 0])}, {_fmt(lim[j, 1])}]")
+    _report(
+        v,
+        "position limit",
+        (pos < lim[:, 0] - POSITION_LIMIT_TOLERANCE) | (pos > lim[:, 1] + POSITION_LIMIT_TOLERANCE),
+        lambda k, j: (
+            f"positions[{k}][{j}] = {_fmt(pos[k, j])} rad of {label(j)} is outside "
+            f"[{_fmt(lim[j, 0])}, {_fmt(lim[j, 1])}]"
+        ),
+    )
     vmax = _limits(model_doc, "velocity_limits") * velocity_scale
     amax = _limits(model_doc, "acceleration_limits") * acceleration_scale
-    for kind, values, bound, unit in (("velocity limit", vel, vmax, "rad/s"),
-                                      ("acceleration limit", acc, amax, "rad/s^2")):
-        _report(v, kind, np.abs(values) > bound * (1.0 + LIMIT_RELATIVE_TOLERANCE),
-                lambda k, j, values=values, bound=bound, unit=unit:
+    for kind, values, bound, unit in (
+        ("velocity limit", vel, vmax, "rad/s"),
+        ("acceleration limit", acc, amax, "rad/s^2"),
+    ):
+        _report(
+            v,
+            kind,
+            np.abs(values) > bound * (1.0 + LIMIT_RELATIVE_TOLERANCE),
+            lambda k, j, values=values, bound=bound, unit=unit: (
                 f"|{_fmt(values[k, j])}| {unit} at sample {k} of {label(j)} exceeds "
-                f"{_fmt(bound[j])}")
+                f"{_fmt(bound[j])}"
+            ),
+        )
 
     # Consistency.
     if len(dt) and np.all(dt > 0):
@@ -527,38 +591,61 @@ def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_f
         a_bound = amax * (1.0 + LIMIT_RELATIVE_TOLERANCE)
         pos_error = np.abs(np.diff(pos, axis=0) - h * (vel[:-1] + vel[1:]) / 2)
         pos_tol = a_bound * h**2 / 4 + CONSISTENCY_ABSOLUTE_TOLERANCE
-        _report(v, "position/velocity consistency", pos_error > pos_tol,
-                lambda k, j: f"interval {k}-{k + 1} of {label(j)}: positions change by "
+        _report(
+            v,
+            "position/velocity consistency",
+            pos_error > pos_tol,
+            lambda k, j: (
+                f"interval {k}-{k + 1} of {label(j)}: positions change by "
                 f"{_fmt(pos[k + 1, j] - pos[k, j])} rad, the velocities integrate to "
                 f"{_fmt(dt[k] * (vel[k, j] + vel[k + 1, j]) / 2)} rad "
-                f"(tolerance {pos_tol[k, j]:.3g})")
+                f"(tolerance {pos_tol[k, j]:.3g})"
+            ),
+        )
         mean_acc = np.diff(vel, axis=0) / h
         slack = ACCELERATION_CONSISTENCY_FRACTION * a_bound + CONSISTENCY_ABSOLUTE_TOLERANCE / h
         low = np.minimum(acc[:-1], acc[1:]) - slack
         high = np.maximum(acc[:-1], acc[1:]) + slack
-        _report(v, "velocity/acceleration consistency", (mean_acc < low) | (mean_acc > high),
-                lambda k, j: f"interval {k}-{k + 1} of {label(j)}: mean acceleration "
+        _report(
+            v,
+            "velocity/acceleration consistency",
+            (mean_acc < low) | (mean_acc > high),
+            lambda k, j: (
+                f"interval {k}-{k + 1} of {label(j)}: mean acceleration "
                 f"{_fmt(mean_acc[k, j])} rad/s^2 is outside the sampled range "
-                f"[{_fmt(acc[k:k + 2, j].min())}, {_fmt(acc[k:k + 2, j].max())}] rad/s^2 "
-                f"(slack {slack[k, j]:.3g})")
+                f"[{_fmt(acc[k : k + 2, j].min())}, {_fmt(acc[k : k + 2, j].max())}] rad/s^2 "
+                f"(slack {slack[k, j]:.3g})"
+            ),
+        )
 
     # Rest to rest.
     for sample in sorted({0, len(pos) - 1}):
         for what, values, unit in (("velocity", vel, "rad/s"), ("acceleration", acc, "rad/s^2")):
-            _report(v, "rest", (np.abs(values[sample]) > REST_TOLERANCE)[None],
-                    lambda _, j, sample=sample, what=what, values=values, unit=unit:
+            _report(
+                v,
+                "rest",
+                (np.abs(values[sample]) > REST_TOLERANCE)[None],
+                lambda _, j, sample=sample, what=what, values=values, unit=unit: (
                     f"{what} at sample {sample} of {label(j)} is {_fmt(values[sample, j])} "
-                    f"{unit}, expected 0")
+                    f"{unit}, expected 0"
+                ),
+            )
 
     # Clearance at the samples and between them.
     safety = float(model_doc["safety_distance"] if safety_distance is None else safety_distance)
     dist, pair = link_distance(model_doc, pos)
     close = dist < safety * (1.0 - CLEARANCE_SAMPLE_TOLERANCE)
-    _report(v, "clearance", close[:, None],
-            lambda k, _: f"sample {k} (t = {_fmt(times[k])} s): links "
+    _report(
+        v,
+        "clearance",
+        close[:, None],
+        lambda k, _: (
+            f"sample {k} (t = {_fmt(times[k])} s): links "
             f"{LINK_NAMES[pair[k, 0]]} of arm {arms[0]['name']!r} and "
             f"{LINK_NAMES[pair[k, 1]]} of arm {arms[1]['name']!r} are "
-            f"{_fmt(dist[k])} apart, less than the safety distance {_fmt(safety)}")
+            f"{_fmt(dist[k])} apart, less than the safety distance {_fmt(safety)}"
+        ),
+    )
     if len(pos) > 1:
         v.extend(_continuous_clearance(model_doc, times, pos, safety))
 
@@ -567,15 +654,21 @@ def check_trajectory(model_doc: Mapping[str, Any], start: Any, goal: Any, time_f
         limit = hand_forearm_limit(arm)
         if limit is None:
             continue
-        pts = arm_points(arm, pos[:, m * JOINTS_PER_ARM:(m + 1) * JOINTS_PER_ARM])
+        pts = arm_points(arm, pos[:, m * JOINTS_PER_ARM : (m + 1) * JOINTS_PER_ARM])
         forearm = pts[:, 3] - pts[:, 2]
         hand = pts[:, 4] - pts[:, 3]
         dot = np.einsum("nk,nk->n", forearm, hand)
         lengths = np.linalg.norm(forearm, axis=1) * np.linalg.norm(hand, axis=1)
         floor = -(np.cos(limit) + HAND_ANGLE_TOLERANCE) * lengths
-        angle = hand_forearm_angle(arm, pos[:, m * JOINTS_PER_ARM:(m + 1) * JOINTS_PER_ARM])
-        _report(v, "hand-forearm angle", (dot < floor)[:, None],
-                lambda k, _, arm=arm, angle=angle, limit=limit: f"sample {k} of arm "
+        angle = hand_forearm_angle(arm, pos[:, m * JOINTS_PER_ARM : (m + 1) * JOINTS_PER_ARM])
+        _report(
+            v,
+            "hand-forearm angle",
+            (dot < floor)[:, None],
+            lambda k, _, arm=arm, angle=angle, limit=limit: (
+                f"sample {k} of arm "
                 f"{arm['name']!r}: the hand-forearm angle {np.degrees(angle[k]):.6g} deg is "
-                f"below the arm's limit {np.degrees(limit):.6g} deg")
+                f"below the arm's limit {np.degrees(limit):.6g} deg"
+            ),
+        )
     return v

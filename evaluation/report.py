@@ -89,8 +89,7 @@ def summarise(
         for name in sorted({o.method for o in ok if o.method})
     }
     clear = [
-        o for o in ok
-        if not o.baseline_collides and not o.baseline_other and o.line_duration > 0.0
+        o for o in ok if not o.baseline_collides and not o.baseline_other and o.line_duration > 0.0
     ]
     total = len(outcomes)
     return {

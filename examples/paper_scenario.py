@@ -46,8 +46,13 @@ def fmt(v: np.ndarray | tuple[float, ...]) -> str:
 def push_wrists(model_arms: tuple[ArmModel, ArmModel]) -> np.ndarray:
     """Stage 1 on Table I, as in tests/planner/test_table2.py: the wrists (1, 2, 3) at the
     first push, t = 0.5 (P_w,m)."""
-    wrist_path = plan_wrists(START_WRISTS, GOAL_WRISTS, R_T * (1 - 1e-5),
-                             model_arms[1].shoulder - model_arms[0].shoulder, R_T)
+    wrist_path = plan_wrists(
+        START_WRISTS,
+        GOAL_WRISTS,
+        R_T * (1 - 1e-5),
+        model_arms[1].shoulder - model_arms[0].shoulder,
+        R_T,
+    )
     k = int(np.flatnonzero(wrist_path.times == 0.5)[0])
     return wrist_path.points[k : k + 1]
 
@@ -61,10 +66,16 @@ def table_two(model_arms: tuple[ArmModel, ArmModel]) -> dict[str, np.ndarray]:
         j = 1 - i
         other = (model_arms[j].shoulder, elbows[:, j], wrists[:, j])
         side = float(side_of(wrists[:, i], *other)[0])
-        hands[i] = wrists[0, i] + model_arms[i].hand * strategy_hand(
-            elbows[:, i], wrists[:, i], *other, side)[0]
-    return {"P_e,m": elbows[0], "P_w,m": wrists[0], "P_h,m": hands,
-            "P_e,e": strategy_elbows(model_arms, GOAL_WRISTS[None])[0]}
+        hands[i] = (
+            wrists[0, i]
+            + model_arms[i].hand * strategy_hand(elbows[:, i], wrists[:, i], *other, side)[0]
+        )
+    return {
+        "P_e,m": elbows[0],
+        "P_w,m": wrists[0],
+        "P_h,m": hands,
+        "P_e,e": strategy_elbows(model_arms, GOAL_WRISTS[None])[0],
+    }
 
 
 def hand_direction(hand: np.ndarray, wrist: np.ndarray, elbow: np.ndarray) -> np.ndarray:
@@ -77,15 +88,19 @@ def hand_direction(hand: np.ndarray, wrist: np.ndarray, elbow: np.ndarray) -> np
 
 def joints(arm: ArmModel, elbow: np.ndarray, wrist: np.ndarray, hand: np.ndarray) -> np.ndarray:
     direction = hand_direction(hand, wrist, elbow)
-    return solve(arm, elbow[None], wrist[None], direction[None], np.zeros(1), BRANCHES,
-                 np.zeros(7))[0]
+    return solve(
+        arm, elbow[None], wrist[None], direction[None], np.zeros(1), BRANCHES, np.zeros(7)
+    )[0]
 
 
 def outside_limits(arm: ArmModel, q: np.ndarray) -> list[str]:
     lo, hi = arm.position_limits.T
-    return [f"joint {j + 1} = {math.degrees(q[j]):.1f} deg outside "
-            f"[{math.degrees(lo[j]):.0f}, {math.degrees(hi[j]):.0f}]"
-            for j in range(7) if not lo[j] <= q[j] <= hi[j]]
+    return [
+        f"joint {j + 1} = {math.degrees(q[j]):.1f} deg outside "
+        f"[{math.degrees(lo[j]):.0f}, {math.degrees(hi[j]):.0f}]"
+        for j in range(7)
+        if not lo[j] <= q[j] <= hi[j]
+    ]
 
 
 def planner_goal_elbows(model_arms: tuple[ArmModel, ArmModel]) -> np.ndarray:
@@ -96,22 +111,28 @@ def planner_goal_elbows(model_arms: tuple[ArmModel, ArmModel]) -> np.ndarray:
     return strategy_elbows(model_arms, GOAL_WRISTS[None], over)[0]
 
 
-def configuration(model_arms: tuple[ArmModel, ArmModel], elbows: np.ndarray,
-                  wrists: np.ndarray, hands: np.ndarray) -> np.ndarray:
+def configuration(
+    model_arms: tuple[ArmModel, ArmModel], elbows: np.ndarray, wrists: np.ndarray, hands: np.ndarray
+) -> np.ndarray:
     """The 14 joint values (rad) of both arms with these elbows, wrists and hands (2, 3)."""
-    return np.concatenate([joints(model_arms[i], elbows[i], wrists[i], hands[i])
-                           for i in range(2)])
+    return np.concatenate([joints(model_arms[i], elbows[i], wrists[i], hands[i]) for i in range(2)])
 
 
 def start_and_goal(model_arms: tuple[ArmModel, ArmModel]) -> tuple[np.ndarray, np.ndarray]:
     """Table I's start (its elbows are stage 2's) and the goal with the planner's elbows."""
     start_elbows = strategy_elbows(model_arms, START_WRISTS[None])[0]
-    return (configuration(model_arms, start_elbows, START_WRISTS, START_HANDS),
-            configuration(model_arms, planner_goal_elbows(model_arms), GOAL_WRISTS, GOAL_HANDS))
+    return (
+        configuration(model_arms, start_elbows, START_WRISTS, START_HANDS),
+        configuration(model_arms, planner_goal_elbows(model_arms), GOAL_WRISTS, GOAL_HANDS),
+    )
 
 
-def run_plan(model, start: np.ndarray, goal: np.ndarray,  # type: ignore[no-untyped-def]
-             strategy: str = "auto") -> bool:
+def run_plan(
+    model,
+    start: np.ndarray,
+    goal: np.ndarray,  # type: ignore[no-untyped-def]
+    strategy: str = "auto",
+) -> bool:
     try:
         result = plan(model, start, goal, PlanOptions(strategy=strategy))
     except PlanningError as error:
@@ -119,16 +140,22 @@ def run_plan(model, start: np.ndarray, goal: np.ndarray,  # type: ignore[no-unty
         return False
     report, trajectory = result.report, result.trajectory
     tried = ", ".join(f"{a.method} {a.outcome}" for a in report.tried)
-    print(f"plan(): OK duration {report.duration:.3f} s, {len(trajectory.time_from_start)} "
-          f"samples, {report.pushes} push(es) at distance {report.push_distance:g}; "
-          f"strategy {strategy}: method {report.method} (tried {tried})")
+    print(
+        f"plan(): OK duration {report.duration:.3f} s, {len(trajectory.time_from_start)} "
+        f"samples, {report.pushes} push(es) at distance {report.push_distance:g}; "
+        f"strategy {strategy}: method {report.method} (tried {tried})"
+    )
     c = report.clearance
-    print(f"  clearance {c.distance:.3f} ({c.links[0]} / {c.links[1]}) at {c.time:.3f} s, "
-          f"safety {report.safety_distance:g}; goal transition {report.goal_transition}")
+    print(
+        f"  clearance {c.distance:.3f} ({c.links[0]} / {c.links[1]}) at {c.time:.3f} s, "
+        f"safety {report.safety_distance:g}; goal transition {report.goal_transition}"
+    )
     for arm, points in zip(model.arms, report.intermediate_points, strict=True):
         for w in points:
-            print(f"  {arm.name} intermediate t={w.path_parameter:.3f} ({w.time:.3f} s): "
-                  f"wrist {fmt(w.wrist)} elbow {fmt(w.elbow)} hand {fmt(w.hand)}")
+            print(
+                f"  {arm.name} intermediate t={w.path_parameter:.3f} ({w.time:.3f} s): "
+                f"wrist {fmt(w.wrist)} elbow {fmt(w.elbow)} hand {fmt(w.hand)}"
+            )
     return True
 
 
@@ -143,31 +170,45 @@ def main() -> int:
             print(f"  {row} arm {i + 1}: {fmt(ours[row][i])} | {fmt(paper[i])}")
             columns = slice(0, 2) if row == "P_e,e" else slice(0, 3)
             worst = max(worst, float(np.abs(ours[row][i][columns] - paper[i][columns]).max()))
-    print(f"  largest difference {worst:.4f} (P_e,e: x and y only; its z is inconsistent in "
-          f"the paper)")
+    print(
+        f"  largest difference {worst:.4f} (P_e,e: x and y only; its z is inconsistent in "
+        f"the paper)"
+    )
 
     start, goal = start_and_goal(arms)
     paper_goal = configuration(arms, ours["P_e,e"], GOAL_WRISTS, GOAL_HANDS)
     print("start (rad):", np.array2string(start, precision=3, max_line_width=120))
-    print("goal with the paper's goal elbows P_e,e (rad):",
-          np.array2string(paper_goal, precision=3, max_line_width=120))
-    problems = [f"{arms[i].name} {p}" for i in range(2)
-                for p in outside_limits(arms[i], paper_goal[7 * i : 7 * i + 7])]
+    print(
+        "goal with the paper's goal elbows P_e,e (rad):",
+        np.array2string(paper_goal, precision=3, max_line_width=120),
+    )
+    problems = [
+        f"{arms[i].name} {p}"
+        for i in range(2)
+        for p in outside_limits(arms[i], paper_goal[7 * i : 7 * i + 7])
+    ]
     if problems:
         print("goal with the paper's elbows leaves the preset's limits: " + "; ".join(problems))
     run_plan(model, start, paper_goal)
 
     elbows = planner_goal_elbows(arms)
     for arm, elbow in zip(arms, elbows, strict=True):
-        print(f"goal elbow of {arm.name} from the planner's stage 2 (coincident-centres case): "
-              f"{fmt(elbow)}")
-    problems = [f"{arms[i].name} {p}" for i in range(2)
-                for p in outside_limits(arms[i], goal[7 * i : 7 * i + 7])]
+        print(
+            f"goal elbow of {arm.name} from the planner's stage 2 (coincident-centres case): "
+            f"{fmt(elbow)}"
+        )
+    problems = [
+        f"{arms[i].name} {p}"
+        for i in range(2)
+        for p in outside_limits(arms[i], goal[7 * i : 7 * i + 7])
+    ]
     if problems:
         print("goal with the planner's elbows leaves the preset's limits: " + "; ".join(problems))
         return 1
-    print("goal with the planner's goal elbows (rad):",
-          np.array2string(goal, precision=3, max_line_width=120))
+    print(
+        "goal with the planner's goal elbows (rad):",
+        np.array2string(goal, precision=3, max_line_width=120),
+    )
     print("the paper's full strategy (stage 1 pushes, stage 2 elbows, stage 3 hands):")
     if not run_plan(model, start, goal, "paper_strategy"):
         return 1

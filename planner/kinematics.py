@@ -17,9 +17,7 @@ POINT_FRAMES = (0, 2, 4, 6, 7)
 """Frame index of each characteristic point (0 is the base)."""
 
 
-def dh_matrices(
-    theta: np.ndarray, a: np.ndarray, alpha: np.ndarray, d: np.ndarray
-) -> np.ndarray:
+def dh_matrices(theta: np.ndarray, a: np.ndarray, alpha: np.ndarray, d: np.ndarray) -> np.ndarray:
     """Standard DH transforms ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``.
 
     Args:

@@ -200,8 +200,10 @@ class ArmPath:
     @property
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
         """Per arm: whether a repair turned the elbow or the hand off its rule."""
-        moved = [a != 0.0 or h != 0.0 for a, h in zip(self.offsets.arm_angle, self.offsets.hand,
-                                                      strict=True)]
+        moved = [
+            a != 0.0 or h != 0.0
+            for a, h in zip(self.offsets.arm_angle, self.offsets.hand, strict=True)
+        ]
         return moved[0], moved[1]
 
     def span(self, mask: np.ndarray) -> Span:
@@ -470,8 +472,9 @@ def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
             continue
         allowed = int(path.outside(limits, other).sum())
 
-        def accept(candidate: ArmPath, own: slice = own, other: slice = other,
-                   allowed: int = allowed) -> bool:
+        def accept(
+            candidate: ArmPath, own: slice = own, other: slice = other, allowed: int = allowed
+        ) -> bool:
             return (
                 not candidate.outside(limits, own).any()
                 and int(candidate.outside(limits, other).sum()) <= allowed

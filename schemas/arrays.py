@@ -40,7 +40,7 @@ def encode_msgpack_floats(values: np.ndarray) -> bytes:
     head = np.frombuffer(array_header(cols), dtype=np.uint8)
     out = np.empty((rows, head.size + 9 * cols), dtype=np.uint8)
     out[:, : head.size] = head
-    out[:, head.size:] = _items(values).reshape(rows, 9 * cols)
+    out[:, head.size :] = _items(values).reshape(rows, 9 * cols)
     return array_header(rows) + out.tobytes()
 
 
@@ -59,7 +59,7 @@ def decode_msgpack_floats(data: bytes, width: int | None = None) -> np.ndarray |
     table = np.frombuffer(data, dtype=np.uint8, offset=offset).reshape(rows, row_size)
     if rows and not (table[:, : len(head)] == np.frombuffer(head, dtype=np.uint8)).all():
         return None
-    items = np.ascontiguousarray(table[:, len(head):]).reshape(rows * width, 9)
+    items = np.ascontiguousarray(table[:, len(head) :]).reshape(rows * width, 9)
     if not (items[:, 0] == FLOAT64).all():
         return None
     return items[:, 1:].copy().view(_BIG_ENDIAN).reshape(rows, width).astype(float)
@@ -81,9 +81,9 @@ def _read_header(data: bytes, offset: int) -> tuple[int | None, int]:
     if 0x90 <= first <= 0x9F:
         return first & 0x0F, offset + 1
     if first == 0xDC and len(data) >= offset + 3:
-        return int.from_bytes(data[offset + 1: offset + 3], "big"), offset + 3
+        return int.from_bytes(data[offset + 1 : offset + 3], "big"), offset + 3
     if first == 0xDD and len(data) >= offset + 5:
-        return int.from_bytes(data[offset + 1: offset + 5], "big"), offset + 5
+        return int.from_bytes(data[offset + 1 : offset + 5], "big"), offset + 5
     return None, offset
 
 

@@ -20,8 +20,9 @@ ENCODINGS = (JSON, MSGPACK)
 
 JSON_ALIASES = frozenset({JSON, "text/json"})
 MSGPACK_ALIASES = frozenset({MSGPACK, "application/x-msgpack", "application/vnd.msgpack"})
-UNSPECIFIED = frozenset({"", "zenoh/bytes", "zenoh/string", "text/plain",
-                         "application/octet-stream"})
+UNSPECIFIED = frozenset(
+    {"", "zenoh/bytes", "zenoh/string", "text/plain", "application/octet-stream"}
+)
 """Declared encodings that say nothing about the format: the payload is sniffed."""
 
 MSGPACK_MAP_MARKERS = frozenset({*range(0x80, 0x90), 0xDE, 0xDF})
@@ -34,9 +35,7 @@ class UnsupportedEncodingError(ValueError):
     """A query declared an encoding that is neither JSON nor MessagePack."""
 
     def __init__(self, declared: str) -> None:
-        super().__init__(
-            f"unsupported encoding {declared!r}: send {JSON} or {MSGPACK}"
-        )
+        super().__init__(f"unsupported encoding {declared!r}: send {JSON} or {MSGPACK}")
         self.declared = declared
 
 
@@ -160,9 +159,26 @@ def _first_duplicate(value: Any, path: str) -> tuple[str, str] | None:
     return None
 
 
-_FIXED_WIDTH = {0xC0: 0, 0xC2: 0, 0xC3: 0, 0xCA: 4, 0xCB: 8, 0xCC: 1, 0xCD: 2, 0xCE: 4,
-                0xCF: 8, 0xD0: 1, 0xD1: 2, 0xD2: 4, 0xD3: 8, 0xD4: 2, 0xD5: 3, 0xD6: 5,
-                0xD7: 9, 0xD8: 17}
+_FIXED_WIDTH = {
+    0xC0: 0,
+    0xC2: 0,
+    0xC3: 0,
+    0xCA: 4,
+    0xCB: 8,
+    0xCC: 1,
+    0xCD: 2,
+    0xCE: 4,
+    0xCF: 8,
+    0xD0: 1,
+    0xD1: 2,
+    0xD2: 4,
+    0xD3: 8,
+    0xD4: 2,
+    0xD5: 3,
+    0xD6: 5,
+    0xD7: 9,
+    0xD8: 17,
+}
 """MessagePack scalars of fixed size: marker -> bytes after it (nil, bools, floats, ints,
 fixext with its type byte)."""
 _SIZED = {0xC4: 1, 0xC5: 2, 0xC6: 4, 0xD9: 1, 0xDA: 2, 0xDB: 4}
@@ -213,7 +229,7 @@ class _MsgpackReader:
         raise ValueError(f"not MessagePack: marker 0x{marker:02x}")
 
     def _text(self, at: int, size: int) -> tuple[str, int]:
-        return self.data[at: at + size].decode("utf-8", "replace"), at + size
+        return self.data[at : at + size].decode("utf-8", "replace"), at + size
 
     def _list(self, at: int, count: int) -> tuple[list[Any], int]:
         items = []

@@ -35,8 +35,14 @@ BUSY = "BUSY"
 INTERNAL = "INTERNAL"
 """An unexpected failure inside the service (a bug): the message says what."""
 
-SERVICE_CODES = (MALFORMED, UNSUPPORTED_ENCODING, PAYLOAD_TOO_LARGE, REPLY_TOO_LARGE, BUSY,
-                 INTERNAL)
+SERVICE_CODES = (
+    MALFORMED,
+    UNSUPPORTED_ENCODING,
+    PAYLOAD_TOO_LARGE,
+    REPLY_TOO_LARGE,
+    BUSY,
+    INTERNAL,
+)
 
 # --- from the client --------------------------------------------------------------------------
 UNAVAILABLE = "UNAVAILABLE"

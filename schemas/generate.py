@@ -72,10 +72,12 @@ def load_schema_bytes(name: str) -> bytes:
 
 def main(argv: list[str] | None = None) -> int:
     """Command line: write the files, or ``--check`` them."""
-    parser = argparse.ArgumentParser(prog="python -m twinarm.schemas.generate",
-                                     description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true",
-                        help="exit 1 if a committed schema file is out of date")
+    parser = argparse.ArgumentParser(
+        prog="python -m twinarm.schemas.generate", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="exit 1 if a committed schema file is out of date"
+    )
     args = parser.parse_args(argv)
     if args.check:
         stale = stale_files()

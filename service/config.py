@@ -172,5 +172,6 @@ def check_namespace(namespace: str) -> str:
     if not namespace or not all(_CHUNK.match(chunk) for chunk in chunks):
         raise ConfigError(
             f"namespace {namespace!r} must be '/'-separated chunks of letters, digits, "
-            "'_', '-' or '.', without wildcards, e.g. 'robots/r1/twinarm'")
+            "'_', '-' or '.', without wildcards, e.g. 'robots/r1/twinarm'"
+        )
     return namespace

@@ -84,9 +84,14 @@ class Handler:
         planner: the planning function; ``None`` uses ``twinarm.planner.plan``.
     """
 
-    def __init__(self, model: RobotModel, *, max_payload: int = DEFAULT_MAX_PAYLOAD,
-                 max_reply: int = int(DEFAULT_MAX_REPLY_MB * MIB),
-                 planner: PlanFunction | None = None) -> None:
+    def __init__(
+        self,
+        model: RobotModel,
+        *,
+        max_payload: int = DEFAULT_MAX_PAYLOAD,
+        max_reply: int = int(DEFAULT_MAX_REPLY_MB * MIB),
+        planner: PlanFunction | None = None,
+    ) -> None:
         self.model = model
         self.max_payload = max_payload
         self.max_reply = max_reply
@@ -102,36 +107,54 @@ class Handler:
             return self._plan(payload or b"", declared)
         except Exception as error:  # a bug: report it, keep serving
             LOG.exception("internal error on a plan query")
-            return error_outcome(JSON, None, codes.INTERNAL,
-                                 f"internal error: {type(error).__name__}: {error}", {})
+            return error_outcome(
+                JSON, None, codes.INTERNAL, f"internal error: {type(error).__name__}: {error}", {}
+            )
 
     def _plan(self, data: bytes, declared: str | None) -> Outcome:
         try:
             encoding = resolve_encoding(declared, data)
         except UnsupportedEncodingError as error:
-            return error_outcome(JSON, None, codes.UNSUPPORTED_ENCODING, str(error),
-                                 {"encoding": error.declared})
+            return error_outcome(
+                JSON, None, codes.UNSUPPORTED_ENCODING, str(error), {"encoding": error.declared}
+            )
         if not data:
-            return error_outcome(encoding, None, codes.MALFORMED,
-                                 "empty payload: a plan query carries a PlanRequest in JSON or "
-                                 "MessagePack", {})
+            return error_outcome(
+                encoding,
+                None,
+                codes.MALFORMED,
+                "empty payload: a plan query carries a PlanRequest in JSON or MessagePack",
+                {},
+            )
         if len(data) > self.max_payload:
-            return error_outcome(encoding, None, codes.PAYLOAD_TOO_LARGE,
-                                 f"payload of {len(data)} bytes exceeds the limit of "
-                                 f"{self.max_payload} bytes", {"size": len(data),
-                                                               "limit": self.max_payload})
+            return error_outcome(
+                encoding,
+                None,
+                codes.PAYLOAD_TOO_LARGE,
+                f"payload of {len(data)} bytes exceeds the limit of {self.max_payload} bytes",
+                {"size": len(data), "limit": self.max_payload},
+            )
         try:
             request = codec(encoding).decode(data, messages.PlanRequest)
         except msgspec.ValidationError as error:
             return _invalid_request(encoding, data, error)
         except msgspec.DecodeError as error:
-            return error_outcome(encoding, None, codes.MALFORMED,
-                                 f"payload is not valid {_label(encoding)}: {error}", {})
+            return error_outcome(
+                encoding,
+                None,
+                codes.MALFORMED,
+                f"payload is not valid {_label(encoding)}: {error}",
+                {},
+            )
         except RecursionError:
-            return error_outcome(encoding, None, codes.INVALID_INPUT,
-                                 "invalid plan request: arrays or maps nest deeper than the "
-                                 "decoder's recursion limit (a plan request nests 2 levels)",
-                                 {"path": "$"})
+            return error_outcome(
+                encoding,
+                None,
+                codes.INVALID_INPUT,
+                "invalid plan request: arrays or maps nest deeper than the "
+                "decoder's recursion limit (a plan request nests 2 levels)",
+                {"path": "$"},
+            )
         refusal = _refusal(encoding, data, request)
         return refusal or self._answer(encoding, request)
 
@@ -147,12 +170,18 @@ class Handler:
             return error_outcome(encoding, request.id, error.code, error.message, error.detail)
         except Exception as error:  # a bug: report it, keep serving
             LOG.exception("internal error on request %r", request.id)
-            return error_outcome(encoding, request.id, codes.INTERNAL,
-                                 f"internal error: {type(error).__name__}: {error}", {})
+            return error_outcome(
+                encoding,
+                request.id,
+                codes.INTERNAL,
+                f"internal error: {type(error).__name__}: {error}",
+                {},
+            )
         return Outcome(True, reply, encoding, request.id)
 
-    def _reply_too_large(self, encoding: str, request: messages.PlanRequest, plan: Plan,
-                         options: PlanOptions) -> Outcome | None:
+    def _reply_too_large(
+        self, encoding: str, request: messages.PlanRequest, plan: Plan, options: PlanOptions
+    ) -> Outcome | None:
         """A ``REPLY_TOO_LARGE`` error if the plan's reply could exceed :attr:`max_reply`."""
         samples = len(plan.trajectory.time_from_start)
         size = reply_bytes(samples, encoding)
@@ -162,21 +191,39 @@ class Handler:
         duration = float(plan.report.duration)
         period = float(options.sample_period)
         needed = _round_up(duration / max(allowed - 1, 1))
-        fixes = [f"set options.sample_period to at least {needed:g} s" if needed <= 1.0 else
-                 "no sample period of the contract (<= 1 s) is long enough"]
+        fixes = [
+            f"set options.sample_period to at least {needed:g} s"
+            if needed <= 1.0
+            else "no sample period of the contract (<= 1 s) is long enough"
+        ]
         if encoding == JSON:
-            fixes.append(f"send MessagePack (up to "
-                         f"{max_reply_samples(self.max_reply, MSGPACK)} samples)")
+            fixes.append(
+                f"send MessagePack (up to {max_reply_samples(self.max_reply, MSGPACK)} samples)"
+            )
         if options.velocity_scale < 1.0 or options.acceleration_scale < 1.0:
             fixes.append("raise options.velocity_scale or options.acceleration_scale")
-        message = (f"the motion needs {samples} samples ({duration:.6g} s at sample_period "
-                   f"{period:g} s), a reply of up to {size / MIB:.1f} MiB in "
-                   f"{_label(encoding)}: over the service's reply limit of "
-                   f"{self.max_reply / MIB:g} MiB ({allowed} samples); " + ", or ".join(fixes))
-        return error_outcome(encoding, request.id, codes.REPLY_TOO_LARGE, message, {
-            "path": "$.options.sample_period", "samples": samples, "max_samples": allowed,
-            "reply_bytes": size, "max_reply_bytes": self.max_reply, "duration": duration,
-            "sample_period": period, "min_sample_period": needed})
+        message = (
+            f"the motion needs {samples} samples ({duration:.6g} s at sample_period "
+            f"{period:g} s), a reply of up to {size / MIB:.1f} MiB in "
+            f"{_label(encoding)}: over the service's reply limit of "
+            f"{self.max_reply / MIB:g} MiB ({allowed} samples); " + ", or ".join(fixes)
+        )
+        return error_outcome(
+            encoding,
+            request.id,
+            codes.REPLY_TOO_LARGE,
+            message,
+            {
+                "path": "$.options.sample_period",
+                "samples": samples,
+                "max_samples": allowed,
+                "reply_bytes": size,
+                "max_reply_bytes": self.max_reply,
+                "duration": duration,
+                "sample_period": period,
+                "min_sample_period": needed,
+            },
+        )
 
     def planner(self) -> PlanFunction:
         """The planning function (imported on first use)."""
@@ -193,8 +240,9 @@ class Handler:
         try:
             encoding = resolve_encoding(declared, b"")
         except UnsupportedEncodingError as error:
-            return error_outcome(JSON, None, codes.UNSUPPORTED_ENCODING, str(error),
-                          {"encoding": error.declared})
+            return error_outcome(
+                JSON, None, codes.UNSUPPORTED_ENCODING, str(error), {"encoding": error.declared}
+            )
         return Outcome(True, self._model_payloads[encoding], encoding)
 
 
@@ -224,15 +272,24 @@ def _refusal(encoding: str, data: bytes, request: messages.PlanRequest) -> Outco
     duplicate = duplicate_key(data, encoding)
     if duplicate is not None:
         path, key = duplicate
-        return error_outcome(encoding, request.id, codes.INVALID_INPUT,
-                             f"invalid plan request: key `{key}` given twice - at `{path}`",
-                             {"path": path, "key": key})
+        return error_outcome(
+            encoding,
+            request.id,
+            codes.INVALID_INPUT,
+            f"invalid plan request: key `{key}` given twice - at `{path}`",
+            {"path": path, "key": key},
+        )
     for path, value in _numbers(request):
         if 0.0 < abs(value) < SMALLEST_NORMAL:
-            return error_outcome(encoding, request.id, codes.INVALID_INPUT,
-                                 f"invalid plan request: {value!r} is subnormal (nonzero and "
-                                 f"smaller than {SMALLEST_NORMAL!r} in magnitude): send 0 or a "
-                                 f"normal number - at `{path}`", {"path": path})
+            return error_outcome(
+                encoding,
+                request.id,
+                codes.INVALID_INPUT,
+                f"invalid plan request: {value!r} is subnormal (nonzero and "
+                f"smaller than {SMALLEST_NORMAL!r} in magnitude): send 0 or a "
+                f"normal number - at `{path}`",
+                {"path": path},
+            )
     return None
 
 
@@ -253,8 +310,13 @@ def _invalid_request(encoding: str, data: bytes, error: msgspec.ValidationError)
     text = str(error)
     match = _PATH.search(text)
     detail = {"path": match.group(1)} if match else {"path": "$"}
-    return error_outcome(encoding, _peek_id(encoding, data), codes.INVALID_INPUT,
-                         f"invalid plan request: {text}", detail)
+    return error_outcome(
+        encoding,
+        _peek_id(encoding, data),
+        codes.INVALID_INPUT,
+        f"invalid plan request: {text}",
+        detail,
+    )
 
 
 def _peek_id(encoding: str, data: bytes) -> str | None:
@@ -270,16 +332,22 @@ def _peek_id(encoding: str, data: bytes) -> str | None:
     return None
 
 
-def error_outcome(encoding: str, request_id: str | None, code: str, message: str,
-                  detail: dict[str, Any]) -> Outcome:
+def error_outcome(
+    encoding: str, request_id: str | None, code: str, message: str, detail: dict[str, Any]
+) -> Outcome:
     """An error :class:`Outcome` with its :class:`ErrorReply` encoded in ``encoding``; the
     message's control characters are escaped and its length bounded (``printable``)."""
-    reply = messages.ErrorReply(id=request_id, code=code, message=printable(message),
-                                detail=dict(detail))
+    reply = messages.ErrorReply(
+        id=request_id, code=code, message=printable(message), detail=dict(detail)
+    )
     try:
         payload = codec(encoding).encode(reply)
     except (TypeError, ValueError, OverflowError):  # a detail value that cannot be encoded
-        reply = messages.ErrorReply(id=request_id, code=code, message=printable(message),
-                                    detail={"unencodable_detail": repr(detail)})
+        reply = messages.ErrorReply(
+            id=request_id,
+            code=code,
+            message=printable(message),
+            detail={"unencodable_detail": repr(detail)},
+        )
         payload = codec(encoding).encode(reply)
     return Outcome(False, payload, encoding, request_id, code)

@@ -133,21 +133,47 @@ def exchanges(contents: LogContents) -> list[LoggedExchange]:
         key = (kind, message.sequence)
         encoding = WIRE_ENCODINGS.get(channel.message_encoding, channel.message_encoding)
         if role == "request":
-            pending[key] = LoggedExchange(kind, message.sequence, bytes(message.data), encoding,
-                                          message.publish_time, None, None, None, None)
+            pending[key] = LoggedExchange(
+                kind,
+                message.sequence,
+                bytes(message.data),
+                encoding,
+                message.publish_time,
+                None,
+                None,
+                None,
+                None,
+            )
             order.append(key)
         elif role == DIGEST_ROLE:
             digest = _digest(bytes(message.data))
-            pending[key] = LoggedExchange(kind, message.sequence, b"",
-                                          str(digest.get("encoding", "")),
-                                          message.publish_time, None, None, None, None, digest)
+            pending[key] = LoggedExchange(
+                kind,
+                message.sequence,
+                b"",
+                str(digest.get("encoding", "")),
+                message.publish_time,
+                None,
+                None,
+                None,
+                None,
+                digest,
+            )
             order.append(key)
         elif key in pending and role in ("reply", "error"):
             request = pending[key]
-            pending[key] = LoggedExchange(request.kind, request.sequence, request.request,
-                                          request.request_encoding, request.received_ns,
-                                          bytes(message.data), encoding, role == "reply",
-                                          message.publish_time, request.request_digest)
+            pending[key] = LoggedExchange(
+                request.kind,
+                request.sequence,
+                request.request,
+                request.request_encoding,
+                request.received_ns,
+                bytes(message.data),
+                encoding,
+                role == "reply",
+                message.publish_time,
+                request.request_digest,
+            )
     return [pending[key] for key in order]
 
 
@@ -193,10 +219,13 @@ def summarize(contents: LogContents) -> dict[str, Any]:
         "start": _iso(min(times)) if times else None,
         "end": _iso(max(times)) if times else None,
         "duration_s": (max(times) - min(times)) / 1e9 if times else 0.0,
-        "queries": {kind: {"total": sum(counts.values()), **dict(sorted(counts.items()))}
-                    for kind, counts in per_kind.items()},
-        "error_codes": dict(sorted(Counter(
-            code for code in map(error_code, logged) if code).items())),
+        "queries": {
+            kind: {"total": sum(counts.values()), **dict(sorted(counts.items()))}
+            for kind, counts in per_kind.items()
+        },
+        "error_codes": dict(
+            sorted(Counter(code for code in map(error_code, logged) if code).items())
+        ),
         "request_encodings": dict(sorted(Counter(e.request_encoding for e in logged).items())),
         "requests_logged_as_digest": sum(e.request_digest is not None for e in logged),
         "topics": dict(sorted(Counter(ch.topic for ch, _ in contents.messages).items())),
@@ -221,12 +250,16 @@ def format_summary(summary: dict[str, Any]) -> str:
     encodings = ", ".join(f"{k} {v}" for k, v in summary["request_encodings"].items()) or "none"
     lines += [f"errors    {codes}", f"encodings {encodings}"]
     if summary["requests_logged_as_digest"]:
-        lines.append(f"digests   {summary['requests_logged_as_digest']} oversized requests "
-                     "logged as size, SHA-256 and first bytes")
+        lines.append(
+            f"digests   {summary['requests_logged_as_digest']} oversized requests "
+            "logged as size, SHA-256 and first bytes"
+        )
     stopped = summary["logging_stopped"]
     if stopped:
-        lines.append(f"STOPPED   logging stopped before query "
-                     f"{stopped.get('first_unlogged_sequence', '?')}: {stopped.get('reason')}")
+        lines.append(
+            f"STOPPED   logging stopped before query "
+            f"{stopped.get('first_unlogged_sequence', '?')}: {stopped.get('reason')}"
+        )
     return "\n".join(lines)
 
 
@@ -276,15 +309,29 @@ def write_log(contents: LogContents, target: str | Path) -> None:
         for name, metadata in contents.metadata.items():
             writer.add_metadata(name, metadata)
         for attachment in contents.attachments.values():
-            writer.add_attachment(attachment.create_time, attachment.log_time, attachment.name,
-                                  attachment.media_type, bytes(attachment.data))
-        schema_ids = {old: writer.register_schema(s.name, s.encoding, bytes(s.data))
-                      for old, s in contents.schemas.items()}
-        channel_ids = {old: writer.register_channel(c.topic, c.message_encoding,
-                                                    schema_ids.get(c.schema_id, 0),
-                                                    dict(c.metadata))
-                       for old, c in contents.channels.items()}
+            writer.add_attachment(
+                attachment.create_time,
+                attachment.log_time,
+                attachment.name,
+                attachment.media_type,
+                bytes(attachment.data),
+            )
+        schema_ids = {
+            old: writer.register_schema(s.name, s.encoding, bytes(s.data))
+            for old, s in contents.schemas.items()
+        }
+        channel_ids = {
+            old: writer.register_channel(
+                c.topic, c.message_encoding, schema_ids.get(c.schema_id, 0), dict(c.metadata)
+            )
+            for old, c in contents.channels.items()
+        }
         for channel, message in contents.messages:
-            writer.add_message(channel_ids[channel.id], message.log_time, bytes(message.data),
-                               message.publish_time, message.sequence)
+            writer.add_message(
+                channel_ids[channel.id],
+                message.log_time,
+                bytes(message.data),
+                message.publish_time,
+                message.sequence,
+            )
         writer.finish()

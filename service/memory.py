@@ -40,8 +40,7 @@ def _glibc() -> Any:
 def bound_retained_memory() -> bool:
     """Fix the mmap threshold at :data:`MMAP_THRESHOLD_BYTES`; False where it cannot."""
     library = _glibc()
-    return library is not None and bool(library.mallopt(_M_MMAP_THRESHOLD,
-                                                        MMAP_THRESHOLD_BYTES))
+    return library is not None and bool(library.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES))
 
 
 def release_freed_memory() -> bool:

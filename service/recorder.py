@@ -104,9 +104,12 @@ class PayloadDigest(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
 
 def payload_digest(payload: bytes, encoding: str) -> PayloadDigest:
     """The :class:`PayloadDigest` of ``payload``."""
-    return PayloadDigest(size=len(payload), sha256=hashlib.sha256(payload).hexdigest(),
-                         head=base64.b64encode(payload[:DIGEST_HEAD_BYTES]).decode("ascii"),
-                         encoding=encoding)
+    return PayloadDigest(
+        size=len(payload),
+        sha256=hashlib.sha256(payload).hexdigest(),
+        head=base64.b64encode(payload[:DIGEST_HEAD_BYTES]).decode("ascii"),
+        encoding=encoding,
+    )
 
 
 def topic(kind: str, role: str) -> str:
@@ -175,9 +178,13 @@ class Recorder:
         max_folder_bytes: cap of the folder's ``twinarm-*.mcap`` files, bytes (``None``: none).
     """
 
-    def __init__(self, folder: str | Path, run: RunInfo,
-                 rotate_bytes: int = DEFAULT_ROTATE_BYTES,
-                 max_folder_bytes: int | None = None) -> None:
+    def __init__(
+        self,
+        folder: str | Path,
+        run: RunInfo,
+        rotate_bytes: int = DEFAULT_ROTATE_BYTES,
+        max_folder_bytes: int | None = None,
+    ) -> None:
         if rotate_bytes <= 0:
             raise ValueError(f"rotate_bytes must be positive, got {rotate_bytes}")
         self.folder = Path(folder)
@@ -223,10 +230,22 @@ class Recorder:
                 return False
             role = "reply" if exchange.ok else "error"
             try:
-                self._add(exchange.kind, request[0], request[1], request[2],
-                          exchange.received_ns, exchange.sequence)
-                self._add(exchange.kind, role, exchange.reply_encoding, exchange.reply,
-                          exchange.sent_ns, exchange.sequence)
+                self._add(
+                    exchange.kind,
+                    request[0],
+                    request[1],
+                    request[2],
+                    exchange.received_ns,
+                    exchange.sequence,
+                )
+                self._add(
+                    exchange.kind,
+                    role,
+                    exchange.reply_encoding,
+                    exchange.reply,
+                    exchange.sent_ns,
+                    exchange.sequence,
+                )
                 assert self._writer is not None
                 self._writer.flush()
                 self._exchanges_in_file += 1
@@ -256,13 +275,21 @@ class Recorder:
                 if key not in self._channels:
                     if scene.SCHEMA_NAME not in self._schemas:
                         self._schemas[scene.SCHEMA_NAME] = self._writer.register_schema(
-                            scene.SCHEMA_NAME, scene.SCHEMA_ENCODING, scene.schema_bytes())
+                            scene.SCHEMA_NAME, scene.SCHEMA_ENCODING, scene.schema_bytes()
+                        )
                     self._channels[key] = self._writer.register_channel(
-                        scene.TOPIC, scene.MESSAGE_ENCODING, self._schemas[scene.SCHEMA_NAME],
-                        metadata={"kind": "scene"})
+                        scene.TOPIC,
+                        scene.MESSAGE_ENCODING,
+                        self._schemas[scene.SCHEMA_NAME],
+                        metadata={"kind": "scene"},
+                    )
                 for time_ns, data in messages:
-                    self._writer.add_message(channel_id=self._channels[key], log_time=time_ns,
-                                             data=data, publish_time=time_ns)
+                    self._writer.add_message(
+                        channel_id=self._channels[key],
+                        log_time=time_ns,
+                        data=data,
+                        publish_time=time_ns,
+                    )
                 self._writer.flush()
             except OSError as error:
                 self._fail(error)
@@ -298,9 +325,14 @@ class Recorder:
         """The folder's size once ``added`` payload bytes more are written and the file is
         finished."""
         current = self._stream.tell() if self._stream is not None else 0
-        return (self._earlier_bytes + current + added + RECORD_OVERHEAD_BYTES * 2
-                + SUMMARY_BYTES_PER_EXCHANGE * (self._exchanges_in_file + 1)
-                + SUMMARY_FIXED_BYTES)
+        return (
+            self._earlier_bytes
+            + current
+            + added
+            + RECORD_OVERHEAD_BYTES * 2
+            + SUMMARY_BYTES_PER_EXCHANGE * (self._exchanges_in_file + 1)
+            + SUMMARY_FIXED_BYTES
+        )
 
     def _room_for(self, added: int, sequence: int | None) -> bool:
         """Whether logging goes on with ``added`` payload bytes more; at the cap, stop."""
@@ -312,14 +344,20 @@ class Recorder:
         return False
 
     def _stop_at_cap(self, sequence: int | None) -> None:
-        reason = (f"the log folder {str(self.folder)!r} reached its cap of "
-                  f"{self.max_folder_bytes} bytes")
+        reason = (
+            f"the log folder {str(self.folder)!r} reached its cap of {self.max_folder_bytes} bytes"
+        )
         self.stopped = reason
         assert self._writer is not None
         try:
-            self._writer.add_metadata(STOPPED_METADATA_NAME, {
-                "reason": reason, "first_unlogged_sequence": str(sequence or ""),
-                "time_ns": str(time.time_ns())})
+            self._writer.add_metadata(
+                STOPPED_METADATA_NAME,
+                {
+                    "reason": reason,
+                    "first_unlogged_sequence": str(sequence or ""),
+                    "time_ns": str(time.time_ns()),
+                },
+            )
             self._finish()
         except OSError as error:
             self._fail(error)
@@ -337,11 +375,14 @@ class Recorder:
     def _open_next(self) -> None:
         path = self.folder / f"twinarm-{self.run_id}-{len(self.paths) + 1:04d}.mcap"
         if self.max_folder_bytes is not None and (
-                self._earlier_bytes + len(self.run.model_document) + SUMMARY_FIXED_BYTES
-                > self.max_folder_bytes):
-            self.stopped = (f"the log folder {str(self.folder)!r} is at its cap of "
-                            f"{self.max_folder_bytes} bytes ({self._earlier_bytes} bytes in "
-                            f"{FILE_PATTERN} files)")
+            self._earlier_bytes + len(self.run.model_document) + SUMMARY_FIXED_BYTES
+            > self.max_folder_bytes
+        ):
+            self.stopped = (
+                f"the log folder {str(self.folder)!r} is at its cap of "
+                f"{self.max_folder_bytes} bytes ({self._earlier_bytes} bytes in "
+                f"{FILE_PATTERN} files)"
+            )
             return
         try:
             stream = open(path, "xb")  # noqa: SIM115 - closed by _finish
@@ -355,8 +396,13 @@ class Recorder:
             writer.start(profile=PROFILE, library=f"twinarm-service/{self.run.service_version}")
             writer.add_metadata(METADATA_NAME, self._metadata(len(self.paths)))
             now = time.time_ns()
-            writer.add_attachment(create_time=now, log_time=now, name=MODEL_ATTACHMENT,
-                                  media_type=JSON, data=self.run.model_document)
+            writer.add_attachment(
+                create_time=now,
+                log_time=now,
+                name=MODEL_ATTACHMENT,
+                media_type=JSON,
+                data=self.run.model_document,
+            )
             writer.flush()
         except OSError as error:
             self._fail(error)
@@ -377,12 +423,18 @@ class Recorder:
             "file_index": str(index),
         }
 
-    def _add(self, kind: str, role: str, encoding: str, data: bytes, publish_ns: int,
-             sequence: int) -> None:
+    def _add(
+        self, kind: str, role: str, encoding: str, data: bytes, publish_ns: int, sequence: int
+    ) -> None:
         assert self._writer is not None
         channel = self._channel(kind, role, MCAP_ENCODINGS.get(encoding, encoding))
-        self._writer.add_message(channel_id=channel, log_time=time.time_ns(), data=data,
-                                 publish_time=publish_ns, sequence=sequence)
+        self._writer.add_message(
+            channel_id=channel,
+            log_time=time.time_ns(),
+            data=data,
+            publish_time=publish_ns,
+            sequence=sequence,
+        )
 
     def _channel(self, kind: str, role: str, message_encoding: str) -> int:
         key = (topic(kind, role), message_encoding)
@@ -395,7 +447,8 @@ class Recorder:
             if known and message_encoding in WIRE_ENCODINGS:
                 schema_id = self._schema(*known)
             self._channels[key] = self._writer.register_channel(
-                key[0], message_encoding, schema_id, metadata={"kind": kind, "role": role})
+                key[0], message_encoding, schema_id, metadata={"kind": kind, "role": role}
+            )
         return self._channels[key]
 
     def _schema(self, name: str, stem: str | None) -> int:
@@ -432,8 +485,14 @@ def _digest_schema_bytes() -> bytes:
     return msgspec.json.encode(schema)
 
 
-def run_info(model_document: dict[str, Any], namespace: str, service_version: str,
-             planner_version: str, max_payload: int, max_reply: int = 0) -> RunInfo:
+def run_info(
+    model_document: dict[str, Any],
+    namespace: str,
+    service_version: str,
+    planner_version: str,
+    max_payload: int,
+    max_reply: int = 0,
+) -> RunInfo:
     """A :class:`RunInfo` for ``model_document`` (a plain model document mapping)."""
     return RunInfo(
         service_version=service_version,

@@ -65,8 +65,10 @@ def load_service_model(spec: str) -> RobotModel:
     path = Path(spec)
     if path.suffix.lower() in (".json", ".toml") and path.is_file():
         return load_model(path)
-    raise ConfigError(f"model {spec!r} is neither a preset ({', '.join(PRESETS)}) nor an "
-                      "existing .json/.toml model file")
+    raise ConfigError(
+        f"model {spec!r} is neither a preset ({', '.join(PRESETS)}) nor an "
+        "existing .json/.toml model file"
+    )
 
 
 class PlanningService:
@@ -80,13 +82,18 @@ class PlanningService:
         planner: the planning function; ``None`` uses ``twinarm.planner.plan``.
     """
 
-    def __init__(self, config: ServiceConfig, model: RobotModel | None = None,
-                 session: zenoh.Session | None = None,
-                 planner: PlanFunction | None = None) -> None:
+    def __init__(
+        self,
+        config: ServiceConfig,
+        model: RobotModel | None = None,
+        session: zenoh.Session | None = None,
+        planner: PlanFunction | None = None,
+    ) -> None:
         self.config = config.validated()
         self.model = model if model is not None else load_service_model(config.model)
-        self.handler = Handler(self.model, max_payload=config.max_payload,
-                               max_reply=config.max_reply, planner=planner)
+        self.handler = Handler(
+            self.model, max_payload=config.max_payload, max_reply=config.max_reply, planner=planner
+        )
         self.plan_key = f"{config.namespace}/plan"
         self.model_key = f"{config.namespace}/model"
         self._given_session = session
@@ -109,18 +116,28 @@ class PlanningService:
             try:
                 self.config.log_dir.mkdir(parents=True, exist_ok=True)
             except OSError as error:
-                raise ConfigError(f"cannot create the log folder {str(self.config.log_dir)!r}: "
-                                  f"{error.strerror or error}") from error
-            info = run_info(self.model.to_document(), self.config.namespace, SERVICE_VERSION,
-                            PLANNER_VERSION, self.config.max_payload, self.config.max_reply)
-            self._recorder = Recorder(self.config.log_dir, info, self.config.rotate_bytes,
-                                      self.config.log_max_bytes)
+                raise ConfigError(
+                    f"cannot create the log folder {str(self.config.log_dir)!r}: "
+                    f"{error.strerror or error}"
+                ) from error
+            info = run_info(
+                self.model.to_document(),
+                self.config.namespace,
+                SERVICE_VERSION,
+                PLANNER_VERSION,
+                self.config.max_payload,
+                self.config.max_reply,
+            )
+            self._recorder = Recorder(
+                self.config.log_dir, info, self.config.rotate_bytes, self.config.log_max_bytes
+            )
             if self._recorder.stopped:
                 self._announce_log_stop()
         try:
             self._session = self._given_session or self._open_session()
-            self._pool = ThreadPoolExecutor(self.config.workers,
-                                            thread_name_prefix="twinarm-worker")
+            self._pool = ThreadPoolExecutor(
+                self.config.workers, thread_name_prefix="twinarm-worker"
+            )
             self._entities = [
                 self._session.declare_queryable(self.plan_key, self._on_plan),
                 self._session.declare_queryable(self.model_key, self._on_model),
@@ -134,9 +151,14 @@ class PlanningService:
     def _open_session(self) -> zenoh.Session:
         """The service's Zenoh session; :class:`ConfigError` with a hint if it cannot open."""
         try:
-            return zenoh.open(service_config(self.config.zenoh_config, self.config.listen,
-                                             self.config.connect,
-                                             self.config.multicast_scouting))
+            return zenoh.open(
+                service_config(
+                    self.config.zenoh_config,
+                    self.config.listen,
+                    self.config.connect,
+                    self.config.multicast_scouting,
+                )
+            )
         except zenoh.ZError as error:
             raise ConfigError(session_failure(str(error), self.config)) from error
 
@@ -155,8 +177,11 @@ class PlanningService:
         if self._recorder is not None:
             self._recorder.close()
         if self._unlogged:
-            LOG.error("LOG STOPPED: %d queries were served without a log (%s)", self._unlogged,
-                      self.log_stopped)
+            LOG.error(
+                "LOG STOPPED: %d queries were served without a log (%s)",
+                self._unlogged,
+                self.log_stopped,
+            )
 
     def __enter__(self) -> PlanningService:
         return self.start()
@@ -202,8 +227,12 @@ class PlanningService:
             try:
                 self._answer_busy(kind, query, sequence, received)
             except Exception:
-                LOG.exception("query %d on %s/%s could not be answered BUSY", sequence,
-                              self.config.namespace, kind)
+                LOG.exception(
+                    "query %d on %s/%s could not be answered BUSY",
+                    sequence,
+                    self.config.namespace,
+                    kind,
+                )
             return
         try:
             assert self._pool is not None
@@ -224,15 +253,19 @@ class PlanningService:
                     else:
                         outcome = self.handler.model_document(declared)
                 except Exception as error:  # a bug: answer INTERNAL, keep serving
-                    LOG.exception("query %d on %s/%s failed", sequence, self.config.namespace,
-                                  kind)
-                    outcome = error_outcome(JSON, None, codes.INTERNAL,
-                                            f"internal error: {type(error).__name__}: {error}",
-                                            {})
+                    LOG.exception("query %d on %s/%s failed", sequence, self.config.namespace, kind)
+                    outcome = error_outcome(
+                        JSON,
+                        None,
+                        codes.INTERNAL,
+                        f"internal error: {type(error).__name__}: {error}",
+                        {},
+                    )
                 self._finish(kind, query, sequence, received, payload, declared, outcome)
         except Exception:
-            LOG.exception("query %d on %s/%s could not be answered", sequence,
-                          self.config.namespace, kind)
+            LOG.exception(
+                "query %d on %s/%s could not be answered", sequence, self.config.namespace, kind
+            )
         finally:
             self._slots.release()
             if len(payload) >= LARGE_PAYLOAD_BYTES:
@@ -240,9 +273,13 @@ class PlanningService:
                 release_freed_memory()
 
     def _answer_busy(self, kind: str, query: zenoh.Query, sequence: int, received: int) -> None:
-        outcome = error_outcome(JSON, None, codes.BUSY,
-                                f"more than {self.config.max_pending} queries are waiting; "
-                                "retry later", {"max_pending": self.config.max_pending})
+        outcome = error_outcome(
+            JSON,
+            None,
+            codes.BUSY,
+            f"more than {self.config.max_pending} queries are waiting; retry later",
+            {"max_pending": self.config.max_pending},
+        )
         with query:
             payload, declared = _read(query)
             self._finish(kind, query, sequence, received, payload, declared, outcome)
@@ -258,17 +295,29 @@ class PlanningService:
         try:
             reply = codec(outcome.encoding).decode_untyped(outcome.payload)
             trajectory = reply["trajectory"]
-            self._recorder.record_scene(scene_messages(
-                self.model, trajectory["time_from_start"], trajectory["positions"], sent_ns))
+            self._recorder.record_scene(
+                scene_messages(
+                    self.model, trajectory["time_from_start"], trajectory["positions"], sent_ns
+                )
+            )
         except (KeyError, TypeError, ValueError) as error:
             LOG.warning("no scene for a plan reply: %s: %s", type(error).__name__, error)
 
-    def _finish(self, kind: str, query: zenoh.Query, sequence: int, received: int,
-                payload: bytes, declared: str | None, outcome: Outcome) -> None:
+    def _finish(
+        self,
+        kind: str,
+        query: zenoh.Query,
+        sequence: int,
+        received: int,
+        payload: bytes,
+        declared: str | None,
+        outcome: Outcome,
+    ) -> None:
         """Record the exchange (flushed), then send the reply or the error."""
         if not outcome.ok:
-            LOG.warning("query %d on %s/%s refused: %s", sequence, self.config.namespace, kind,
-                        outcome.code)
+            LOG.warning(
+                "query %d on %s/%s refused: %s", sequence, self.config.namespace, kind, outcome.code
+            )
         if self._recorder is not None:
             self._record(kind, sequence, received, payload, declared, outcome)
         encoding = _ENCODINGS[outcome.encoding]
@@ -278,17 +327,35 @@ class PlanningService:
         else:
             query.reply_err(outcome.payload, encoding=encoding)
 
-    def _record(self, kind: str, sequence: int, received: int, payload: bytes,
-                declared: str | None, outcome: Outcome) -> None:
+    def _record(
+        self,
+        kind: str,
+        sequence: int,
+        received: int,
+        payload: bytes,
+        declared: str | None,
+        outcome: Outcome,
+    ) -> None:
         """Log the exchange; once the log has stopped, count it and say so (once)."""
         assert self._recorder is not None
-        request_encoding = outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING \
-            else (declared or "")
+        request_encoding = (
+            outcome.encoding if outcome.code != codes.UNSUPPORTED_ENCODING else (declared or "")
+        )
         sent = time.time_ns()
         try:
-            written = self._recorder.record(Exchange(kind, sequence, payload, request_encoding,
-                                                     received, outcome.payload,
-                                                     outcome.encoding, outcome.ok, sent))
+            written = self._recorder.record(
+                Exchange(
+                    kind,
+                    sequence,
+                    payload,
+                    request_encoding,
+                    received,
+                    outcome.payload,
+                    outcome.encoding,
+                    outcome.ok,
+                    sent,
+                )
+            )
             if written and self.config.scene and kind == "plan" and outcome.ok:
                 self._record_scene(outcome, sent)
         except RuntimeError:  # closed while stopping
@@ -300,10 +367,13 @@ class PlanningService:
     def _announce_log_stop(self) -> None:
         if not self._log_stop_announced:
             self._log_stop_announced = True
-            LOG.error("LOG STOPPED, STILL SERVING: %s; later queries are answered but not "
-                      "logged. Free space in or move files out of %s (or raise --log-max-mb) "
-                      "and restart the service to log again.",
-                      self.log_stopped or "the recorder is closed", self.config.log_dir)
+            LOG.error(
+                "LOG STOPPED, STILL SERVING: %s; later queries are answered but not "
+                "logged. Free space in or move files out of %s (or raise --log-max-mb) "
+                "and restart the service to log again.",
+                self.log_stopped or "the recorder is closed",
+                self.config.log_dir,
+            )
 
 
 def session_failure(reason: str, config: ServiceConfig) -> str:
@@ -311,14 +381,21 @@ def session_failure(reason: str, config: ServiceConfig) -> str:
     reason = reason.split(" at /", 1)[0].strip()  # drop Zenoh's source location
     quoted = _ZENOH_MESSAGE.search(reason)
     reason = quoted.group(1) if quoted else reason
-    endpoints = ", ".join(config.listen) if config.listen is not None else (
-        "the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
+    endpoints = (
+        ", ".join(config.listen)
+        if config.listen is not None
+        else ("the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
+    )
     if "Address already in use" in reason:
-        return (f"cannot listen on {endpoints}: the address is in use (another twinarm serve or "
-                f"Zenoh router there?); choose a free port, e.g. --listen tcp/127.0.0.1:7448")
+        return (
+            f"cannot listen on {endpoints}: the address is in use (another twinarm serve or "
+            f"Zenoh router there?); choose a free port, e.g. --listen tcp/127.0.0.1:7448"
+        )
     if "invalid port" in reason or "must be of the form" in reason or "Invalid" in reason:
-        return (f"invalid endpoint in {endpoints}: {reason}; an endpoint is "
-                f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447")
+        return (
+            f"invalid endpoint in {endpoints}: {reason}; an endpoint is "
+            f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447"
+        )
     hint = f" (check {config.zenoh_config})" if config.zenoh_config else ""
     return f"cannot open the Zenoh session on {endpoints}: {reason}{hint}"
 
@@ -343,14 +420,21 @@ def serve(config: ServiceConfig, ready: Any = None) -> int:
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         with PlanningService(config) as service:
-            where = ", ".join(config.listen) if config.listen is not None else (
-                "the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
+            where = (
+                ", ".join(config.listen)
+                if config.listen is not None
+                else ("the Zenoh file's endpoints" if config.zenoh_config else DEFAULT_ENDPOINT)
+            )
             log = str(service.log_paths[-1]) if service.log_paths else "off"
             if service.log_stopped:
                 log = f"STOPPED ({service.log_stopped})"
-            print(f"twinarm {SERVICE_VERSION} serving model {service.model.name!r} on "
-                  f"{service.plan_key} and {service.model_key}; listening on {where}; "
-                  f"log {log}", file=ready or sys.stderr, flush=True)
+            print(
+                f"twinarm {SERVICE_VERSION} serving model {service.model.name!r} on "
+                f"{service.plan_key} and {service.model_key}; listening on {where}; "
+                f"log {log}",
+                file=ready or sys.stderr,
+                flush=True,
+            )
             while not stop.wait(SHUTDOWN_POLL_S):
                 pass
     finally:

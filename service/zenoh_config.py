@@ -18,8 +18,12 @@ DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 """Where the service listens and the clients connect by default (loopback only)."""
 
 
-def service_config(file: str | Path | None = None, listen: Sequence[str] | None = None,
-                   connect: Sequence[str] = (), multicast_scouting: bool = False) -> zenoh.Config:
+def service_config(
+    file: str | Path | None = None,
+    listen: Sequence[str] | None = None,
+    connect: Sequence[str] = (),
+    multicast_scouting: bool = False,
+) -> zenoh.Config:
     """The configuration of the service's peer session.
 
     Args:
@@ -42,8 +46,11 @@ def service_config(file: str | Path | None = None, listen: Sequence[str] | None 
     return config
 
 
-def client_config(file: str | Path | None = None, connect: Sequence[str] | None = None,
-                  multicast_scouting: bool = False) -> zenoh.Config:
+def client_config(
+    file: str | Path | None = None,
+    connect: Sequence[str] | None = None,
+    multicast_scouting: bool = False,
+) -> zenoh.Config:
     """The configuration of a client session.
 
     Without a file the session is a Zenoh ``client`` connecting to ``connect`` (default

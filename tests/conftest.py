@@ -104,10 +104,14 @@ class ServiceProcess:
     def __init__(self, args: list[str], cwd: Path, file_size_limit: int | None = None) -> None:
         self.args = args
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "twinarm.clients.cli", "serve", *args], cwd=cwd,
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            [sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
-            preexec_fn=None if file_size_limit is None else _limit_file_size(file_size_limit))
+            preexec_fn=None if file_size_limit is None else _limit_file_size(file_size_limit),
+        )
         self.ready_line = self._read_ready_line()
 
     def _read_ready_line(self) -> str:

@@ -54,8 +54,10 @@ def _msgpack(value: object) -> bytes:
 
 
 def _subnormal(value: float, path: str) -> str:
-    return (f"invalid plan request: {value!r} is subnormal (nonzero and smaller than "
-            f"2.2250738585072014e-308 in magnitude): send 0 or a normal number - at `{path}`")
+    return (
+        f"invalid plan request: {value!r} is subnormal (nonzero and smaller than "
+        f"2.2250738585072014e-308 in magnitude): send 0 or a normal number - at `{path}`"
+    )
 
 
 def _below(path: str, bound: str = "0.001") -> str:
@@ -67,71 +69,182 @@ _UNKNOWN_EXTRA = "invalid plan request: Object contains unknown field `extra`"
 
 REPORTED: list[HostileQuery] = [
     # 1. subnormal numbers once made the time law's duration NaN: INTERNAL
-    HostileQuery("subnormal-goal-json", _json(with_goal(13, 5e-324)), JSON, "INVALID_INPUT",
-                 _subnormal(5e-324, "$.goal[13]")),
-    HostileQuery("subnormal-goal-msgpack", _msgpack(with_goal(13, 5e-324)), MSGPACK,
-                 "INVALID_INPUT", _subnormal(5e-324, "$.goal[13]")),
-    HostileQuery("subnormal-goal-1e-310", _json(with_goal(13, 1e-310)), JSON, "INVALID_INPUT",
-                 _subnormal(1e-310, "$.goal[13]")),
-    HostileQuery("subnormal-velocity-scale", _json(request(options={"velocity_scale": 5e-324})),
-                 JSON, "INVALID_INPUT", _below("$.options.velocity_scale")),
-    HostileQuery("subnormal-acceleration-scale",
-                 _msgpack(request(options={"acceleration_scale": 1e-310})), MSGPACK,
-                 "INVALID_INPUT", _below("$.options.acceleration_scale")),
+    HostileQuery(
+        "subnormal-goal-json",
+        _json(with_goal(13, 5e-324)),
+        JSON,
+        "INVALID_INPUT",
+        _subnormal(5e-324, "$.goal[13]"),
+    ),
+    HostileQuery(
+        "subnormal-goal-msgpack",
+        _msgpack(with_goal(13, 5e-324)),
+        MSGPACK,
+        "INVALID_INPUT",
+        _subnormal(5e-324, "$.goal[13]"),
+    ),
+    HostileQuery(
+        "subnormal-goal-1e-310",
+        _json(with_goal(13, 1e-310)),
+        JSON,
+        "INVALID_INPUT",
+        _subnormal(1e-310, "$.goal[13]"),
+    ),
+    HostileQuery(
+        "subnormal-velocity-scale",
+        _json(request(options={"velocity_scale": 5e-324})),
+        JSON,
+        "INVALID_INPUT",
+        _below("$.options.velocity_scale"),
+    ),
+    HostileQuery(
+        "subnormal-acceleration-scale",
+        _msgpack(request(options={"acceleration_scale": 1e-310})),
+        MSGPACK,
+        "INVALID_INPUT",
+        _below("$.options.acceleration_scale"),
+    ),
     # 2. nesting past msgspec's recursion limit once dropped the query unanswered
-    HostileQuery("deep-json", b"[" * NESTING + b"]" * NESTING, JSON, "INVALID_INPUT",
-                 "invalid plan request: Expected `object`, got `array`"),
-    HostileQuery("deep-msgpack", b"\x91" * NESTING + b"\x90", MSGPACK, "INVALID_INPUT",
-                 "invalid plan request: Expected `object`, got `array`"),
-    HostileQuery("deep-json-sniffed", b"[" * NESTING + b"]" * NESTING, "zenoh/bytes",
-                 "INVALID_INPUT", "invalid plan request: Expected `object`, got `array`"),
-    HostileQuery("deep-json-in-a-field",
-                 b'{"id": "deep", "start": ' + b"[" * NESTING + b"]" * NESTING + b"}", JSON,
-                 "INVALID_INPUT",
-                 "invalid plan request: Expected `float`, got `array` - at `$.start[0]`"),
-    HostileQuery("deep-json-in-an-unknown-field",
-                 b'{"id": "deep", "extra": ' + b"[" * NESTING + b"]" * NESTING + b"}", JSON,
-                 "INVALID_INPUT", _UNKNOWN_EXTRA),
-    HostileQuery("deep-msgpack-in-an-unknown-field",
-                 b"\x82\xa2id\xa4deep\xa5extra" + b"\x91" * NESTING + b"\x90", MSGPACK,
-                 "INVALID_INPUT", _UNKNOWN_EXTRA),
+    HostileQuery(
+        "deep-json",
+        b"[" * NESTING + b"]" * NESTING,
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `object`, got `array`",
+    ),
+    HostileQuery(
+        "deep-msgpack",
+        b"\x91" * NESTING + b"\x90",
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `object`, got `array`",
+    ),
+    HostileQuery(
+        "deep-json-sniffed",
+        b"[" * NESTING + b"]" * NESTING,
+        "zenoh/bytes",
+        "INVALID_INPUT",
+        "invalid plan request: Expected `object`, got `array`",
+    ),
+    HostileQuery(
+        "deep-json-in-a-field",
+        b'{"id": "deep", "start": ' + b"[" * NESTING + b"]" * NESTING + b"}",
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `float`, got `array` - at `$.start[0]`",
+    ),
+    HostileQuery(
+        "deep-json-in-an-unknown-field",
+        b'{"id": "deep", "extra": ' + b"[" * NESTING + b"]" * NESTING + b"}",
+        JSON,
+        "INVALID_INPUT",
+        _UNKNOWN_EXTRA,
+    ),
+    HostileQuery(
+        "deep-msgpack-in-an-unknown-field",
+        b"\x82\xa2id\xa4deep\xa5extra" + b"\x91" * NESTING + b"\x90",
+        MSGPACK,
+        "INVALID_INPUT",
+        _UNKNOWN_EXTRA,
+    ),
     # 5. a 184-byte request once gave a 134 MB reply
-    HostileQuery("tiny-sample-period", _json(request(options={"sample_period": 2e-5})), JSON,
-                 "INVALID_INPUT", _below("$.options.sample_period")),
+    HostileQuery(
+        "tiny-sample-period",
+        _json(request(options={"sample_period": 2e-5})),
+        JSON,
+        "INVALID_INPUT",
+        _below("$.options.sample_period"),
+    ),
     # 6. duplicate keys were accepted, the last one winning
-    HostileQuery("duplicate-start-json",
-                 b'{"start": ' + _START + b', "start": ' + _GOAL + b', "goal": ' + _GOAL + b"}",
-                 JSON, "INVALID_INPUT",
-                 "invalid plan request: key `start` given twice - at `$`"),
-    HostileQuery("duplicate-start-msgpack",
-                 b"\x83\xa5start" + _msgpack(SAMPLE_START) + b"\xa5start" + _msgpack(SAMPLE_GOAL)
-                 + b"\xa4goal" + _msgpack(SAMPLE_GOAL), MSGPACK, "INVALID_INPUT",
-                 "invalid plan request: key `start` given twice - at `$`"),
-    HostileQuery("duplicate-option-json",
-                 b'{"start": ' + _START + b', "goal": ' + _GOAL
-                 + b', "options": {"velocity_scale": 0.5, "velocity_scale": 1.0}}', JSON,
-                 "INVALID_INPUT",
-                 "invalid plan request: key `velocity_scale` given twice - at `$.options`"),
+    HostileQuery(
+        "duplicate-start-json",
+        b'{"start": ' + _START + b', "start": ' + _GOAL + b', "goal": ' + _GOAL + b"}",
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: key `start` given twice - at `$`",
+    ),
+    HostileQuery(
+        "duplicate-start-msgpack",
+        b"\x83\xa5start"
+        + _msgpack(SAMPLE_START)
+        + b"\xa5start"
+        + _msgpack(SAMPLE_GOAL)
+        + b"\xa4goal"
+        + _msgpack(SAMPLE_GOAL),
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: key `start` given twice - at `$`",
+    ),
+    HostileQuery(
+        "duplicate-option-json",
+        b'{"start": '
+        + _START
+        + b', "goal": '
+        + _GOAL
+        + b', "options": {"velocity_scale": 0.5, "velocity_scale": 1.0}}',
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: key `velocity_scale` given twice - at `$.options`",
+    ),
     # 7. control characters of a field name were echoed raw
-    HostileQuery("escape-in-a-field-name", _json(request(**{"\x1b[31mred\x1b[0m": 1})), JSON,
-                 "INVALID_INPUT",
-                 "invalid plan request: Object contains unknown field `\\x1b[31mred\\x1b[0m`"),
-    HostileQuery("bidi-override-in-a-field-name", _msgpack(request(**{"a\u202eb\r\n": 1})),
-                 MSGPACK, "INVALID_INPUT",
-                 "invalid plan request: Object contains unknown field `a\\u202eb\\x0d\\x0a`"),
+    HostileQuery(
+        "escape-in-a-field-name",
+        _json(request(**{"\x1b[31mred\x1b[0m": 1})),
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: Object contains unknown field `\\x1b[31mred\\x1b[0m`",
+    ),
+    HostileQuery(
+        "bidi-override-in-a-field-name",
+        _msgpack(request(**{"a\u202eb\r\n": 1})),
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: Object contains unknown field `a\\u202eb\\x0d\\x0a`",
+    ),
 ]
 """The reported inputs, each with the answer it must get."""
 
 
 # --- the fuzzer -------------------------------------------------------------------------------
 
-_ODD_NUMBERS = [0.0, -0.0, 5e-324, -5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, 1e300,
-                1.7976931348623157e308, math.inf, -math.inf, math.nan, 100.0, 100.00000000000001,
-                -100.0, 1e-3, 0.000999, 2e-5, 1.0, 1.0000000000000002, 3.0, 2**53, 2**64,
-                -(2**63), 10**30]
+_ODD_NUMBERS = [
+    0.0,
+    -0.0,
+    5e-324,
+    -5e-324,
+    1e-310,
+    2.2250738585072014e-308,
+    1e-300,
+    1e300,
+    1.7976931348623157e308,
+    math.inf,
+    -math.inf,
+    math.nan,
+    100.0,
+    100.00000000000001,
+    -100.0,
+    1e-3,
+    0.000999,
+    2e-5,
+    1.0,
+    1.0000000000000002,
+    3.0,
+    2**53,
+    2**64,
+    -(2**63),
+    10**30,
+]
 _ODD_TEXT = ["", "\x1b[2J", "\x00", "\u202e", "\ud7ff", "x" * 300, "é" * 40, "\r\n", "$.start"]
-_ENCODINGS = [JSON, MSGPACK, None, "zenoh/bytes", "text/plain", "application/cbor",
-              "application/json;schema=x", "APPLICATION/MSGPACK"]
+_ENCODINGS = [
+    JSON,
+    MSGPACK,
+    None,
+    "zenoh/bytes",
+    "text/plain",
+    "application/cbor",
+    "application/json;schema=x",
+    "APPLICATION/MSGPACK",
+]
 _FIELDS = ["id", "start", "goal", "options", "schema_version"]
 _OPTIONS = ["safety_distance", "velocity_scale", "acceleration_scale", "sample_period"]
 
@@ -148,8 +261,10 @@ def _odd_value(rng: random.Random, depth: int = 0) -> object:
         return rng.uniform(-200, 200)
     if kind in (4, 5):
         return [_odd_value(rng, depth + 1) for _ in range(rng.choice([0, 1, 13, 14, 15]))]
-    return {rng.choice(_FIELDS + _OPTIONS + _ODD_TEXT): _odd_value(rng, depth + 1)
-            for _ in range(rng.randrange(4))}
+    return {
+        rng.choice(_FIELDS + _OPTIONS + _ODD_TEXT): _odd_value(rng, depth + 1)
+        for _ in range(rng.randrange(4))
+    }
 
 
 def _changed_request(rng: random.Random) -> dict[str, object]:
@@ -199,10 +314,25 @@ def _duplicated(rng: random.Random, encoding: str) -> bytes:
     key = rng.choice(["start", "goal", "id"])
     value = {"start": SAMPLE_GOAL, "goal": SAMPLE_START, "id": "twice"}[key]
     if encoding == JSON:
-        return b'{"start": ' + _START + b', "goal": ' + _GOAL + b', "' + key.encode() + b'": ' \
-            + _json(value) + b"}"
-    return (b"\x83\xa5start" + _msgpack(SAMPLE_START) + b"\xa4goal" + _msgpack(SAMPLE_GOAL)
-            + _msgpack(key) + _msgpack(value))
+        return (
+            b'{"start": '
+            + _START
+            + b', "goal": '
+            + _GOAL
+            + b', "'
+            + key.encode()
+            + b'": '
+            + _json(value)
+            + b"}"
+        )
+    return (
+        b"\x83\xa5start"
+        + _msgpack(SAMPLE_START)
+        + b"\xa4goal"
+        + _msgpack(SAMPLE_GOAL)
+        + _msgpack(key)
+        + _msgpack(value)
+    )
 
 
 def _nested(rng: random.Random, encoding: str) -> bytes:

@@ -24,8 +24,13 @@ def node_with(folder: Path, package: str) -> str:
         npm = shutil.which("npm")
         if npm is None:
             pytest.skip(f"npm is not installed: cannot install {package} for the cross-check")
-        done = subprocess.run([npm, "ci", "--no-audit", "--no-fund"], cwd=folder,
-                              capture_output=True, text=True, timeout=NPM_TIMEOUT_S)
+        done = subprocess.run(
+            [npm, "ci", "--no-audit", "--no-fund"],
+            cwd=folder,
+            capture_output=True,
+            text=True,
+            timeout=NPM_TIMEOUT_S,
+        )
         if done.returncode != 0:
             pytest.skip(f"cannot install {package}: {done.stderr.strip()[-300:]}")
     return node

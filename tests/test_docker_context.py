@@ -53,9 +53,9 @@ def _pattern_regex(pattern: str) -> re.Pattern[str]:
             out, index = out + "[^/]*", index + 1
         elif pattern[index] == "?":
             out, index = out + "[^/]", index + 1
-        elif pattern[index] == "[" and "]" in pattern[index + 1:]:
+        elif pattern[index] == "[" and "]" in pattern[index + 1 :]:
             close = pattern.index("]", index + 1)
-            out += "[" + pattern[index + 1: close].replace("\\", "\\\\") + "]"
+            out += "[" + pattern[index + 1 : close].replace("\\", "\\\\") + "]"
             index = close + 1
         else:
             out, index = out + re.escape(pattern[index]), index + 1
@@ -135,9 +135,13 @@ def assemble_image(root: Path, image: Path) -> tuple[Path, list[str]]:
 
 
 def test_dockerignore_rules_follow_dockers_matching() -> None:
-    rules = [(True, _pattern_regex("**/__pycache__")), (True, _pattern_regex("tests")),
-             (True, _pattern_regex("*.mcap")), (True, _pattern_regex("docs/*.png")),
-             (False, _pattern_regex("docs/keep.png"))]
+    rules = [
+        (True, _pattern_regex("**/__pycache__")),
+        (True, _pattern_regex("tests")),
+        (True, _pattern_regex("*.mcap")),
+        (True, _pattern_regex("docs/*.png")),
+        (False, _pattern_regex("docs/keep.png")),
+    ]
     assert excluded("service/__pycache__/x.pyc", rules)
     assert excluded("__pycache__/x.pyc", rules)
     assert excluded("tests/conftest.py", rules)
@@ -164,11 +168,21 @@ def test_the_images_install_command_installs_a_working_twinarm(tmp_path: Path) -
     assert install[:4] == ["python", "-m", "pip", "install"]
     environment = tmp_path / "venv"
     venv.create(environment, with_pip=True)
-    done = subprocess.run([str(environment / "bin" / "python"), *install[1:]], cwd=workdir,
-                          capture_output=True, text=True, timeout=INSTALL_TIMEOUT_S)
+    done = subprocess.run(
+        [str(environment / "bin" / "python"), *install[1:]],
+        cwd=workdir,
+        capture_output=True,
+        text=True,
+        timeout=INSTALL_TIMEOUT_S,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
-    helped = subprocess.run([str(environment / "bin" / "twinarm"), "--help"], cwd=tmp_path,
-                            capture_output=True, text=True, timeout=60)
+    helped = subprocess.run(
+        [str(environment / "bin" / "twinarm"), "--help"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert helped.returncode == 0, helped.stderr
     assert helped.stdout.startswith("usage: twinarm [-h] COMMAND ...")
     assert "serve" in helped.stdout and "evaluate" in helped.stdout

@@ -22,8 +22,14 @@ ROW = re.compile(r"^\s+(P_\w,\w) arm ([12]): \(([^)]*)\) \| \(([^)]*)\)$")
 
 
 def run(script: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                          timeout=TIMEOUT_S, cwd=EXAMPLES.parent, check=False)
+    return subprocess.run(
+        [sys.executable, str(script)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        cwd=EXAMPLES.parent,
+        check=False,
+    )
 
 
 def test_there_are_examples() -> None:
@@ -49,15 +55,17 @@ def test_paper_scenario_prints_table_two_and_refuses_the_out_of_limit_goal() -> 
     assert lines[0] == "Table II (reproduced | paper):"
     rows = [m.groups() for m in map(ROW.match, lines) if m]
     assert sorted((r[0], r[1]) for r in rows) == sorted(
-        (name, arm) for name in ("P_e,e", "P_e,m", "P_h,m", "P_w,m") for arm in "12")
+        (name, arm) for name in ("P_e,e", "P_e,m", "P_h,m", "P_w,m") for arm in "12"
+    )
     for name, _, ours, paper in rows:
         a = [float(x) for x in ours.split(",")]
         b = [float(x) for x in paper.split(",")]
         columns = 2 if name == "P_e,e" else 3  # P_e,e z is inconsistent in the paper
         assert all(abs(x - y) <= TABLE for x, y in zip(a[:columns], b[:columns], strict=True))
     # The paper's goal elbows leave the paper preset's joint 2 range (158 > 150 deg).
-    assert "goal with the paper's elbows leaves the preset's limits: first joint 2 = 157.9" \
-        in stdout
+    assert (
+        "goal with the paper's elbows leaves the preset's limits: first joint 2 = 157.9" in stdout
+    )
     plans = [line for line in lines if line.startswith("plan(): ")]
     assert len(plans) == 3
     assert plans[0].startswith("plan(): FAILED OUT_OF_LIMITS: goal[1] (first_joint_2) = 2.75")
@@ -83,6 +91,15 @@ def test_paper_scenario_plan_passes_the_independent_checker() -> None:
     model = preset("paper")
     start, goal = example.start_and_goal(model.arms)
     trajectory = plan(model, start, goal).trajectory
-    assert oracle.check_trajectory(model.to_document(), start, goal,
-                                   trajectory.time_from_start, trajectory.positions,
-                                   trajectory.velocities, trajectory.accelerations) == []
+    assert (
+        oracle.check_trajectory(
+            model.to_document(),
+            start,
+            goal,
+            trajectory.time_from_start,
+            trajectory.positions,
+            trajectory.velocities,
+            trajectory.accelerations,
+        )
+        == []
+    )

@@ -101,8 +101,9 @@ PAIRS = random_segment_pairs()
 PAIR_KINDS = ("generic", "parallel", "collinear", "intersecting", "zero-length", "shared-end")
 
 
-@pytest.mark.parametrize("index", range(len(PAIRS)),
-                         ids=[f"{i}-{PAIR_KINDS[i % 6]}" for i in range(len(PAIRS))])
+@pytest.mark.parametrize(
+    "index", range(len(PAIRS)), ids=[f"{i}-{PAIR_KINDS[i % 6]}" for i in range(len(PAIRS))]
+)
 def test_segment_distance_matches_dense_sampling(index: int) -> None:
     p0, p1, q0, q1 = PAIRS[index]
     d, s, t = oracle.segment_distance(p0, p1, q0, q1)
@@ -211,38 +212,57 @@ elbow at 0.36 + 0.42 = 0.78, wrist at 0.78 + 0.40 = 1.18, hand end at 1.18 + 0.1
 def test_iiwa_points_at_zero_are_straight_up(iiwa) -> None:
     # At q = 0 the iiwa chain is straight along the base z axis (world +z).
     for arm, y in ((0, 0.35), (1, -0.35)):
-        np.testing.assert_allclose(points(iiwa, arm), column((0, y, 0), (0, 0, 1), IIWA_STRAIGHT),
-                                   atol=EXACT)
+        np.testing.assert_allclose(
+            points(iiwa, arm), column((0, y, 0), (0, 0, 1), IIWA_STRAIGHT), atol=EXACT
+        )
 
 
 def test_iiwa_joint_2_swings_the_upper_arm_about_frame_1_z(iiwa) -> None:
     # Frame 1 = Tz(0.36) Rx(-pi/2): its z axis is Rx(-pi/2) e_z = (0, 1, 0), world +y. Joint 2
     # rotates everything beyond the shoulder about +y; +pi/2 about +y takes +z to +x. So the
     # straight arm lies along +x from the shoulder (0, 0.35, 0.36).
-    expected = [[0, 0.35, 0], [0, 0.35, 0.36], [0.42, 0.35, 0.36], [0.82, 0.35, 0.36],
-                [0.946, 0.35, 0.36]]
+    expected = [
+        [0, 0.35, 0],
+        [0, 0.35, 0.36],
+        [0.42, 0.35, 0.36],
+        [0.82, 0.35, 0.36],
+        [0.946, 0.35, 0.36],
+    ]
     np.testing.assert_allclose(points(iiwa, 0, q2=HALF_PI), expected, atol=EXACT)
     # Adding joint 1 = +pi/2 (about the base z axis) turns +x into +y.
     # (y: 0.35 + 0.42 = 0.77, 0.35 + 0.82 = 1.17, 0.35 + 0.946 = 1.296)
-    expected_turned = [[0, 0.35, 0], [0, 0.35, 0.36], [0, 0.77, 0.36], [0, 1.17, 0.36],
-                       [0, 1.296, 0.36]]
-    np.testing.assert_allclose(points(iiwa, 0, q1=HALF_PI, q2=HALF_PI), expected_turned,
-                               atol=EXACT)
+    expected_turned = [
+        [0, 0.35, 0],
+        [0, 0.35, 0.36],
+        [0, 0.77, 0.36],
+        [0, 1.17, 0.36],
+        [0, 1.296, 0.36],
+    ]
+    np.testing.assert_allclose(points(iiwa, 0, q1=HALF_PI, q2=HALF_PI), expected_turned, atol=EXACT)
 
 
 def test_iiwa_joint_4_bends_the_forearm(iiwa) -> None:
     # At q = 0: R1 = Rx(-pi/2), R2 = R1 Rx(pi/2) = I, R3 = Rx(pi/2), so joint 4 turns about
     # z3 = Rx(pi/2) e_z = (0, -1, 0). Rotating +z by +pi/2 about -y gives -x: the forearm
     # (0.40) and the hand (0.126) point along -x from the elbow (0, 0.35, 0.78).
-    expected = [[0, 0.35, 0], [0, 0.35, 0.36], [0, 0.35, 0.78], [-0.40, 0.35, 0.78],
-                [-0.526, 0.35, 0.78]]
+    expected = [
+        [0, 0.35, 0],
+        [0, 0.35, 0.36],
+        [0, 0.35, 0.78],
+        [-0.40, 0.35, 0.78],
+        [-0.526, 0.35, 0.78],
+    ]
     np.testing.assert_allclose(points(iiwa, 0, q4=HALF_PI), expected, atol=EXACT)
     # Joint 3 turns about z2 = +z (the upper arm): +pi/2 takes that -x bend to -y.
     # (y: 0.35 - 0.40 = -0.05, 0.35 - 0.526 = -0.176)
-    expected_turned = [[0, 0.35, 0], [0, 0.35, 0.36], [0, 0.35, 0.78], [0, -0.05, 0.78],
-                       [0, -0.176, 0.78]]
-    np.testing.assert_allclose(points(iiwa, 0, q3=HALF_PI, q4=HALF_PI), expected_turned,
-                               atol=EXACT)
+    expected_turned = [
+        [0, 0.35, 0],
+        [0, 0.35, 0.36],
+        [0, 0.35, 0.78],
+        [0, -0.05, 0.78],
+        [0, -0.176, 0.78],
+    ]
+    np.testing.assert_allclose(points(iiwa, 0, q3=HALF_PI, q4=HALF_PI), expected_turned, atol=EXACT)
 
 
 def test_iiwa_joint_6_bends_the_hand(iiwa) -> None:
@@ -263,8 +283,7 @@ def test_points_are_the_frame_2_4_6_7_origins(iiwa) -> None:
     # a model tells which frame the shoulder is.
     doc = copy.deepcopy(iiwa)
     doc["arms"][0]["dh"][1][2] = 0.05
-    expected = [[0, 0.35, 0], [0, 0.40, 0.36], [0, 0.40, 0.78], [0, 0.40, 1.18],
-                [0, 0.40, 1.306]]
+    expected = [[0, 0.35, 0], [0, 0.40, 0.36], [0, 0.40, 0.78], [0, 0.40, 1.18], [0, 0.40, 1.306]]
     np.testing.assert_allclose(points(doc, 0), expected, atol=EXACT)
 
 
@@ -279,10 +298,12 @@ def test_paper_arms_point_outward_along_the_shoulder_line(paper) -> None:
     # Base rpy (0, -pi/2, 0): R = Ry(-pi/2) takes e_z to (sin(-pi/2), 0, cos(-pi/2)) = -x; d_1 = 0
     # so the shoulder is the base; s = 80, f = 75, h = 20. The second arm (rpy (0, pi/2, 0))
     # points along +x from (100, 0, 0).
-    np.testing.assert_allclose(points(paper, 0),
-                               column((0, 0, 0), (-1, 0, 0), (0, 0, 80, 155, 175)), atol=1e-9)
-    np.testing.assert_allclose(points(paper, 1),
-                               column((100, 0, 0), (1, 0, 0), (0, 0, 80, 155, 175)), atol=1e-9)
+    np.testing.assert_allclose(
+        points(paper, 0), column((0, 0, 0), (-1, 0, 0), (0, 0, 80, 155, 175)), atol=1e-9
+    )
+    np.testing.assert_allclose(
+        points(paper, 1), column((100, 0, 0), (1, 0, 0), (0, 0, 80, 155, 175)), atol=1e-9
+    )
 
 
 @pytest.mark.parametrize(
@@ -310,12 +331,12 @@ def test_base_rpy_is_fixed_axis_roll_pitch_yaw(iiwa, rpy, z_axis, x_axis) -> Non
     np.testing.assert_allclose(base[:3, 0], x_axis, atol=EXACT)
     np.testing.assert_allclose(base[:3, 3], [1, 2, 3], atol=EXACT)
     # The straight arm follows the base z axis from the base origin.
-    np.testing.assert_allclose(points(doc, 0), column((1, 2, 3), z_axis, IIWA_STRAIGHT),
-                               atol=EXACT)
+    np.testing.assert_allclose(points(doc, 0), column((1, 2, 3), z_axis, IIWA_STRAIGHT), atol=EXACT)
 
 
-def rodrigues(points_: np.ndarray, origin: np.ndarray, axis: np.ndarray, angle: float
-              ) -> np.ndarray:
+def rodrigues(
+    points_: np.ndarray, origin: np.ndarray, axis: np.ndarray, angle: float
+) -> np.ndarray:
     """Rotate points (..., 3) by ``angle`` about the line through ``origin`` along unit ``axis``."""
     p = points_ - origin
     c, s = math.cos(angle), math.sin(angle)
@@ -341,8 +362,9 @@ def test_each_joint_rotates_the_downstream_points_about_its_axis(model, request)
             got = oracle.arm_points(arm, moved[None])[0]
             expected = pts.copy()
             downstream = np.array(oracle.POINT_FRAMES) >= j
-            expected[downstream] = rodrigues(pts[downstream], before[j - 1, :3, 3],
-                                             before[j - 1, :3, 2], delta)
+            expected[downstream] = rodrigues(
+                pts[downstream], before[j - 1, :3, 3], before[j - 1, :3, 2], delta
+            )
             np.testing.assert_allclose(got, expected, atol=1e-9)
 
 
@@ -355,8 +377,11 @@ def test_link_lengths_are_the_dh_lengths(iiwa) -> None:
 
 def test_joint_reach_bounds_the_motion_of_every_point(iiwa) -> None:
     # Reach of joint j = length of the chain beyond frame j-1: sum of d_j..d_7.
-    np.testing.assert_allclose(oracle.joint_reach(iiwa["arms"][0]),
-                               [1.306, 0.946, 0.946, 0.526, 0.526, 0.126, 0.126], atol=EXACT)
+    np.testing.assert_allclose(
+        oracle.joint_reach(iiwa["arms"][0]),
+        [1.306, 0.946, 0.946, 0.526, 0.526, 0.126, 0.126],
+        atol=EXACT,
+    )
     rng = np.random.default_rng(8)
     arm = iiwa["arms"][0]
     reach = oracle.joint_reach(arm)
@@ -396,8 +421,12 @@ def test_link_distance_is_the_least_of_the_sixteen_pairs(iiwa) -> None:
     for n in range(len(q)):
         p1 = oracle.arm_points(iiwa["arms"][0], q[n, :7])[0]
         p2 = oracle.arm_points(iiwa["arms"][1], q[n, 7:])[0]
-        table = np.array([[oracle.segment_distance(p1[i], p1[i + 1], p2[j], p2[j + 1])[0]
-                           for j in range(4)] for i in range(4)])
+        table = np.array(
+            [
+                [oracle.segment_distance(p1[i], p1[i + 1], p2[j], p2[j + 1])[0] for j in range(4)]
+                for i in range(4)
+            ]
+        )
         assert d[n] == pytest.approx(table.min(), abs=EXACT)
         assert table[pair[n, 0], pair[n, 1]] == pytest.approx(table.min(), abs=EXACT)
 
@@ -405,8 +434,13 @@ def test_link_distance_is_the_least_of_the_sixteen_pairs(iiwa) -> None:
 # --- check_trajectory ---------------------------------------------------------------------------
 
 
-def cycloid(doc: dict[str, Any], start: np.ndarray, goal: np.ndarray, fraction: float = 0.8,
-            period: float = PERIOD):
+def cycloid(
+    doc: dict[str, Any],
+    start: np.ndarray,
+    goal: np.ndarray,
+    fraction: float = 0.8,
+    period: float = PERIOD,
+):
     """A rest-to-rest straight joint line with a cycloidal (raised-cosine velocity) time law.
 
     s(tau) = tau - sin(2 pi tau) / (2 pi), tau = t / T: s' = (1 - cos 2 pi tau) / T (peak 2 / T),
@@ -419,8 +453,10 @@ def cycloid(doc: dict[str, Any], start: np.ndarray, goal: np.ndarray, fraction: 
     amax = np.concatenate([arm["acceleration_limits"] for arm in doc["arms"]])
     delta = goal - start
     span = np.abs(delta)
-    duration = max(np.max(2 * span / (fraction * vmax)),
-                   np.max(np.sqrt(2 * math.pi * span / (fraction * amax))))
+    duration = max(
+        np.max(2 * span / (fraction * vmax)),
+        np.max(np.sqrt(2 * math.pi * span / (fraction * amax))),
+    )
     count = math.ceil(duration / period)
     times = np.append(period * np.arange(count), duration)  # last interval in (0, period]
     tau = times / duration
@@ -461,7 +497,8 @@ def test_shape_errors_are_reported_first(iiwa, good) -> None:
     times, pos, vel, acc = good
     n = len(times)
     assert check(iiwa, (times, pos[:, :13], vel, acc)) == [
-        f"shape: positions has shape [{n}, 13], expected [{n}, 14]"]
+        f"shape: positions has shape [{n}, 13], expected [{n}, 14]"
+    ]
     assert check(iiwa, good, start=START[:7]) == ["shape: start has shape [7], expected [14]"]
 
 
@@ -474,7 +511,8 @@ def test_non_finite_values_are_reported(iiwa, good) -> None:
 def test_time_must_start_at_zero(iiwa, good) -> None:
     times, pos, vel, acc = good
     assert check(iiwa, (times + 0.001, pos, vel, acc)) == [
-        "time: time_from_start[0] = 0.001 s, expected 0"]
+        "time: time_from_start[0] = 0.001 s, expected 0"
+    ]
 
 
 def test_time_must_increase(iiwa, good) -> None:
@@ -488,15 +526,22 @@ def test_time_must_be_uniform(iiwa, good) -> None:
     times, pos, vel, acc = (x.copy() for x in good)
     times[5] += 0.002  # intervals 4-5 and 5-6 change
     found = check(iiwa, (times, pos, vel, acc))
-    assert any(m.startswith("time: 2 interval(s) differ from the sample period 0.01 s, first "
-                            "time_from_start[5] - time_from_start[4] = ") for m in found)
+    assert any(
+        m.startswith(
+            "time: 2 interval(s) differ from the sample period 0.01 s, first "
+            "time_from_start[5] - time_from_start[4] = "
+        )
+        for m in found
+    )
 
 
 def test_last_interval_must_not_exceed_the_period(iiwa, good) -> None:
     keep = np.r_[0 : len(good[0]) - 2, len(good[0]) - 1]  # drop the last-but-one sample
     found = check(iiwa, tuple(x[keep] for x in good))
-    assert any(m.startswith("time: the last interval ") and "is longer than the sample period"
-               in m for m in found)
+    assert any(
+        m.startswith("time: the last interval ") and "is longer than the sample period" in m
+        for m in found
+    )
 
 
 def test_start_and_goal_must_match(iiwa, good) -> None:
@@ -504,13 +549,16 @@ def test_start_and_goal_must_match(iiwa, good) -> None:
     start[0] = 1e-6
     assert check(iiwa, good, start=start) == [
         "start: 1 violation(s): positions[0][0] = 0.0 rad but start joint 0 ('left_joint_1', "
-        "joint 1 of arm 'left') is 1e-06 rad"]
+        "joint 1 of arm 'left') is 1e-06 rad"
+    ]
     goal = GOAL.copy()
     goal[13] += 1e-6
     found = check(iiwa, good, goal=goal)
     assert len(found) == 1
-    assert found[0].startswith(f"goal: 1 violation(s): positions[{len(good[0]) - 1}][13] = -0.2 "
-                               "rad but goal joint 13 ('right_joint_7', joint 7 of arm 'right')")
+    assert found[0].startswith(
+        f"goal: 1 violation(s): positions[{len(good[0]) - 1}][13] = -0.2 "
+        "rad but goal joint 13 ('right_joint_7', joint 7 of arm 'right')"
+    )
 
 
 def test_position_limits(iiwa, good) -> None:
@@ -555,12 +603,21 @@ def test_a_trapezoidal_profile_with_acceleration_jumps_is_consistent(iiwa) -> No
     t2, duration = t1 + coast, 2 * t1 + coast
     peak = accel * t1
     times = np.append(PERIOD * np.arange(math.ceil(duration / PERIOD)), duration)
-    s = np.where(times < t1, 0.5 * accel * times**2,
-                 np.where(times < t2, 0.5 * accel * t1**2 + peak * (times - t1),
-                          0.5 * accel * t1**2 + peak * coast + peak * (times - t2)
-                          - 0.5 * accel * (times - t2) ** 2))
-    ds = np.where(times < t1, accel * times,
-                  np.where(times < t2, peak, peak - accel * (times - t2)))
+    s = np.where(
+        times < t1,
+        0.5 * accel * times**2,
+        np.where(
+            times < t2,
+            0.5 * accel * t1**2 + peak * (times - t1),
+            0.5 * accel * t1**2
+            + peak * coast
+            + peak * (times - t2)
+            - 0.5 * accel * (times - t2) ** 2,
+        ),
+    )
+    ds = np.where(
+        times < t1, accel * times, np.where(times < t2, peak, peak - accel * (times - t2))
+    )
     dds = np.where(times < t1, accel, np.where(times < t2, 0.0, -accel))
     assert s[-1] == pytest.approx(1.0, abs=EXACT)
     trajectory = (times, START + np.outer(s, delta), np.outer(ds, delta), np.outer(dds, delta))
@@ -583,8 +640,10 @@ def test_clearance_at_the_samples(iiwa, good) -> None:
     found = check(iiwa, good, safety_distance=0.75)
     assert "clearance" in kinds(found)
     message = next(m for m in found if m.startswith("clearance: "))
-    assert "sample 0 (t = 0.0 s): links " in message and "less than the safety distance 0.75" \
-        in message
+    assert (
+        "sample 0 (t = 0.0 s): links " in message
+        and "less than the safety distance 0.75" in message
+    )
     # The model's own safety distance applies by default.
     doc = copy.deepcopy(iiwa)
     doc["safety_distance"] = 0.75
@@ -676,8 +735,11 @@ def test_hand_forearm_angle_is_free_without_a_limit(iiwa) -> None:
 def test_hand_forearm_angle_function(iiwa) -> None:
     q = np.zeros((3, 7))
     q[:, 5] = [0.0, 1.0, -2.0]
-    np.testing.assert_allclose(oracle.hand_forearm_angle(iiwa["arms"][0], q),
-                               [math.pi, math.pi - 1.0, math.pi - 2.0], atol=EXACT)
+    np.testing.assert_allclose(
+        oracle.hand_forearm_angle(iiwa["arms"][0], q),
+        [math.pi, math.pi - 1.0, math.pi - 2.0],
+        atol=EXACT,
+    )
     assert oracle.hand_forearm_limit(iiwa["arms"][0]) is None
     assert oracle.hand_forearm_limit(_with_hand_limit(iiwa, 1.2)["arms"][1]) == 1.2
 

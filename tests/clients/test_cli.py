@@ -42,35 +42,56 @@ def test_no_command_prints_help_and_exits_2(capsys) -> None:
 
 def test_plan_needs_a_request(capsys) -> None:
     assert run(capsys, "plan") == (
-        2, "", "twinarm plan: give --request FILE, or both --start and --goal (14 values each)\n")
+        2,
+        "",
+        "twinarm plan: give --request FILE, or both --start and --goal (14 values each)\n",
+    )
 
 
 def test_plan_reports_the_services_error_and_exits_1(capsys, start_service, endpoint) -> None:
     start_service(planner=unreachable_planner)
     status, out, err = run(capsys, "plan", "-e", endpoint, "--start", *ZEROS, "--goal", *ZEROS)
     assert (status, out, err) == (
-        1, "", "twinarm plan: error UNREACHABLE: left wrist target (1.9, 0.4, 0.3) is 0.6 m "
-               "beyond reach\n")
+        1,
+        "",
+        "twinarm plan: error UNREACHABLE: left wrist target (1.9, 0.4, 0.3) is 0.6 m "
+        "beyond reach\n",
+    )
 
 
-def test_plan_from_a_request_file_with_a_bad_field(capsys, start_service, endpoint,
-                                                   tmp_path: Path) -> None:
+def test_plan_from_a_request_file_with_a_bad_field(
+    capsys, start_service, endpoint, tmp_path: Path
+) -> None:
     start_service()
     request = tmp_path / "request.json"
-    request.write_text(json.dumps({"start": [0.0] * 14, "goal": [0.0] * 14,
-                                   "options": {"velocity_scale": 2}}))
-    status, _, err = run(capsys, "plan", "-e", endpoint, "--request", str(request),
-                         "--encoding", "msgpack")
-    assert (status, err) == (1, "twinarm plan: error INVALID_INPUT: invalid plan request: "
-                                "Expected `float` <= 1.0 - at `$.options.velocity_scale`\n")
+    request.write_text(
+        json.dumps({"start": [0.0] * 14, "goal": [0.0] * 14, "options": {"velocity_scale": 2}})
+    )
+    status, _, err = run(
+        capsys, "plan", "-e", endpoint, "--request", str(request), "--encoding", "msgpack"
+    )
+    assert (status, err) == (
+        1,
+        "twinarm plan: error INVALID_INPUT: invalid plan request: "
+        "Expected `float` <= 1.0 - at `$.options.velocity_scale`\n",
+    )
 
 
 def test_plan_prints_a_summary_or_json(capsys, start_service, endpoint, planner) -> None:
     from sample_requests import SAMPLE_GOAL, SAMPLE_START
 
     start_service()
-    args = ["plan", "-e", endpoint, "--start", *map(str, SAMPLE_START),
-            "--goal", *map(str, SAMPLE_GOAL), "--id", "cli"]
+    args = [
+        "plan",
+        "-e",
+        endpoint,
+        "--start",
+        *map(str, SAMPLE_START),
+        "--goal",
+        *map(str, SAMPLE_GOAL),
+        "--id",
+        "cli",
+    ]
     status, out, _ = run(capsys, *args)
     assert status == 0 and out.startswith("plan 'cli': ")
     status, out, _ = run(capsys, *args, "--json")
@@ -113,13 +134,20 @@ def test_log_recover(capsys, log_file: Path, tmp_path: Path) -> None:
     with open(fixed, "rb") as stream:
         make_reader(stream).get_summary()
     assert run(capsys, "log", "recover", str(broken), str(fixed)) == (
-        2, "", f"twinarm log: {fixed} exists; give a new file name\n")
+        2,
+        "",
+        f"twinarm log: {fixed} exists; give a new file name\n",
+    )
     assert run(capsys, "log", "info", str(tmp_path / "none.mcap")) == (
-        2, "", f"twinarm log: {tmp_path / 'none.mcap'}: no such file\n")
+        2,
+        "",
+        f"twinarm log: {tmp_path / 'none.mcap'}: no such file\n",
+    )
 
 
-def test_replay_exits_0_when_equal_and_1_on_a_difference(capsys, log_file: Path,
-                                                         tmp_path: Path) -> None:
+def test_replay_exits_0_when_equal_and_1_on_a_difference(
+    capsys, log_file: Path, tmp_path: Path
+) -> None:
     from test_replay import tampered_copy
 
     status, out, _ = run(capsys, "replay", str(log_file))

@@ -19,8 +19,11 @@ ZEROS = [0.0] * 14
 
 
 def refusing_planner(model, start, goal, options) -> None:
-    raise PlanningError(OUT_OF_LIMITS, f"goal: {model.joint_names[3]} = {goal[3]} rad is below "
-                                       "its lower limit", {"field": "goal", "joint": 3})
+    raise PlanningError(
+        OUT_OF_LIMITS,
+        f"goal: {model.joint_names[3]} = {goal[3]} rad is below its lower limit",
+        {"field": "goal", "joint": 3},
+    )
 
 
 def test_nothing_listening_raises_service_unavailable_at_once(endpoint) -> None:
@@ -28,37 +31,45 @@ def test_nothing_listening_raises_service_unavailable_at_once(endpoint) -> None:
         PlannerClient(connect=[endpoint], timeout=5)
     assert error.value.code == "UNAVAILABLE"
     assert error.value.message.startswith(
-        "cannot reach a Zenoh peer for the planning service: Unable to connect to any of")
+        "cannot reach a Zenoh peer for the planning service: Unable to connect to any of"
+    )
     assert " at /" not in error.value.message
 
 
-def test_no_service_on_the_namespace_raises_service_unavailable(start_service,
-                                                                client_factory) -> None:
+def test_no_service_on_the_namespace_raises_service_unavailable(
+    start_service, client_factory
+) -> None:
     start_service()
     client = client_factory(namespace="elsewhere", timeout=2)
     with pytest.raises(ServiceUnavailable) as error:
         client.model()
     assert str(error.value) == (
         "UNAVAILABLE: no reply from elsewhere/model: no twinarm service serves this namespace "
-        "at the configured endpoints, or access control denies the query (timeout 2 s)")
+        "at the configured endpoints, or access control denies the query (timeout 2 s)"
+    )
 
 
 def test_an_error_reply_raises_with_the_services_code(start_service, client_factory) -> None:
     start_service(planner=refusing_planner)
     with pytest.raises(PlannerError) as error:
         client_factory().plan(ZEROS, [-9.0] * 14, id="g1", velocity_scale=0.5)
-    assert (error.value.code, error.value.message, error.value.detail, error.value.request_id) \
-        == ("OUT_OF_LIMITS", "goal: left_joint_4 = -9.0 rad is below its lower limit",
-            {"field": "goal", "joint": 3}, "g1")
+    assert (error.value.code, error.value.message, error.value.detail, error.value.request_id) == (
+        "OUT_OF_LIMITS",
+        "goal: left_joint_4 = -9.0 rad is below its lower limit",
+        {"field": "goal", "joint": 3},
+        "g1",
+    )
 
 
-def test_a_bad_request_is_refused_by_the_service_naming_the_field(start_service,
-                                                                  client_factory) -> None:
+def test_a_bad_request_is_refused_by_the_service_naming_the_field(
+    start_service, client_factory
+) -> None:
     start_service()
     with pytest.raises(PlannerError) as error:
         client_factory().plan(ZEROS, ZEROS[:12])
-    assert str(error.value) == ("INVALID_INPUT: invalid plan request: Expected `array` of "
-                                "length >= 14 - at `$.goal`")
+    assert str(error.value) == (
+        "INVALID_INPUT: invalid plan request: Expected `array` of length >= 14 - at `$.goal`"
+    )
 
 
 @pytest.mark.parametrize("encoding", ["application/json", "application/msgpack"])
@@ -89,17 +100,19 @@ def test_bad_client_settings_are_refused() -> None:
 
 
 def test_importing_the_client_imports_neither_numpy_nor_the_planner() -> None:
-    code = ("import sys, twinarm.clients, twinarm.clients.cli; "
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'mcap') "
-            "or m.startswith('twinarm.planner')))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=60)
+    code = (
+        "import sys, twinarm.clients, twinarm.clients.cli; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'mcap') "
+        "or m.startswith('twinarm.planner')))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert (done.returncode, done.stdout.strip()) == (0, "[]"), done.stderr
 
 
 @pytest.mark.parametrize("encoding", ["application/json", "application/msgpack"])
-def test_plan_returns_numpy_arrays_equal_to_the_local_plan(start_service, client_factory,
-                                                           planner, encoding) -> None:
+def test_plan_returns_numpy_arrays_equal_to_the_local_plan(
+    start_service, client_factory, planner, encoding
+) -> None:
     from sample_requests import SAMPLE_GOAL, SAMPLE_START
 
     start_service()
@@ -116,8 +129,9 @@ def test_plan_returns_numpy_arrays_equal_to_the_local_plan(start_service, client
     assert result.duration == pytest.approx(local.trajectory.duration)
 
 
-def test_a_stalled_service_raises_service_unavailable_after_the_timeout(service_process,
-                                                                         endpoint) -> None:
+def test_a_stalled_service_raises_service_unavailable_after_the_timeout(
+    service_process, endpoint
+) -> None:
     import os
     import signal
 
@@ -134,4 +148,5 @@ def test_a_stalled_service_raises_service_unavailable_after_the_timeout(service_
     assert str(error.value) == (
         "UNAVAILABLE: no reply from twinarm/plan within the timeout of 1 s: a service serves "
         "this key but did not answer in time (it is stalled, overloaded, or planning for longer "
-        "than the timeout)")
+        "than the timeout)"
+    )

@@ -16,13 +16,18 @@ GOLDEN = Path(__file__).parent / "golden" / "golden.mcap"
 
 
 def reply(value: float, timing: float = 0.001, **extra: object) -> dict:
-    return {"id": "a", "trajectory": {"positions": [[0.0, value]]},
-            "report": {"timing": {"total": timing}, "pushes": 1}, **extra}
+    return {
+        "id": "a",
+        "trajectory": {"positions": [[0.0, value]]},
+        "report": {"timing": {"total": timing}, "pushes": 1},
+        **extra,
+    }
 
 
 def test_identical_replies_are_equal_whatever_the_timing() -> None:
-    assert compare(encode(reply(0.5, 0.001), JSON), JSON,
-                   encode(reply(0.5, 0.009), JSON), JSON) == ([], 0.0)
+    assert compare(
+        encode(reply(0.5, 0.001), JSON), JSON, encode(reply(0.5, 0.009), JSON), JSON
+    ) == ([], 0.0)
 
 
 def test_one_ulp_differs_bit_for_bit_but_not_within_a_tolerance() -> None:
@@ -35,8 +40,9 @@ def test_one_ulp_differs_bit_for_bit_but_not_within_a_tolerance() -> None:
 
 def test_the_sign_of_zero_counts_bit_for_bit() -> None:
     differences, _ = compare(encode(reply(0.0), JSON), JSON, encode(reply(-0.0), JSON), JSON)
-    assert [str(d) for d in differences] == ["$.trajectory.positions[0][1]: logged 0.0, "
-                                             "replayed -0.0"]
+    assert [str(d) for d in differences] == [
+        "$.trajectory.positions[0][1]: logged 0.0, replayed -0.0"
+    ]
 
 
 def test_structural_differences_are_named() -> None:
@@ -46,7 +52,8 @@ def test_structural_differences_are_named() -> None:
     assert [str(d) for d in differences] == [
         "encoding: logged 'application/json', replayed 'application/msgpack'",
         "$.extra: logged '<absent>', replayed True",
-        "$.trajectory.positions (length): logged 1, replayed 0"]
+        "$.trajectory.positions (length): logged 1, replayed 0",
+    ]
     assert largest == math.inf
 
 
@@ -55,8 +62,9 @@ def service_log(start_service, client_factory) -> Path:
     service = start_service()
     json_client, msgpack_client = client_factory(encoding=JSON), client_factory()
     json_client.request("plan", encode({"id": "short", "start": [0.0]}, JSON))
-    msgpack_client.request("plan", encode({"id": "nan", "start": [math.nan] * 14,
-                                           "goal": [0.0] * 14}, MSGPACK))
+    msgpack_client.request(
+        "plan", encode({"id": "nan", "start": [math.nan] * 14, "goal": [0.0] * 14}, MSGPACK)
+    )
     json_client.request("plan", b"not json at all")
     msgpack_client.model()
     json_client.model()
@@ -64,13 +72,19 @@ def service_log(start_service, client_factory) -> Path:
     return service.log_paths[0]
 
 
-def test_a_service_log_replays_locally_and_remotely(start_service, client_factory,
-                                                    endpoint) -> None:
+def test_a_service_log_replays_locally_and_remotely(
+    start_service, client_factory, endpoint
+) -> None:
     path = service_log(start_service, client_factory)
     (local,) = replay([path])
     assert local.ok and len(local.cases) == 5
-    assert [c.name for c in local.cases] == ["plan-0001-short", "plan-0002-nan", "plan-0003",
-                                             "model-0004", "model-0005"]
+    assert [c.name for c in local.cases] == [
+        "plan-0001-short",
+        "plan-0002-nan",
+        "plan-0003",
+        "model-0004",
+        "model-0005",
+    ]
     start_service(log=False)
     (remote,) = replay([path], client=client_factory())
     assert remote.ok and len(remote.cases) == 5
@@ -98,7 +112,8 @@ def test_a_changed_reply_is_reported(start_service, client_factory, tmp_path: Pa
         "    $.message: logged 'bad plan request: Expected `array` of length >= 14 - at "
         "`$.start`', replayed 'invalid plan request: Expected `array` of length >= 14 - at "
         "`$.start`'\n"
-        "tampered.mcap: 5 replayed, 1 differ (report.timing excluded)")
+        "tampered.mcap: 5 replayed, 1 differ (report.timing excluded)"
+    )
     cases, _ = load_cases(path)
     with pytest.raises(AssertionError, match=r"tampered.mcap: replay differs from the log"):
         assert_replays(cases[0])

@@ -26,7 +26,8 @@ def test_validity_is_the_checkers_capsule_distance_and_hand_angle() -> None:
     bent = READY.copy()
     bent[5] = 2.0  # the hand bent back: a hand-forearm angle of pi - 2.0 rad (65 deg)
     assert math.degrees(checker.hand_forearm_angle(doc["arms"][0], bent[:7])[0]) == (
-        pytest.approx(math.degrees(math.pi - 2.0)))
+        pytest.approx(math.degrees(math.pi - 2.0))
+    )
     # dual-iiwa14 sets no hand-forearm limit: only its joint limits (joint 6 +-120 deg) apply.
     assert ompl_rrt.valid(doc, bent, 0.14)
     # With the paper's 90 deg limit on the left arm the bent hand is refused, and 60 deg allows it.
@@ -60,14 +61,38 @@ def test_the_report_states_solve_and_simplification_times() -> None:
     from twinarm.evaluation import report
 
     dist = report.distribution([0.5, 1.5])
-    section = {"method": "m", "scenarios": 2, "budget": 1.0, "seed": 1, "success": 2,
-               "checker_rejections": 0, "repeatable": 2, "planning_time": dist,
-               "solve_time": report.distribution([0.1, 0.3]), "duration": dist,
-               "min_clearance": dist, "both_solved": 2, "time_ratio": 0.01,
-               "solve_time_ratio": 0.05, "duration_ratio": 3.0, "notes": ""}
-    document = report.summarise([], {"model": "m", "preset": "p", "seed": 0, "scenarios": 0,
-                                     "families": {}, "safety_distance": 0.14, "units": "m"},
-                                "twinarm evaluate", section)
+    section = {
+        "method": "m",
+        "scenarios": 2,
+        "budget": 1.0,
+        "seed": 1,
+        "success": 2,
+        "checker_rejections": 0,
+        "repeatable": 2,
+        "planning_time": dist,
+        "solve_time": report.distribution([0.1, 0.3]),
+        "duration": dist,
+        "min_clearance": dist,
+        "both_solved": 2,
+        "time_ratio": 0.01,
+        "solve_time_ratio": 0.05,
+        "duration_ratio": 3.0,
+        "notes": "",
+    }
+    document = report.summarise(
+        [],
+        {
+            "model": "m",
+            "preset": "p",
+            "seed": 0,
+            "scenarios": 0,
+            "families": {},
+            "safety_distance": 0.14,
+            "units": "m",
+        },
+        "twinarm evaluate",
+        section,
+    )
     text = report.markdown(document)
     assert "median 1e+03 ms, of which solving (setup included) median 200 ms" in text
     assert "planning time twinarm / OMPL 0.01 (against solving alone 0.05)" in text

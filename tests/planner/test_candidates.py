@@ -26,8 +26,9 @@ straight line (the issue's aim, per plan here; the closed form adds one filter w
 def violations(start: np.ndarray, goal: np.ndarray, options: PlanOptions) -> list[str]:
     result = plan(MODEL, start, goal, options)
     t = result.trajectory
-    return oracle.check_trajectory(DOCUMENT, start, goal, t.time_from_start, t.positions,
-                                   t.velocities, t.accelerations)
+    return oracle.check_trajectory(
+        DOCUMENT, start, goal, t.time_from_start, t.positions, t.velocities, t.accelerations
+    )
 
 
 def crossing() -> tuple[np.ndarray, np.ndarray]:
@@ -73,19 +74,28 @@ def test_a_direct_request_through_a_collision_is_refused_with_the_links() -> Non
         plan(MODEL, start, goal, PlanOptions(strategy="direct"))
     assert caught.value.code == NO_COLLISION_FREE_PATH
     assert caught.value.detail["tried"] == [
-        {"method": "direct", "code": NO_COLLISION_FREE_PATH, "message": caught.value.message}]
+        {"method": "direct", "code": NO_COLLISION_FREE_PATH, "message": caught.value.message}
+    ]
 
 
-@pytest.mark.parametrize(("options", "message", "field"), [
-    (PlanOptions(strategy="teleport"),
-     "options.strategy must be one of auto, direct, coordinated, paper, paper_strategy, "
-     "fallback, got 'teleport'", "options.strategy"),
-    (PlanOptions(budget=0.0), "options.budget must be in (0, 60] s, got 0.0", "options.budget"),
-    (PlanOptions(budget=61.0), "options.budget must be in (0, 60] s, got 61.0",
-     "options.budget"),
-])
-def test_bad_strategy_and_budget_are_named(options: PlanOptions, message: str,
-                                           field: str) -> None:
+@pytest.mark.parametrize(
+    ("options", "message", "field"),
+    [
+        (
+            PlanOptions(strategy="teleport"),
+            "options.strategy must be one of auto, direct, coordinated, paper, paper_strategy, "
+            "fallback, got 'teleport'",
+            "options.strategy",
+        ),
+        (PlanOptions(budget=0.0), "options.budget must be in (0, 60] s, got 0.0", "options.budget"),
+        (
+            PlanOptions(budget=61.0),
+            "options.budget must be in (0, 60] s, got 61.0",
+            "options.budget",
+        ),
+    ],
+)
+def test_bad_strategy_and_budget_are_named(options: PlanOptions, message: str, field: str) -> None:
     with pytest.raises(PlanningError) as caught:
         plan(MODEL, START, GOAL, options)
     assert (caught.value.code, caught.value.message) == (INVALID_INPUT, message)
@@ -107,8 +117,9 @@ def test_direct_plans_stay_within_ten_percent_of_the_bang_bang_line() -> None:
         result = plan(MODEL, scenario.start, scenario.goal)
         if result.report.method != "direct":
             continue
-        line = bang_bang_duration(scenario.goal - scenario.start, MODEL.velocity_limits,
-                                  MODEL.acceleration_limits)
+        line = bang_bang_duration(
+            scenario.goal - scenario.start, MODEL.velocity_limits, MODEL.acceleration_limits
+        )
         assert result.report.duration <= DIRECT_OVERHEAD * line
         count += 1
     assert count >= 20

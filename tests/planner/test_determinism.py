@@ -40,15 +40,23 @@ def requests() -> list[tuple[str, list[float], list[float], str]]:
     rng = np.random.default_rng(0)
     start = (np.array(SAMPLE_START) + rng.uniform(-0.3, 0.3, 14)).tolist()
     goal = (np.array(SAMPLE_GOAL) + rng.uniform(-0.3, 0.3, 14)).tolist()
-    return [("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL, "auto"),
-            ("dual-iiwa14", start, goal, "auto")] + [
+    return [
+        ("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL, "auto"),
+        ("dual-iiwa14", start, goal, "auto"),
+    ] + [
         ("dual-iiwa14", SAMPLE_START, SAMPLE_GOAL, strategy)
-        for strategy in ("paper", "paper_strategy", "fallback")]
+        for strategy in ("paper", "paper_strategy", "fallback")
+    ]
 
 
 def run_child() -> list[dict[str, object]]:
-    result = subprocess.run([sys.executable, "-c", CHILD, json.dumps(requests())],
-                            capture_output=True, text=True, timeout=TIMEOUT_S, check=False)
+    result = subprocess.run(
+        [sys.executable, "-c", CHILD, json.dumps(requests())],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     return json.loads(result.stdout)
 

@@ -56,8 +56,9 @@ def random_wrists(rng: np.random.Generator) -> np.ndarray:
     return np.array(out)[None]
 
 
-def circle_points(centre: np.ndarray, radius: float, axis: np.ndarray,
-                  count: int = SCAN_ANGLES) -> np.ndarray:
+def circle_points(
+    centre: np.ndarray, radius: float, axis: np.ndarray, count: int = SCAN_ANGLES
+) -> np.ndarray:
     """Shape (count, 3): points of the circle, built from the test's own basis."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(axis, helper)
@@ -124,8 +125,9 @@ def test_o_parallel_to_both_axes_falls_back_to_the_reference_direction() -> None
     elbows = strategy_elbows(ARMS, wrists)[0]
     for i in range(2):
         centre, radius, _ = own_circle(i, wrists[0, i])
-        np.testing.assert_allclose(elbows[i], centre + radius * np.array([0.0, 0.0, -1.0]),
-                                   atol=POINT_TOLERANCE)
+        np.testing.assert_allclose(
+            elbows[i], centre + radius * np.array([0.0, 0.0, -1.0]), atol=POINT_TOLERANCE
+        )
 
 
 def test_o_parallel_to_one_axis_goes_away_from_the_other_shoulder() -> None:

@@ -87,10 +87,14 @@ def test_ik_of_fk_reproduces_points_and_joints(case: tuple[str, int, np.ndarray]
 
 SINGULAR_CASES = {
     # Found by hypothesis (first two), then one by one.
-    "stretched elbow and straight hand": ("paper", np.array([0.0, 2.45396529, 0.0, 0.0, 0.0,
-                                                              0.0, 0.0])),
+    "stretched elbow and straight hand": (
+        "paper",
+        np.array([0.0, 2.45396529, 0.0, 0.0, 0.0, 0.0, 0.0]),
+    ),
     "upper arm on the first axis, straight hand": (
-        "dual-iiwa14", np.array([0.0, 0.0, 1.375, 1.0625, 0.0, 0.0, 0.0])),
+        "dual-iiwa14",
+        np.array([0.0, 0.0, 1.375, 1.0625, 0.0, 0.0, 0.0]),
+    ),
     "straight hand": ("dual-iiwa14", np.array([0.4, 0.7, 0.2, -1.3, 0.5, 0.0, 0.3])),
     "straight hand, paper": ("paper", np.array([1.2, 0.6, 0.1, -2.0, -0.7, 0.0, 0.2])),
     "stretched elbow": ("paper", np.array([0.0, 2.45396529, 0.0, 0.0, 0.0, 0.3, 0.0])),
@@ -157,8 +161,9 @@ def test_elbow_circle_is_equations_15_and_19() -> None:
     d = float(np.linalg.norm(axis))
     cos_alpha = (d**2 + s**2 - f**2) / (2 * d * s)
     centre, radius, unit_axis = elbow_circle(arm, wrist)
-    np.testing.assert_allclose(centre[0], [100, 0, 0] + axis * (d**2 + s**2 - f**2) / (2 * d**2),
-                               atol=POINT_TOLERANCE)
+    np.testing.assert_allclose(
+        centre[0], [100, 0, 0] + axis * (d**2 + s**2 - f**2) / (2 * d**2), atol=POINT_TOLERANCE
+    )
     assert radius[0] == pytest.approx(s * math.sqrt(1 - cos_alpha**2), abs=POINT_TOLERANCE)
     np.testing.assert_allclose(unit_axis[0], axis / d, atol=DIRECTION_TOLERANCE)
 
@@ -168,10 +173,13 @@ def test_wrist_beyond_reach_is_unreachable() -> None:
     with pytest.raises(PlanningError) as caught:
         elbow_circle(arm, np.array([[0.0, 80.0, -10.0], [200.0, 0.0, 0.0]]))
     assert caught.value.code == UNREACHABLE
-    assert caught.value.message.startswith("arm 'first': wrist point [200.0, 0.0, 0.0] is 200 from "
-                                           "the shoulder")
-    assert caught.value.message == ("arm 'first': wrist point [200.0, 0.0, 0.0] is 200 from the "
-                                    "shoulder, outside the reachable shell [5, 155]")
+    assert caught.value.message.startswith(
+        "arm 'first': wrist point [200.0, 0.0, 0.0] is 200 from the shoulder"
+    )
+    assert caught.value.message == (
+        "arm 'first': wrist point [200.0, 0.0, 0.0] is 200 from the "
+        "shoulder, outside the reachable shell [5, 155]"
+    )
     assert caught.value.detail["distance"] == pytest.approx(200.0)
 
 
@@ -180,8 +188,10 @@ def test_wrist_inside_the_inner_shell_is_unreachable() -> None:
     with pytest.raises(PlanningError) as caught:
         elbow_circle(arm, np.array([[102.0, 0.0, 0.0]]))
     assert caught.value.code == UNREACHABLE
-    assert caught.value.message == ("arm 'second': wrist point [102.0, 0.0, 0.0] is 2 from the "
-                                    "shoulder, outside the reachable shell [5, 155]")
+    assert caught.value.message == (
+        "arm 'second': wrist point [102.0, 0.0, 0.0] is 2 from the "
+        "shoulder, outside the reachable shell [5, 155]"
+    )
 
 
 def test_stretched_arm_is_reachable_with_zero_radius() -> None:

@@ -70,12 +70,17 @@ def test_link_lengths_and_fixed_shoulder(name: str) -> None:
         shoulder = np.asarray(arm_doc["base"]["xyz"]) + d[0] * base_z
         base = np.broadcast_to(arm_doc["base"]["xyz"], (SAMPLES, 3))
         np.testing.assert_allclose(p[:, BASE], base, atol=FK_TOLERANCE)
-        np.testing.assert_allclose(p[:, SHOULDER], np.broadcast_to(shoulder, (SAMPLES, 3)),
-                                   atol=FK_TOLERANCE)
-        for (a, b), length in (((SHOULDER, ELBOW), d[2]), ((ELBOW, WRIST), d[4]),
-                               ((WRIST, HAND), d[6])):
-            np.testing.assert_allclose(np.linalg.norm(p[:, b] - p[:, a], axis=1), length,
-                                       atol=FK_TOLERANCE)
+        np.testing.assert_allclose(
+            p[:, SHOULDER], np.broadcast_to(shoulder, (SAMPLES, 3)), atol=FK_TOLERANCE
+        )
+        for (a, b), length in (
+            ((SHOULDER, ELBOW), d[2]),
+            ((ELBOW, WRIST), d[4]),
+            ((WRIST, HAND), d[6]),
+        ):
+            np.testing.assert_allclose(
+                np.linalg.norm(p[:, b] - p[:, a], axis=1), length, atol=FK_TOLERANCE
+            )
 
 
 def test_paper_shoulders_are_table_one() -> None:

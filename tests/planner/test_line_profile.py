@@ -67,11 +67,18 @@ def test_a_collision_free_line_passes_the_oracle() -> None:
     document = model.to_document()
     checked = 0
     for scenario in random_scenarios(model, 12, 3):
-        samples = line_samples(scenario.start, scenario.goal, model.velocity_limits,
-                               model.acceleration_limits, PERIOD)
+        samples = line_samples(
+            scenario.start, scenario.goal, model.velocity_limits, model.acceleration_limits, PERIOD
+        )
         violations = oracle.check_trajectory(
-            document, scenario.start, scenario.goal, samples.time, samples.positions,
-            samples.velocities, samples.accelerations)
+            document,
+            scenario.start,
+            scenario.goal,
+            samples.time,
+            samples.positions,
+            samples.velocities,
+            samples.accelerations,
+        )
         if any(v.startswith("clearance") for v in violations):
             continue
         assert violations == []

@@ -29,8 +29,9 @@ START = np.array(SAMPLE_START)
 GOAL = np.array(SAMPLE_GOAL)
 
 
-def refusal(start: object = START, goal: object = GOAL, options: PlanOptions | None = None
-            ) -> PlanningError:
+def refusal(
+    start: object = START, goal: object = GOAL, options: PlanOptions | None = None
+) -> PlanningError:
     with pytest.raises(PlanningError) as caught:
         plan(MODEL, start, goal, options)  # type: ignore[arg-type]
     return caught.value
@@ -42,14 +43,24 @@ def perturbed(seed: int) -> tuple[np.ndarray, np.ndarray]:
     return START + rng.uniform(-0.3, 0.3, 14), GOAL + rng.uniform(-0.3, 0.3, 14)
 
 
-def oracle_violations(result: Plan, start: np.ndarray, goal: np.ndarray,
-                      options: PlanOptions | None = None) -> list[str]:
+def oracle_violations(
+    result: Plan, start: np.ndarray, goal: np.ndarray, options: PlanOptions | None = None
+) -> list[str]:
     options = options or PlanOptions()
     t = result.trajectory
     return oracle.check_trajectory(
-        DOCUMENT, start, goal, t.time_from_start, t.positions, t.velocities, t.accelerations,
-        safety_distance=options.safety_distance, velocity_scale=options.velocity_scale,
-        acceleration_scale=options.acceleration_scale, sample_period=options.sample_period)
+        DOCUMENT,
+        start,
+        goal,
+        t.time_from_start,
+        t.positions,
+        t.velocities,
+        t.accelerations,
+        safety_distance=options.safety_distance,
+        velocity_scale=options.velocity_scale,
+        acceleration_scale=options.acceleration_scale,
+        sample_period=options.sample_period,
+    )
 
 
 # --- input errors -------------------------------------------------------------------------------
@@ -60,7 +71,8 @@ def test_wrong_length() -> None:
     assert (error.code, error.message) == (
         INVALID_INPUT,
         "start must have 14 joint positions (rad, in the model's joint_names order), "
-        "got shape [13]")
+        "got shape [13]",
+    )
     assert error.detail == {"field": "start"}
 
 
@@ -74,7 +86,9 @@ def test_nan_names_the_joint() -> None:
     start[3] = math.nan
     error = refusal(start=start)
     assert (error.code, error.message) == (
-        INVALID_INPUT, "start[3] (left_joint_4) must be finite, got nan")
+        INVALID_INPUT,
+        "start[3] (left_joint_4) must be finite, got nan",
+    )
 
 
 def test_out_of_limit_joint_is_named() -> None:
@@ -82,17 +96,28 @@ def test_out_of_limit_joint_is_named() -> None:
     goal[8] = 2.5  # right_joint_2, limit +-120 deg = +-2.0944 rad
     error = refusal(goal=goal)
     assert (error.code, error.message) == (
-        OUT_OF_LIMITS, "goal[8] (right_joint_2) = 2.5 rad is outside its limits [-2.0944, 2.0944]")
+        OUT_OF_LIMITS,
+        "goal[8] (right_joint_2) = 2.5 rad is outside its limits [-2.0944, 2.0944]",
+    )
     assert error.detail["joint"] == "right_joint_2"
 
 
-@pytest.mark.parametrize(("options", "message"), [
-    (PlanOptions(velocity_scale=0.0), "options.velocity_scale must be in (0, 1], got 0.0"),
-    (PlanOptions(acceleration_scale=1.5), "options.acceleration_scale must be in (0, 1], got 1.5"),
-    (PlanOptions(sample_period=math.inf), "options.sample_period must be in (0, 1], got inf"),
-    (PlanOptions(safety_distance=-0.1), "options.safety_distance must be positive, got -0.1"),
-    (PlanOptions(safety_distance=math.nan), "options.safety_distance must be positive, got nan"),
-])
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (PlanOptions(velocity_scale=0.0), "options.velocity_scale must be in (0, 1], got 0.0"),
+        (
+            PlanOptions(acceleration_scale=1.5),
+            "options.acceleration_scale must be in (0, 1], got 1.5",
+        ),
+        (PlanOptions(sample_period=math.inf), "options.sample_period must be in (0, 1], got inf"),
+        (PlanOptions(safety_distance=-0.1), "options.safety_distance must be positive, got -0.1"),
+        (
+            PlanOptions(safety_distance=math.nan),
+            "options.safety_distance must be positive, got nan",
+        ),
+    ],
+)
 def test_bad_options(options: PlanOptions, message: str) -> None:
     error = refusal(options=options)
     assert (error.code, error.message) == (INVALID_INPUT, message)
@@ -108,7 +133,8 @@ def test_start_in_collision_names_the_links() -> None:
     assert (error.code, error.message) == (
         NO_COLLISION_FREE_PATH,
         f"start: links left.{links[0]} and right.{links[1]} are {distance[0]:.6g} apart, below "
-        f"the safety distance 0.14")
+        f"the safety distance 0.14",
+    )
 
 
 def test_start_with_the_hand_bent_below_the_paper_limit() -> None:
@@ -123,7 +149,9 @@ def test_start_with_the_hand_bent_below_the_paper_limit() -> None:
     with pytest.raises(PlanningError) as caught:
         plan(model, start, ready)
     assert (caught.value.code, caught.value.message) == (
-        OUT_OF_LIMITS, "start: arm 'first': hand-forearm angle 80.000 deg is below 90 deg")
+        OUT_OF_LIMITS,
+        "start: arm 'first': hand-forearm angle 80.000 deg is below 90 deg",
+    )
     assert caught.value.detail["limit"] == 90.0
 
 
@@ -133,8 +161,10 @@ def test_dual_iiwa14_plans_a_hand_bent_below_ninety_degrees() -> None:
     assert all(arm.min_hand_forearm_angle is None for arm in MODEL.arms)
     start, goal = START.copy(), GOAL.copy()
     start[5] = goal[12] = math.radians(100.0)
-    angles = [oracle.hand_forearm_angle(DOCUMENT["arms"][0], start[None, :7])[0],
-              oracle.hand_forearm_angle(DOCUMENT["arms"][1], goal[None, 7:])[0]]
+    angles = [
+        oracle.hand_forearm_angle(DOCUMENT["arms"][0], start[None, :7])[0],
+        oracle.hand_forearm_angle(DOCUMENT["arms"][1], goal[None, 7:])[0],
+    ]
     assert np.degrees(angles) == pytest.approx([80.0, 80.0], abs=1e-9)
     result = plan(MODEL, start, goal)
     assert oracle_violations(result, start, goal) == []
@@ -180,8 +210,9 @@ def test_plan_starts_and_ends_exactly(planned: tuple[Plan, np.ndarray, np.ndarra
     assert result.report.duration == t.duration
 
 
-def test_reported_clearance_against_the_oracle(planned: tuple[Plan, np.ndarray, np.ndarray]
-                                               ) -> None:
+def test_reported_clearance_against_the_oracle(
+    planned: tuple[Plan, np.ndarray, np.ndarray],
+) -> None:
     """The planner checks the samples and, where it cannot certify an interval, points between
     them; so its minimum is at most the oracle's minimum over the samples, equal to it when it
     lies on a sample, and never below min_sample - K / 2 for the interval it lies in (K: the
@@ -205,8 +236,9 @@ def test_reported_clearance_against_the_oracle(planned: tuple[Plan, np.ndarray, 
 
 
 def test_options_scale_the_limits_and_the_period() -> None:
-    options = PlanOptions(velocity_scale=0.5, acceleration_scale=0.25, sample_period=0.02,
-                          safety_distance=0.16)
+    options = PlanOptions(
+        velocity_scale=0.5, acceleration_scale=0.25, sample_period=0.02, safety_distance=0.16
+    )
     start, goal = perturbed(0)
     result = plan(MODEL, start, goal, options)
     assert oracle_violations(result, start, goal, options) == []
@@ -247,19 +279,54 @@ def test_straight_wrist_start_plans_in_bounded_time_and_memory(tmp_path: Path) -
         "print(json.dumps({'code': None}))\n"
     )
     out = tmp_path / "plan.npz"
-    result = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True,
-                            text=True, timeout=SUBPROCESS_TIMEOUT_S, check=False)
+    result = subprocess.run(
+        [sys.executable, "-c", code, str(out)],
+        capture_output=True,
+        text=True,
+        timeout=SUBPROCESS_TIMEOUT_S,
+        check=False,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     assert result.stdout.strip() == '{"code": null}'
     data = np.load(out)
-    assert oracle.check_trajectory(DOCUMENT, start, GOAL, data["t"], data["q"], data["v"],
-                                   data["a"]) == []
+    assert (
+        oracle.check_trajectory(DOCUMENT, start, GOAL, data["t"], data["q"], data["v"], data["a"])
+        == []
+    )
 
 
-SLOW_START = [-2.7358, 2.0466, 0.7484, -0.0096, 0.0449, -1.0356, 1.2913,
-              1.2871, 1.3952, 2.1687, 0.0772, -0.5409, 0.2667, -1.6488]
-SLOW_GOAL = [-2.5259, -0.4455, -1.7795, 0.7653, 1.4618, -0.112, -2.8804,
-             -0.5127, -0.369, 2.9512, -1.2059, -1.2784, 1.3684, -1.4979]
+SLOW_START = [
+    -2.7358,
+    2.0466,
+    0.7484,
+    -0.0096,
+    0.0449,
+    -1.0356,
+    1.2913,
+    1.2871,
+    1.3952,
+    2.1687,
+    0.0772,
+    -0.5409,
+    0.2667,
+    -1.6488,
+]
+SLOW_GOAL = [
+    -2.5259,
+    -0.4455,
+    -1.7795,
+    0.7653,
+    1.4618,
+    -0.112,
+    -2.8804,
+    -0.5127,
+    -0.369,
+    2.9512,
+    -1.2059,
+    -1.2784,
+    1.3684,
+    -1.4979,
+]
 ANSWER_TIME_S = 10.0
 """s: the longest a plan() may take to answer, plan or refusal (design: well under 1 ms for the
 analytical stages; ~0.1 s end to end is usual)."""
@@ -271,14 +338,21 @@ def test_a_valid_request_is_answered_in_bounded_time() -> None:
     factor built and verified a ~50 s trajectory before failing on a joint limit."""
     ends = np.array([SLOW_START, SLOW_GOAL])
     assert np.all(oracle.link_distance(DOCUMENT, ends)[0] >= MODEL.safety_distance)
-    code = ("import sys\nfrom twinarm.planner import plan, preset, PlanningError\n"
-            "try:\n"
-            f"    plan(preset('dual-iiwa14'), {SLOW_START!r}, {SLOW_GOAL!r})\n"
-            "except PlanningError as e:\n"
-            "    print(e.code)\n")
+    code = (
+        "import sys\nfrom twinarm.planner import plan, preset, PlanningError\n"
+        "try:\n"
+        f"    plan(preset('dual-iiwa14'), {SLOW_START!r}, {SLOW_GOAL!r})\n"
+        "except PlanningError as e:\n"
+        "    print(e.code)\n"
+    )
     try:
-        result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                                timeout=ANSWER_TIME_S, check=False)
+        result = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            timeout=ANSWER_TIME_S,
+            check=False,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"plan() did not answer within {ANSWER_TIME_S} s")
     assert result.returncode == 0, result.stderr[-2000:]

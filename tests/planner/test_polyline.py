@@ -59,8 +59,10 @@ def test_the_blend_stays_within_its_bound_of_the_sharp_polyline() -> None:
     lengths = np.linalg.norm(steps, axis=1)
     directions = steps / lengths[:, None]
     bound = max(
-        BLEND_SHARE * min(lengths[c - 1], lengths[c])
-        * np.abs(directions[c] - directions[c - 1]).max() / 8.0
+        BLEND_SHARE
+        * min(lengths[c - 1], lengths[c])
+        * np.abs(directions[c] - directions[c - 1]).max()
+        / 8.0
         for c in range(1, len(lengths))
     )
     assert 0.0 < deviation.max() <= bound * (1 + 1e-9)

@@ -36,8 +36,9 @@ def test_unknown_preset_is_refused() -> None:
     with pytest.raises(PlanningError) as caught:
         preset("pr2")
     assert caught.value.code == INVALID_MODEL
-    assert caught.value.message == ("unknown model preset 'pr2'; choose one of "
-                                    "['default', 'paper', 'dual-iiwa14']")
+    assert caught.value.message == (
+        "unknown model preset 'pr2'; choose one of ['default', 'paper', 'dual-iiwa14']"
+    )
 
 
 def test_preset_documents_are_fresh_each_time() -> None:
@@ -97,8 +98,9 @@ def test_paper_first_joint_axes_point_outward_along_the_shoulder_line() -> None:
 def test_dual_iiwa14_figures() -> None:
     model = preset("dual-iiwa14")
     assert model.units == "m"
-    assert model.joint_names == tuple(f"{arm}_joint_{i}" for arm in ("left", "right")
-                                      for i in range(1, 8))
+    assert model.joint_names == tuple(
+        f"{arm}_joint_{i}" for arm in ("left", "right") for i in range(1, 8)
+    )
     left, right = model.arms
     # 0.70 m apart on the table, both facing +x (identity base rotation).
     np.testing.assert_allclose(left.base_xyz - right.base_xyz, [0, 0.70, 0], atol=EXACT)
@@ -106,13 +108,19 @@ def test_dual_iiwa14_figures() -> None:
         np.testing.assert_allclose(arm.base_rotation, np.eye(3), atol=EXACT)
         # Faria et al. 2018: d_bs 0.36, d_se 0.42, d_ew 0.40, d_wf 0.126 m.
         assert (arm.shoulder_offset, arm.upper_arm, arm.forearm, arm.hand) == (
-            0.36, 0.42, 0.40, 0.126)
+            0.36,
+            0.42,
+            0.40,
+            0.126,
+        )
         # KUKA LBR iiwa 14 R820 axis ranges and speeds (deg, deg/s).
-        np.testing.assert_allclose(arm.position_limits[:, 1],
-                                   np.radians([170, 120, 170, 120, 170, 120, 175]), atol=EXACT)
+        np.testing.assert_allclose(
+            arm.position_limits[:, 1], np.radians([170, 120, 170, 120, 170, 120, 175]), atol=EXACT
+        )
         np.testing.assert_allclose(arm.position_limits[:, 0], -arm.position_limits[:, 1])
-        np.testing.assert_allclose(arm.velocity_limits,
-                                   np.radians([85, 85, 100, 75, 130, 135, 135]), atol=EXACT)
+        np.testing.assert_allclose(
+            arm.velocity_limits, np.radians([85, 85, 100, 75, 130, 135, 135]), atol=EXACT
+        )
         # Assumed accelerations: twice the speed limit per second.
         np.testing.assert_allclose(arm.acceleration_limits, 2 * arm.velocity_limits, atol=EXACT)
         assert arm.link_radius == 0.06

@@ -82,14 +82,28 @@ def check(name: str, start: np.ndarray, goal: np.ndarray) -> bool:
         assert error.message
         return False
     t = result.trajectory
-    assert oracle.check_trajectory(DOCUMENTS[name], start, goal, t.time_from_start, t.positions,
-                                   t.velocities, t.accelerations) == []
+    assert (
+        oracle.check_trajectory(
+            DOCUMENTS[name],
+            start,
+            goal,
+            t.time_from_start,
+            t.positions,
+            t.velocities,
+            t.accelerations,
+        )
+        == []
+    )
     return True
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
-@settings(derandomize=True, max_examples=EXAMPLES_PER_PRESET, deadline=None,
-          suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    derandomize=True,
+    max_examples=EXAMPLES_PER_PRESET,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_random_requests_plan_or_refuse_cleanly(name: str, seed: int) -> None:
     start, goal = draw_valid(name, np.random.default_rng(seed), 2)
@@ -99,8 +113,16 @@ def test_random_requests_plan_or_refuse_cleanly(name: str, seed: int) -> None:
 def wrist_lines_gap(model: RobotModel, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """Least distance (N,) of the wrists moving on straight lines (closed form of eq. 3-4)."""
     document = model.to_document()
-    w = [np.stack([oracle.arm_points(document["arms"][i], q[:, 7 * i : 7 * i + 7])[:, 3]
-                   for i in range(2)], axis=1) for q in (start, goal)]
+    w = [
+        np.stack(
+            [
+                oracle.arm_points(document["arms"][i], q[:, 7 * i : 7 * i + 7])[:, 3]
+                for i in range(2)
+            ],
+            axis=1,
+        )
+        for q in (start, goal)
+    ]
     a = w[0][:, 1] - w[0][:, 0]
     rate = (w[1][:, 1] - w[1][:, 0]) - a
     rate2 = np.einsum("nk,nk->n", rate, rate)
@@ -141,7 +163,17 @@ def test_crossing_requests_all_plan_and_pass_the_oracle(name: str) -> None:
     for start, goal in zip(starts, goals, strict=True):
         result = plan(MODELS[name], start, goal, PlanOptions(budget=MAX_BUDGET_S))
         t = result.trajectory
-        assert oracle.check_trajectory(DOCUMENTS[name], start, goal, t.time_from_start,
-                                       t.positions, t.velocities, t.accelerations) == []
+        assert (
+            oracle.check_trajectory(
+                DOCUMENTS[name],
+                start,
+                goal,
+                t.time_from_start,
+                t.positions,
+                t.velocities,
+                t.accelerations,
+            )
+            == []
+        )
         methods.append(result.report.method)
     assert methods == expected

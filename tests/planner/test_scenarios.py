@@ -62,8 +62,10 @@ def uniform(request: pytest.FixtureRequest) -> tuple[dict, list[Scenario]]:
 def _hand_angles(document: dict, q: np.ndarray) -> np.ndarray:
     """Shape (N, 2), rad: the oracle's hand-forearm angle of both arms for q (N, 14)."""
     return np.stack(
-        [oracle.hand_forearm_angle(arm, q[:, 7 * m : 7 * m + 7])
-         for m, arm in enumerate(document["arms"])],
+        [
+            oracle.hand_forearm_angle(arm, q[:, 7 * m : 7 * m + 7])
+            for m, arm in enumerate(document["arms"])
+        ],
         axis=1,
     )
 

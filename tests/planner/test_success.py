@@ -19,8 +19,11 @@ from twinarm.planner.scenarios import crossing_scenarios, random_scenarios, unif
 
 SUITE_SIZE = 20
 SEED = 3
-FAMILIES = {"random": random_scenarios, "crossing": crossing_scenarios,
-            "uniform": uniform_scenarios}
+FAMILIES = {
+    "random": random_scenarios,
+    "crossing": crossing_scenarios,
+    "uniform": uniform_scenarios,
+}
 EXPECTED = {
     ("dual-iiwa14", "random"): {"direct": 16, "paper": 2, "coordinated": 2},
     ("dual-iiwa14", "crossing"): {"paper": 15, "fallback": 5},
@@ -40,8 +43,17 @@ def test_every_request_of_the_seeded_suite_plans(name: str, family: str) -> None
     for scenario in FAMILIES[family](model, SUITE_SIZE, SEED):
         result = plan(model, scenario.start, scenario.goal, PlanOptions(budget=MAX_BUDGET_S))
         t = result.trajectory
-        assert oracle.check_trajectory(document, scenario.start, scenario.goal,
-                                       t.time_from_start, t.positions, t.velocities,
-                                       t.accelerations) == [], scenario.name
+        assert (
+            oracle.check_trajectory(
+                document,
+                scenario.start,
+                scenario.goal,
+                t.time_from_start,
+                t.positions,
+                t.velocities,
+                t.accelerations,
+            )
+            == []
+        ), scenario.name
         methods[result.report.method] += 1
     assert dict(methods) == EXPECTED[name, family]

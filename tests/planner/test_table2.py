@@ -46,8 +46,9 @@ P_E_E = np.array([[74.12, 29.96, 0.14], [25.88, 29.96, 6.11]])
 
 
 def stage_one() -> WristPath:
-    return plan_wrists(START_WRISTS, GOAL_WRISTS, R_T * (1 - 1e-5),
-                       ARMS[1].shoulder - ARMS[0].shoulder, R_T)
+    return plan_wrists(
+        START_WRISTS, GOAL_WRISTS, R_T * (1 - 1e-5), ARMS[1].shoulder - ARMS[0].shoulder, R_T
+    )
 
 
 def at_push() -> tuple[np.ndarray, np.ndarray]:
@@ -109,8 +110,10 @@ def test_table_one_hands_are_the_strategys_with_the_push_sides() -> None:
     erratum wrist that hand would be 39.9 from its wrist, not h = 20; -29.85 is 20 away and is
     the strategy's value. (Eq. 23 at the goal itself would flip the second hand.)"""
     wrists, elbows = at_push()
-    sides = [float(side_of(wrists[:, i], ARMS[1 - i].shoulder, elbows[:, 1 - i],
-                           wrists[:, 1 - i])[0]) for i in range(2)]
+    sides = [
+        float(side_of(wrists[:, i], ARMS[1 - i].shoulder, elbows[:, 1 - i], wrists[:, 1 - i])[0])
+        for i in range(2)
+    ]
     assert math.dist(START_HANDS[1], START_WRISTS[1]) == pytest.approx(39.93, abs=TABLE)
     corrected_start = START_HANDS.copy()
     corrected_start[1, 2] = -29.85

@@ -84,8 +84,14 @@ def test_samples_pass_the_oracle(label: str, period: float) -> None:
     out = check(path, breakpoints, period)
     ends = path(np.array([0.0, 1.0]))
     problems = oracle.check_trajectory(
-        DOCUMENT, ends[0], ends[1], out.time, out.positions, out.velocities,
-        out.accelerations, sample_period=period,
+        DOCUMENT,
+        ends[0],
+        ends[1],
+        out.time,
+        out.positions,
+        out.velocities,
+        out.accelerations,
+        sample_period=period,
     )
     kinds = ("time", "start", "goal", "velocity", "acceleration", "position/velocity", "rest")
     assert [p for p in problems if p.startswith(kinds)] == []
@@ -124,8 +130,14 @@ def test_the_same_input_gives_bit_identical_samples() -> None:
 
     def digest() -> str:
         out = parameterise(path, breakpoints, VMAX, AMAX, PERIOD)
-        arrays = (out.time, out.positions, out.velocities, out.accelerations,
-                  out.path_parameter, out.breakpoint_times)
+        arrays = (
+            out.time,
+            out.positions,
+            out.velocities,
+            out.accelerations,
+            out.path_parameter,
+            out.breakpoint_times,
+        )
         data = b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
         return hashlib.sha256(data).hexdigest()
 
@@ -182,6 +194,15 @@ def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) ->
     assert local.report.duration < 0.8 * uniform.report.duration
     for result in (local, uniform):
         t = result.trajectory
-        assert oracle.check_trajectory(model.to_document(), scenario.start, scenario.goal,
-                                       t.time_from_start, t.positions, t.velocities,
-                                       t.accelerations) == []
+        assert (
+            oracle.check_trajectory(
+                model.to_document(),
+                scenario.start,
+                scenario.goal,
+                t.time_from_start,
+                t.positions,
+                t.velocities,
+                t.accelerations,
+            )
+            == []
+        )

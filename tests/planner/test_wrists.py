@@ -24,8 +24,9 @@ PAPER_START = np.array([[0.0, 80.0, -10.0], [100.0, 80.0, -10.0]])
 PAPER_GOAL = np.array([[100.0, 100.0, 10.0], [0.0, 100.0, 10.0]])
 
 
-def scanned_minimum(a1: np.ndarray, b1: np.ndarray, a2: np.ndarray, b2: np.ndarray
-                    ) -> tuple[float, float]:
+def scanned_minimum(
+    a1: np.ndarray, b1: np.ndarray, a2: np.ndarray, b2: np.ndarray
+) -> tuple[float, float]:
     u = np.linspace(0.0, 1.0, SCAN_SAMPLES)[:, None]
     d = np.linalg.norm((a2 + u * (b2 - a2)) - (a1 + u * (b1 - a1)), axis=1)
     k = int(d.argmin())
@@ -66,14 +67,16 @@ def test_closest_approach_of_the_paper_lines_is_a_meeting_at_one_half() -> None:
 
 def test_closest_approach_clamps_to_the_segment() -> None:
     """Receding points: the minimum over [0, 1] is at u = 0."""
-    u, distance = closest_approach(np.zeros(3), np.array([-10.0, 0, 0]), np.array([5.0, 0, 0]),
-                                   np.array([15.0, 0, 0]))
+    u, distance = closest_approach(
+        np.zeros(3), np.array([-10.0, 0, 0]), np.array([5.0, 0, 0]), np.array([15.0, 0, 0])
+    )
     assert (u, distance) == (0.0, pytest.approx(5.0))
 
 
 def test_equal_velocities_keep_the_start_distance() -> None:
-    u, distance = closest_approach(np.zeros(3), np.ones(3), np.array([3.0, 4.0, 0.0]),
-                                   np.array([4.0, 5.0, 1.0]))
+    u, distance = closest_approach(
+        np.zeros(3), np.ones(3), np.array([3.0, 4.0, 0.0]), np.array([4.0, 5.0, 1.0])
+    )
     assert (u, distance) == (0.0, pytest.approx(5.0))
 
 
@@ -109,9 +112,11 @@ def test_parallel_coincident_wrists_are_pushed_off_the_shoulder_line() -> None:
     """Degenerate eq. 10 (v1 x v2 = 0): each wrist goes back towards its own shoulder's side,
     along the shoulder line's part perpendicular to the relative motion."""
     p = np.array([50.0, 60.0, 0.0])
-    for v1, v2 in ((np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])),  # head on
-                   (np.array([0.0, 3.0, 4.0]), np.array([0.0, 3.0, 4.0])),  # together
-                   (np.zeros(3), np.zeros(3))):  # at rest
+    for v1, v2 in (
+        (np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])),  # head on
+        (np.array([0.0, 3.0, 4.0]), np.array([0.0, 3.0, 4.0])),  # together
+        (np.zeros(3), np.zeros(3)),
+    ):  # at rest
         m1, m2 = push(p, p.copy(), v1, v2, 10.0, SHOULDER_LINE)
         np.testing.assert_allclose(m1, p - np.array([5.0, 0.0, 0.0]), atol=1e-12)
         np.testing.assert_allclose(m2, p + np.array([5.0, 0.0, 0.0]), atol=1e-12)
@@ -141,8 +146,7 @@ def test_threshold_equal_to_push_distance_hits_the_recursion_bound() -> None:
         plan_wrists(PAPER_START, PAPER_GOAL, 10.0, SHOULDER_LINE, 10.0)
     assert caught.value.code == NO_COLLISION_FREE_PATH
     assert caught.value.message.startswith("stage 1: the wrists are ")
-    assert caught.value.message.endswith(
-        f", below 10, after {MAX_PUSH_DEPTH} levels of pushing")
+    assert caught.value.message.endswith(f", below 10, after {MAX_PUSH_DEPTH} levels of pushing")
     assert caught.value.detail["stage"] == "wrists"
     assert caught.value.detail["distance"] < 10.0
 

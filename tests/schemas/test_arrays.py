@@ -10,8 +10,23 @@ from twinarm.schemas.arrays import decode_msgpack_floats, encode_msgpack_floats
 RNG = np.random.default_rng(7)
 
 
-@pytest.mark.parametrize("shape", [(0,), (1,), (15,), (16,), (70_000,), (0, 14), (1, 14),
-                                   (15, 14), (16, 14), (469, 14), (3, 16), (2, 1)])
+@pytest.mark.parametrize(
+    "shape",
+    [
+        (0,),
+        (1,),
+        (15,),
+        (16,),
+        (70_000,),
+        (0, 14),
+        (1, 14),
+        (15, 14),
+        (16, 14),
+        (469, 14),
+        (3, 16),
+        (2, 1),
+    ],
+)
 def test_bytes_are_msgspecs_and_read_back_exactly(shape) -> None:
     values = RNG.normal(size=shape) * 10.0 ** RNG.integers(-300, 300, size=shape)
     if values.size:
@@ -24,12 +39,15 @@ def test_bytes_are_msgspecs_and_read_back_exactly(shape) -> None:
     assert back.tobytes() == values.tobytes()  # bit for bit, the sign of zero included
 
 
-@pytest.mark.parametrize("rows, width", [
-    ([[1, 2.0]], 2),                      # an integer item
-    ([[1.0, 2.0], [3.0]], 2),             # a short row
-    ([[1.0, 2.0]], 3),                    # another width than asked
-    ([[1.0, "x"]], 2),                    # not a number
-])
+@pytest.mark.parametrize(
+    "rows, width",
+    [
+        ([[1, 2.0]], 2),  # an integer item
+        ([[1.0, 2.0], [3.0]], 2),  # a short row
+        ([[1.0, 2.0]], 3),  # another width than asked
+        ([[1.0, "x"]], 2),  # not a number
+    ],
+)
 def test_other_layouts_are_left_to_the_generic_decoder(rows, width) -> None:
     assert decode_msgpack_floats(msgspec.msgpack.encode(rows), width) is None
 

@@ -41,21 +41,31 @@ def test_each_schema_names_its_message_and_version(name: str) -> None:
 def test_sample_messages_validate() -> None:
     from twinarm.planner import preset
 
-    validator("plan_request").validate({"id": "a", "start": ZEROS, "goal": ZEROS,
-                                        "options": {"sample_period": 0.02}})
+    validator("plan_request").validate(
+        {"id": "a", "start": ZEROS, "goal": ZEROS, "options": {"sample_period": 0.02}}
+    )
     validator("plan_reply").validate(msgspec.to_builtins(sample_reply()))
-    validator("error_reply").validate({"schema_version": 1, "id": None, "code": "MALFORMED",
-                                       "message": "payload is not valid JSON", "detail": {}})
+    validator("error_reply").validate(
+        {
+            "schema_version": 1,
+            "id": None,
+            "code": "MALFORMED",
+            "message": "payload is not valid JSON",
+            "detail": {},
+        }
+    )
     validator("model").validate(preset().to_document())
 
 
-@pytest.mark.parametrize("sample, where", [
-    ({"start": ZEROS, "goal": ZEROS[:13]}, ["goal"]),
-    ({"start": ZEROS, "goal": ZEROS, "extra": 1}, []),
-    ({"start": ZEROS, "goal": [*ZEROS[:13], 101.0]}, ["goal", 13]),
-    ({"start": ZEROS, "goal": ZEROS, "options": {"velocity_scale": 0}},
-     ["options"]),
-])
+@pytest.mark.parametrize(
+    "sample, where",
+    [
+        ({"start": ZEROS, "goal": ZEROS[:13]}, ["goal"]),
+        ({"start": ZEROS, "goal": ZEROS, "extra": 1}, []),
+        ({"start": ZEROS, "goal": [*ZEROS[:13], 101.0]}, ["goal", 13]),
+        ({"start": ZEROS, "goal": ZEROS, "options": {"velocity_scale": 0}}, ["options"]),
+    ],
+)
 def test_invalid_requests_fail_the_schema_where_the_structs_fail(sample, where) -> None:
     errors = list(validator("plan_request").iter_errors(sample))
     assert where in [list(error.absolute_path) for error in errors]

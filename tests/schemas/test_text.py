@@ -6,16 +6,19 @@ import pytest
 from twinarm.schemas.text import MESSAGE_LIMIT, printable
 
 
-@pytest.mark.parametrize("text, shown", [
-    ("unknown field `speed`", "unknown field `speed`"),
-    ("\x1b[31mred\x1b[0m", "\\x1b[31mred\\x1b[0m"),
-    ("line\r\nnext\ttab", "line\\x0d\\x0anext\\x09tab"),
-    ("\x00\x7f\x9b", "\\x00\\x7f\\x9b"),  # NUL, DEL, the C1 control sequence introducer
-    ("abc\u202edef\u2066", "abc\\u202edef\\u2066"),  # bidi override and isolate
-    ("a\u2028b", "a\\u2028b"),  # line separator
-    ("no\u00a0break, é, 平面", "no\u00a0break, é, 平面"),  # printable text and spaces stay
-    ("\U000e0001tag", "\\U000e0001tag"),
-])
+@pytest.mark.parametrize(
+    "text, shown",
+    [
+        ("unknown field `speed`", "unknown field `speed`"),
+        ("\x1b[31mred\x1b[0m", "\\x1b[31mred\\x1b[0m"),
+        ("line\r\nnext\ttab", "line\\x0d\\x0anext\\x09tab"),
+        ("\x00\x7f\x9b", "\\x00\\x7f\\x9b"),  # NUL, DEL, the C1 control sequence introducer
+        ("abc\u202edef\u2066", "abc\\u202edef\\u2066"),  # bidi override and isolate
+        ("a\u2028b", "a\\u2028b"),  # line separator
+        ("no\u00a0break, é, 平面", "no\u00a0break, é, 平面"),  # printable text and spaces stay
+        ("\U000e0001tag", "\\U000e0001tag"),
+    ],
+)
 def test_control_and_format_characters_are_escaped(text: str, shown: str) -> None:
     assert printable(text) == shown
 

@@ -19,8 +19,11 @@ ZEROS = [0.0] * 14
 
 
 def refusing_planner(*_args: object) -> None:
-    raise PlanningError(OUT_OF_LIMITS, "start: left_joint_2 = 3.0 rad is above its upper limit "
-                                       "2.094 rad", {"field": "start", "joint": 1})
+    raise PlanningError(
+        OUT_OF_LIMITS,
+        "start: left_joint_2 = 3.0 rad is above its upper limit 2.094 rad",
+        {"field": "start", "joint": 1},
+    )
 
 
 def crashing_planner(*_args: object) -> None:
@@ -41,45 +44,88 @@ def request(**fields: object) -> dict[str, object]:
     return {"start": ZEROS, "goal": ZEROS, **fields}
 
 
-@pytest.mark.parametrize("payload, declared, code, message", [
-    (b"", None, "MALFORMED",
-     "empty payload: a plan query carries a PlanRequest in JSON or MessagePack"),
-    (b"plan please", None, "MALFORMED",
-     "payload is not valid JSON: JSON is malformed: invalid character (byte 0)"),
-    (b"\xc1", "application/msgpack", "MALFORMED",
-     "payload is not valid MessagePack: MessagePack data is malformed: invalid opcode '\\xc1' "
-     "(byte 0)"),
-    (b'{"start": [1, 2]}', "application/json", "INVALID_INPUT",
-     "invalid plan request: Expected `array` of length >= 14 - at `$.start`"),
-    (b"[1, 2]", None, "INVALID_INPUT",
-     "invalid plan request: Expected `object`, got `array`"),
-    (b"{}", "application/cbor", "UNSUPPORTED_ENCODING",
-     "unsupported encoding 'application/cbor': send application/json or application/msgpack"),
-    (b"{" + b" " * 2000 + b"}", None, "PAYLOAD_TOO_LARGE",
-     "payload of 2002 bytes exceeds the limit of 1024 bytes"),
-])
-def test_bad_payloads(handler: Handler, payload: bytes, declared: str | None, code: str,
-                      message: str) -> None:
+@pytest.mark.parametrize(
+    "payload, declared, code, message",
+    [
+        (
+            b"",
+            None,
+            "MALFORMED",
+            "empty payload: a plan query carries a PlanRequest in JSON or MessagePack",
+        ),
+        (
+            b"plan please",
+            None,
+            "MALFORMED",
+            "payload is not valid JSON: JSON is malformed: invalid character (byte 0)",
+        ),
+        (
+            b"\xc1",
+            "application/msgpack",
+            "MALFORMED",
+            "payload is not valid MessagePack: MessagePack data is malformed: "
+            "invalid opcode '\\xc1' (byte 0)",
+        ),
+        (
+            b'{"start": [1, 2]}',
+            "application/json",
+            "INVALID_INPUT",
+            "invalid plan request: Expected `array` of length >= 14 - at `$.start`",
+        ),
+        (b"[1, 2]", None, "INVALID_INPUT", "invalid plan request: Expected `object`, got `array`"),
+        (
+            b"{}",
+            "application/cbor",
+            "UNSUPPORTED_ENCODING",
+            "unsupported encoding 'application/cbor': send application/json or application/msgpack",
+        ),
+        (
+            b"{" + b" " * 2000 + b"}",
+            None,
+            "PAYLOAD_TOO_LARGE",
+            "payload of 2002 bytes exceeds the limit of 1024 bytes",
+        ),
+    ],
+)
+def test_bad_payloads(
+    handler: Handler, payload: bytes, declared: str | None, code: str, message: str
+) -> None:
     error = error_of(handler.plan(payload, declared))
     assert (error.code, error.message) == (code, message)
     assert error.schema_version == messages.SCHEMA_VERSION
 
 
-@pytest.mark.parametrize("fields, message, path", [
-    ({"goal": [*ZEROS[:5], "x", *ZEROS[6:]]},
-     "invalid plan request: Expected `float`, got `str` - at `$.goal[5]`", "$.goal[5]"),
-    ({"start": [*ZEROS[:13], 1e300]},
-     "invalid plan request: Expected `float` <= 100.0 - at `$.start[13]`", "$.start[13]"),
-    ({"options": {"sample_period": 0}},
-     "invalid plan request: Expected `float` >= 0.001 - at `$.options.sample_period`",
-     "$.options.sample_period"),
-    ({"colour": "red"}, "invalid plan request: Object contains unknown field `colour`", "$"),
-])
-def test_invalid_requests_name_the_field_and_echo_the_id(handler: Handler, fields, message,
-                                                         path) -> None:
+@pytest.mark.parametrize(
+    "fields, message, path",
+    [
+        (
+            {"goal": [*ZEROS[:5], "x", *ZEROS[6:]]},
+            "invalid plan request: Expected `float`, got `str` - at `$.goal[5]`",
+            "$.goal[5]",
+        ),
+        (
+            {"start": [*ZEROS[:13], 1e300]},
+            "invalid plan request: Expected `float` <= 100.0 - at `$.start[13]`",
+            "$.start[13]",
+        ),
+        (
+            {"options": {"sample_period": 0}},
+            "invalid plan request: Expected `float` >= 0.001 - at `$.options.sample_period`",
+            "$.options.sample_period",
+        ),
+        ({"colour": "red"}, "invalid plan request: Object contains unknown field `colour`", "$"),
+    ],
+)
+def test_invalid_requests_name_the_field_and_echo_the_id(
+    handler: Handler, fields, message, path
+) -> None:
     error = error_of(handler.plan(encode(request(id="q7", **fields), JSON), JSON))
     assert (error.code, error.message, error.detail, error.id) == (
-        "INVALID_INPUT", message, {"path": path}, "q7")
+        "INVALID_INPUT",
+        message,
+        {"path": path},
+        "q7",
+    )
 
 
 def test_nan_in_messagepack_is_refused_and_answered_in_messagepack(handler: Handler) -> None:
@@ -94,16 +140,22 @@ def test_nan_in_messagepack_is_refused_and_answered_in_messagepack(handler: Hand
 def test_a_planning_error_keeps_its_code_message_and_detail(handler: Handler) -> None:
     error = error_of(handler.plan(encode(request(id="p1"), JSON), JSON))
     assert msgspec.structs.asdict(error) == {
-        "schema_version": 1, "id": "p1", "code": "OUT_OF_LIMITS",
+        "schema_version": 1,
+        "id": "p1",
+        "code": "OUT_OF_LIMITS",
         "message": "start: left_joint_2 = 3.0 rad is above its upper limit 2.094 rad",
-        "detail": {"field": "start", "joint": 1}}
+        "detail": {"field": "start", "joint": 1},
+    }
 
 
 def test_an_unexpected_exception_becomes_internal() -> None:
     handler = Handler(preset(), planner=crashing_planner)
     error = error_of(handler.plan(encode(request(id="c"), MSGPACK), MSGPACK))
     assert (error.code, error.message, error.id) == (
-        "INTERNAL", "internal error: ZeroDivisionError: float division by zero", "c")
+        "INTERNAL",
+        "internal error: ZeroDivisionError: float division by zero",
+        "c",
+    )
 
 
 def test_options_reach_the_planner_with_defaults_kept() -> None:

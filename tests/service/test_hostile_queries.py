@@ -29,9 +29,9 @@ def answer_of(raw) -> tuple[str | None, dict]:
 
 
 @pytest.mark.parametrize("query", REPORTED, ids=[q.name for q in REPORTED])
-def test_a_reported_input_gets_its_coded_answer_and_one_log_record(start_service,
-                                                                   client_factory,
-                                                                   query) -> None:
+def test_a_reported_input_gets_its_coded_answer_and_one_log_record(
+    start_service, client_factory, query
+) -> None:
     service = start_service()
     client = client_factory()
     raw = client.request("plan", query.payload, query.declared)
@@ -41,12 +41,14 @@ def test_a_reported_input_gets_its_coded_answer_and_one_log_record(start_service
     service.stop()
     logged = exchanges(read_log(service.log_paths[0]))
     assert [(e.kind, e.request, error_code(e)) for e in logged] == [
-        ("plan", query.payload, query.code), ("model", b"", None)]
+        ("plan", query.payload, query.code),
+        ("model", b"", None),
+    ]
 
 
-def test_an_escape_in_a_field_name_does_not_reach_the_terminal(start_service, endpoint,
-                                                               tmp_path: Path,
-                                                               capsys) -> None:
+def test_an_escape_in_a_field_name_does_not_reach_the_terminal(
+    start_service, endpoint, tmp_path: Path, capsys
+) -> None:
     from twinarm.clients.cli import main
 
     start_service()
@@ -55,28 +57,35 @@ def test_an_escape_in_a_field_name_does_not_reach_the_terminal(start_service, en
     assert main(["plan", "--request", str(path), "-e", endpoint]) == 1
     err = capsys.readouterr().err
     assert "\x1b" not in err
-    assert err == ("twinarm plan: error INVALID_INPUT: invalid plan request: Object contains "
-                   "unknown field `\\x1b[31mred`\n")
+    assert err == (
+        "twinarm plan: error INVALID_INPUT: invalid plan request: Object contains "
+        "unknown field `\\x1b[31mred`\n"
+    )
 
 
 @pytest.mark.parametrize("size", [10 * MIB, 100 * MIB])
-def test_an_oversized_payload_is_refused_and_logged_as_its_digest(start_service,
-                                                                  client_factory,
-                                                                  size) -> None:
+def test_an_oversized_payload_is_refused_and_logged_as_its_digest(
+    start_service, client_factory, size
+) -> None:
     service = start_service()
     client = client_factory(timeout=30.0)
     payload = b'{"start": [' + b"0," * (size // 2 - 12) + b"0]}"
     raw = client.request("plan", payload, JSON)
     code, answer = answer_of(raw)
     assert (code, answer["message"]) == (
-        "PAYLOAD_TOO_LARGE", f"payload of {len(payload)} bytes exceeds the limit of 65536 bytes")
+        "PAYLOAD_TOO_LARGE",
+        f"payload of {len(payload)} bytes exceeds the limit of 65536 bytes",
+    )
     service.stop()
     (path,) = service.log_paths
     (logged,) = exchanges(read_log(path))
     assert (logged.request, error_code(logged)) == (b"", "PAYLOAD_TOO_LARGE")
     assert logged.request_digest == {
-        "size": len(payload), "sha256": hashlib.sha256(payload).hexdigest(),
-        "head": base64.b64encode(payload[:256]).decode(), "encoding": JSON}
+        "size": len(payload),
+        "sha256": hashlib.sha256(payload).hexdigest(),
+        "head": base64.b64encode(payload[:256]).decode(),
+        "encoding": JSON,
+    }
     assert path.stat().st_size < 32 * 1024
     assert summarize(read_log(path))["requests_logged_as_digest"] == 1
 
@@ -94,54 +103,76 @@ def sampled_motion(period: float) -> tuple[int, float]:
     from twinarm.planner import plan, preset
     from twinarm.planner.result import PlanOptions
 
-    result = plan(preset(), request()["start"], request()["goal"],
-                  PlanOptions(sample_period=period, velocity_scale=SLOW,
-                              acceleration_scale=SLOW))
+    result = plan(
+        preset(),
+        request()["start"],
+        request()["goal"],
+        PlanOptions(sample_period=period, velocity_scale=SLOW, acceleration_scale=SLOW),
+    )
     return len(result.trajectory.time_from_start), float(result.report.duration)
 
 
 @pytest.mark.parametrize("encoding", [JSON, MSGPACK])
-def test_a_reply_over_the_limit_is_refused_saying_what_to_change(start_service, client_factory,
-                                                                 planner, encoding) -> None:
+def test_a_reply_over_the_limit_is_refused_saying_what_to_change(
+    start_service, client_factory, planner, encoding
+) -> None:
     service = start_service(max_reply_mb=1.0)
     samples, duration = sampled_motion(0.001)
     client = client_factory()
     raw = client.request(
-        "plan", encode(request(id="long", options={"sample_period": 0.001, **SLOW_OPTIONS}),
-                       encoding), encoding)
+        "plan",
+        encode(request(id="long", options={"sample_period": 0.001, **SLOW_OPTIONS}), encoding),
+        encoding,
+    )
     code, answer = answer_of(raw)
     size = samples * REPLY_SAMPLE_BYTES[encoding] + REPLY_OVERHEAD_BYTES
     allowed = (MIB - REPLY_OVERHEAD_BYTES) // REPLY_SAMPLE_BYTES[encoding]
     assert size > MIB and samples > allowed
     needed = answer["detail"]["min_sample_period"]  # rounded up to 2 significant digits
     assert duration / needed + 1 <= allowed < duration / (0.9 * needed) + 1
-    label, more = ("JSON", f", or send MessagePack (up to "
-                           f"{(MIB - REPLY_OVERHEAD_BYTES) // REPLY_SAMPLE_BYTES[MSGPACK]} "
-                           f"samples)") if encoding == JSON else ("MessagePack", "")
+    label, more = (
+        (
+            "JSON",
+            f", or send MessagePack (up to "
+            f"{(MIB - REPLY_OVERHEAD_BYTES) // REPLY_SAMPLE_BYTES[MSGPACK]} "
+            f"samples)",
+        )
+        if encoding == JSON
+        else ("MessagePack", "")
+    )
     assert (code, answer["id"], answer["message"]) == (
-        codes.REPLY_TOO_LARGE, "long",
+        codes.REPLY_TOO_LARGE,
+        "long",
         f"the motion needs {samples} samples ({duration:.6g} s at sample_period 0.001 s), a "
         f"reply of up to {size / MIB:.1f} MiB in {label}: over the service's reply limit of 1 "
         f"MiB ({allowed} samples); set options.sample_period to at least {needed:g} s{more}, "
-        f"or raise options.velocity_scale or options.acceleration_scale")
+        f"or raise options.velocity_scale or options.acceleration_scale",
+    )
     assert answer["detail"]["path"] == "$.options.sample_period"
     raw = client.request(  # the advice works
-        "plan", encode(request(options={"sample_period": needed, **SLOW_OPTIONS}), encoding),
-        encoding)
+        "plan",
+        encode(request(options={"sample_period": needed, **SLOW_OPTIONS}), encoding),
+        encoding,
+    )
     assert raw.ok
     service.stop()
     assert [error_code(e) for e in exchanges(read_log(service.log_paths[0]))] == [
-        codes.REPLY_TOO_LARGE, None]
+        codes.REPLY_TOO_LARGE,
+        None,
+    ]
 
 
 @pytest.mark.parametrize("encoding", [JSON, MSGPACK])
-def test_the_reply_bound_is_an_upper_bound_of_the_reply(start_service, client_factory, planner,
-                                                        encoding) -> None:
+def test_the_reply_bound_is_an_upper_bound_of_the_reply(
+    start_service, client_factory, planner, encoding
+) -> None:
     start_service()  # the default limit, 8 MiB
     samples, _ = sampled_motion(0.001)
     raw = client_factory().request(
-        "plan", encode(request(options={"sample_period": 0.001, **SLOW_OPTIONS}), encoding),
-        encoding)
+        "plan",
+        encode(request(options={"sample_period": 0.001, **SLOW_OPTIONS}), encoding),
+        encoding,
+    )
     assert raw.ok
     reply = decode(raw.payload, messages.PlanReply, encoding)
     assert len(reply.trajectory.time_from_start) == samples
@@ -152,8 +183,9 @@ def test_the_reply_bound_is_an_upper_bound_of_the_reply(start_service, client_fa
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the time law overflows on odd joints
-def test_fuzzed_queries_all_get_a_coded_answer_and_are_all_logged(start_service, client_factory,
-                                                                  planner) -> None:
+def test_fuzzed_queries_all_get_a_coded_answer_and_are_all_logged(
+    start_service, client_factory, planner
+) -> None:
     service = start_service()
     client = client_factory(timeout=30.0)
     sent = list(fuzz_queries(FUZZ_SEED, FUZZ_COUNT))
@@ -163,8 +195,13 @@ def test_fuzzed_queries_all_get_a_coded_answer_and_are_all_logged(start_service,
         answers.append(answer_of(raw)[0])
     assert codes.INTERNAL not in answers
     assert set(answers) <= {None, *codes.CODES}
-    assert {codes.MALFORMED, codes.INVALID_INPUT, codes.UNSUPPORTED_ENCODING,
-            codes.OUT_OF_LIMITS, None} <= set(answers)  # the classes were reached
+    assert {
+        codes.MALFORMED,
+        codes.INVALID_INPUT,
+        codes.UNSUPPORTED_ENCODING,
+        codes.OUT_OF_LIMITS,
+        None,
+    } <= set(answers)  # the classes were reached
     planned = client.plan(request()["start"], request()["goal"], id="after")
     assert planned.id == "after"
     service.stop()

@@ -35,15 +35,20 @@ def send_bad_queries(endpoint: str, count: int = QUERIES) -> int:
 
 
 def logged_ids(path: Path) -> list[str]:
-    return [json.loads(e.reply)["id"] for e in exchanges(read_log(path))
-            if e.kind == "plan" and e.reply is not None]
+    return [
+        json.loads(e.reply)["id"]
+        for e in exchanges(read_log(path))
+        if e.kind == "plan" and e.reply is not None
+    ]
 
 
 def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
-        service_process, endpoint, tmp_path: Path) -> None:
+    service_process, endpoint, tmp_path: Path
+) -> None:
     logs = tmp_path / "logs"
-    service = service_process("--listen", endpoint, "--log-dir", str(logs), "--log-max-mb",
-                              str(CAP_MB))
+    service = service_process(
+        "--listen", endpoint, "--log-dir", str(logs), "--log-max-mb", str(CAP_MB)
+    )
     assert send_bad_queries(endpoint) == QUERIES
     status, _, err = service.stop()
     assert status == 0
@@ -59,13 +64,15 @@ def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
     assert stopped["reason"] == f"the log folder {str(logs)!r} reached its cap of {cap} bytes"
     assert stopped["first_unlogged_sequence"] == str(len(kept) + 1)
     assert format_summary(summarize(contents)).endswith(
-        f"STOPPED   logging stopped before query {len(kept) + 1}: {stopped['reason']}")
+        f"STOPPED   logging stopped before query {len(kept) + 1}: {stopped['reason']}"
+    )
     unlogged = QUERIES - len(kept) + 1  # and the model query
     assert err.count("LOG STOPPED, STILL SERVING: the log folder") == 1
     assert f"LOG STOPPED: {unlogged} queries were served without a log" in err
 
-    again = service_process("--listen", endpoint, "--log-dir", str(logs), "--log-max-mb",
-                            str(CAP_MB))
+    again = service_process(
+        "--listen", endpoint, "--log-dir", str(logs), "--log-max-mb", str(CAP_MB)
+    )
     assert f"log STOPPED (the log folder {str(logs)!r} is at its cap" in again.ready_line
     assert send_bad_queries(endpoint, 3) == 3
     assert again.stop()[0] == 0
@@ -73,19 +80,23 @@ def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
 
 
 def test_when_a_write_fails_logging_stops_and_the_service_keeps_serving(
-        service_process, endpoint, tmp_path: Path) -> None:
+    service_process, endpoint, tmp_path: Path
+) -> None:
     from twinarm.service.log_tools import recover
 
     logs = tmp_path / "logs"
-    service = service_process("--listen", endpoint, "--log-dir", str(logs),
-                              file_size_limit=FILE_SIZE_LIMIT)
+    service = service_process(
+        "--listen", endpoint, "--log-dir", str(logs), file_size_limit=FILE_SIZE_LIMIT
+    )
     assert send_bad_queries(endpoint) == QUERIES
     status, _, err = service.stop()
     assert status == 0
     (path,) = logs.glob("*.mcap")
     assert path.stat().st_size <= FILE_SIZE_LIMIT
-    assert f"LOG STOPPED, STILL SERVING: writing {str(path)!r} failed: [Errno 27] File too " \
-           "large" in err
+    assert (
+        f"LOG STOPPED, STILL SERVING: writing {str(path)!r} failed: [Errno 27] File too "
+        "large" in err
+    )
     assert "queries were served without a log" in err
     fixed = tmp_path / "fixed.mcap"
     recovered = recover(path, fixed)

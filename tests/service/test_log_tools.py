@@ -13,8 +13,9 @@ from twinarm.service.recorder import Exchange, Recorder, run_info
 
 
 def error_payload(code: str, encoding: str) -> bytes:
-    return encode({"schema_version": 1, "id": None, "code": code, "message": "m",
-                   "detail": {}}, encoding)
+    return encode(
+        {"schema_version": 1, "id": None, "code": code, "message": "m", "detail": {}}, encoding
+    )
 
 
 @pytest.fixture
@@ -25,8 +26,11 @@ def log(tmp_path: Path) -> Path:
             ok = sequence % 3 != 0
             encoding = JSON if sequence % 2 else MSGPACK
             reply = b"ok" if ok else error_payload("INVALID_INPUT", encoding)
-            recorder.record(Exchange("plan", sequence, b"{}", encoding, sequence, reply,
-                                     encoding, ok, sequence + 1))
+            recorder.record(
+                Exchange(
+                    "plan", sequence, b"{}", encoding, sequence, reply, encoding, ok, sequence + 1
+                )
+            )
         recorder.record(Exchange("model", 7, b"", JSON, 7, b"{}", JSON, True, 8))
     return recorder.path
 
@@ -34,16 +38,19 @@ def log(tmp_path: Path) -> Path:
 def test_info_summarises_a_log(log: Path) -> None:
     summary = summarize(read_log(log))
     assert summary["complete"] is True
-    assert summary["queries"] == {"plan": {"total": 6, "errors": 2, "replies": 4},
-                                  "model": {"total": 1, "replies": 1}}
+    assert summary["queries"] == {
+        "plan": {"total": 6, "errors": 2, "replies": 4},
+        "model": {"total": 1, "replies": 1},
+    }
     assert summary["error_codes"] == {"INVALID_INPUT": 2}
     assert summary["request_encodings"] == {JSON: 4, MSGPACK: 3}
     assert summary["model"] == "dual-iiwa14"
     text = format_summary(summary)
     assert "plan      6 queries (errors 2, replies 4)" in text
     assert "errors    INVALID_INPUT 2" in text
-    assert "twinarm 1.2.3, schema 1, planner 0.1.0, namespace 'twinarm', model 'dual-iiwa14'" \
-        in text
+    assert (
+        "twinarm 1.2.3, schema 1, planner 0.1.0, namespace 'twinarm', model 'dual-iiwa14'" in text
+    )
 
 
 def cut(path: Path, size: int, target: Path) -> Path:
@@ -62,7 +69,7 @@ def test_a_cut_short_log_gives_back_every_whole_record(log: Path, tmp_path: Path
         contents = read_log(target)
         assert not contents.complete and contents.error
         got = exchanges(contents)
-        assert got[:-1] == whole[:max(len(got) - 1, 0)]
+        assert got[:-1] == whole[: max(len(got) - 1, 0)]
         if got and got[-1].reply is not None:
             assert got[-1] == whole[len(got) - 1]
         counts.add(len(got))
@@ -77,11 +84,14 @@ def test_recover_rewrites_a_cut_short_log_into_an_indexed_one(log: Path, tmp_pat
     assert (result.messages, result.source_complete) == (len(streamed.messages), False)
     with open(fixed, "rb") as stream:
         reader = make_reader(stream)
-        indexed = [(c.topic, m.sequence, m.data, m.log_time, m.publish_time)
-                   for _, c, m in reader.iter_messages(log_time_order=False)]
+        indexed = [
+            (c.topic, m.sequence, m.data, m.log_time, m.publish_time)
+            for _, c, m in reader.iter_messages(log_time_order=False)
+        ]
         summary = reader.get_summary()
-    assert indexed == [(c.topic, m.sequence, m.data, m.log_time, m.publish_time)
-                       for c, m in streamed.messages]
+    assert indexed == [
+        (c.topic, m.sequence, m.data, m.log_time, m.publish_time) for c, m in streamed.messages
+    ]
     assert summary.statistics.message_count == len(streamed.messages)
     again = read_log(fixed)
     assert again.complete and again.run == streamed.run

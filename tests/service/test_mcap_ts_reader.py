@@ -34,13 +34,29 @@ def ts_read(node: str, path: Path, stream: bool = False) -> dict:
 
 
 def python_messages(contents: LogContents) -> list[tuple]:
-    return [(channel.topic, message.sequence, message.log_time, message.publish_time,
-             bytes(message.data)) for channel, message in contents.messages]
+    return [
+        (
+            channel.topic,
+            message.sequence,
+            message.log_time,
+            message.publish_time,
+            bytes(message.data),
+        )
+        for channel, message in contents.messages
+    ]
 
 
 def ts_messages(found: dict) -> list[tuple]:
-    return [(m["topic"], m["sequence"], int(m["logTime"]), int(m["publishTime"]),
-             base64.b64decode(m["data"])) for m in found["messages"]]
+    return [
+        (
+            m["topic"],
+            m["sequence"],
+            int(m["logTime"]),
+            int(m["publishTime"]),
+            base64.b64decode(m["data"]),
+        )
+        for m in found["messages"]
+    ]
 
 
 @pytest.fixture
@@ -64,18 +80,27 @@ def test_the_typescript_reader_reads_the_same_log(node: str, service_log: Path) 
     assert found["metadata"] == {"twinarm": contents.run}
     model = found["attachments"]["model.json"]
     assert (model["mediaType"], base64.b64decode(model["data"])) == (
-        "application/json", contents.model_document)
-    schemas = {(s["name"], s["encoding"], base64.b64decode(s["data"]))
-               for s in found["schemas"].values()}
+        "application/json",
+        contents.model_document,
+    )
+    schemas = {
+        (s["name"], s["encoding"], base64.b64decode(s["data"])) for s in found["schemas"].values()
+    }
     assert schemas == {(s.name, s.encoding, bytes(s.data)) for s in contents.schemas.values()}
     channels = {(c["topic"], c["messageEncoding"]) for c in found["channels"].values()}
-    assert channels == {("plan/request", "json"), ("plan/error", "json"),
-                        ("plan/request", "msgpack"), ("plan/error", "msgpack"),
-                        ("model/request", "msgpack"), ("model/reply", "msgpack")}
+    assert channels == {
+        ("plan/request", "json"),
+        ("plan/error", "json"),
+        ("plan/request", "msgpack"),
+        ("plan/error", "msgpack"),
+        ("model/request", "msgpack"),
+        ("model/reply", "msgpack"),
+    }
 
 
-def test_the_typescript_stream_reader_agrees_on_a_cut_short_log(node: str, service_log: Path,
-                                                                 tmp_path: Path) -> None:
+def test_the_typescript_stream_reader_agrees_on_a_cut_short_log(
+    node: str, service_log: Path, tmp_path: Path
+) -> None:
     data = service_log.read_bytes()
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(data[: len(data) // 2])  # inside the records, before the summary

@@ -24,8 +24,9 @@ def rss_mb(pid: int) -> float:
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_rss_stays_bounded_after_huge_payloads_and_hostile_queries(service_process, endpoint,
-                                                                    tmp_path: Path) -> None:
+def test_rss_stays_bounded_after_huge_payloads_and_hostile_queries(
+    service_process, endpoint, tmp_path: Path
+) -> None:
     service = service_process("--listen", endpoint, "--log-dir", str(tmp_path / "logs"))
     with PlannerClient(connect=[endpoint], timeout=30, encoding=JSON) as client:
         for size in [10 * MB] * 10 + [100 * MB]:

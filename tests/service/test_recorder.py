@@ -18,14 +18,23 @@ MODEL = preset().to_document()
 
 
 def make_recorder(folder: Path, rotate_bytes: int = 1 << 30) -> Recorder:
-    return Recorder(folder, run_info(MODEL, "robots/r1/twinarm", "9.9.9", "0.1.0", 4096, 8192),
-                    rotate_bytes)
+    return Recorder(
+        folder, run_info(MODEL, "robots/r1/twinarm", "9.9.9", "0.1.0", 4096, 8192), rotate_bytes
+    )
 
 
 def exchange(sequence: int, ok: bool = True, encoding: str = JSON) -> Exchange:
-    return Exchange("plan", sequence, f'{{"id":"{sequence}"}}'.encode(), encoding,
-                    1_000 + sequence, f"reply {sequence}".encode(), encoding, ok,
-                    2_000 + sequence)
+    return Exchange(
+        "plan",
+        sequence,
+        f'{{"id":"{sequence}"}}'.encode(),
+        encoding,
+        1_000 + sequence,
+        f"reply {sequence}".encode(),
+        encoding,
+        ok,
+        2_000 + sequence,
+    )
 
 
 def test_records_read_back_exactly(tmp_path: Path) -> None:
@@ -36,18 +45,32 @@ def test_records_read_back_exactly(tmp_path: Path) -> None:
     contents = read_log(path)
     assert contents.complete and contents.error is None
     assert exchanges(contents) == [
-        _logged(exchange(1)), _logged(exchange(2, ok=False, encoding=MSGPACK))]
+        _logged(exchange(1)),
+        _logged(exchange(2, ok=False, encoding=MSGPACK)),
+    ]
     topics = [(channel.topic, channel.message_encoding) for channel, _ in contents.messages]
-    assert topics == [("plan/request", "json"), ("plan/reply", "json"),
-                      ("plan/request", "msgpack"), ("plan/error", "msgpack")]
+    assert topics == [
+        ("plan/request", "json"),
+        ("plan/reply", "json"),
+        ("plan/request", "msgpack"),
+        ("plan/error", "msgpack"),
+    ]
 
 
 def _logged(sent: Exchange):
     from twinarm.service.log_tools import LoggedExchange
 
-    return LoggedExchange(sent.kind, sent.sequence, sent.request, sent.request_encoding,
-                          sent.received_ns, sent.reply, sent.reply_encoding, sent.ok,
-                          sent.sent_ns)
+    return LoggedExchange(
+        sent.kind,
+        sent.sequence,
+        sent.request,
+        sent.request_encoding,
+        sent.received_ns,
+        sent.reply,
+        sent.reply_encoding,
+        sent.ok,
+        sent.sent_ns,
+    )
 
 
 def test_the_file_names_its_run_model_and_json_schemas(tmp_path: Path) -> None:
@@ -63,9 +86,16 @@ def test_the_file_names_its_run_model_and_json_schemas(tmp_path: Path) -> None:
         schemas = {s.name: s for s in reader.get_summary().schemas.values()}
         messages = list(reader.iter_messages())
     assert metadata["twinarm"] == {
-        "service_version": "9.9.9", "planner_version": "0.1.0", "schema_version": "1",
-        "namespace": "robots/r1/twinarm", "model_name": "dual-iiwa14", "max_payload": "4096",
-        "max_reply": "8192", "run_id": recorder.run_id, "file_index": "1"}
+        "service_version": "9.9.9",
+        "planner_version": "0.1.0",
+        "schema_version": "1",
+        "namespace": "robots/r1/twinarm",
+        "model_name": "dual-iiwa14",
+        "max_payload": "4096",
+        "max_reply": "8192",
+        "run_id": recorder.run_id,
+        "file_index": "1",
+    }
     assert attachments["model.json"].media_type == "application/json"
     assert json.loads(attachments["model.json"].data) == MODEL
     assert sorted(schemas) == ["twinarm.ErrorReply", "twinarm.PlanReply", "twinarm.PlanRequest"]

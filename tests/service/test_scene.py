@@ -29,12 +29,29 @@ COLOR = {"r": NUMBER, "g": NUMBER, "b": NUMBER, "a": NUMBER}
 TIME = {"sec": int, "nsec": int}
 KEY_VALUE = {"key": str, "value": str}
 SPHERE = {"pose": POSE, "size": VECTOR3, "color": COLOR}
-CYLINDER = {"pose": POSE, "size": VECTOR3, "bottom_scale": NUMBER, "top_scale": NUMBER,
-            "color": COLOR}
-ENTITY = {"timestamp": TIME, "frame_id": str, "id": str, "lifetime": TIME,
-          "frame_locked": bool, "metadata": [KEY_VALUE], "arrows": [dict], "cubes": [dict],
-          "spheres": [SPHERE], "cylinders": [CYLINDER], "lines": [dict], "triangles": [dict],
-          "texts": [dict], "models": [dict]}
+CYLINDER = {
+    "pose": POSE,
+    "size": VECTOR3,
+    "bottom_scale": NUMBER,
+    "top_scale": NUMBER,
+    "color": COLOR,
+}
+ENTITY = {
+    "timestamp": TIME,
+    "frame_id": str,
+    "id": str,
+    "lifetime": TIME,
+    "frame_locked": bool,
+    "metadata": [KEY_VALUE],
+    "arrows": [dict],
+    "cubes": [dict],
+    "spheres": [SPHERE],
+    "cylinders": [CYLINDER],
+    "lines": [dict],
+    "triangles": [dict],
+    "texts": [dict],
+    "models": [dict],
+}
 DELETION = {"timestamp": TIME, "type": int, "id": str}
 EXPECTED = {"deletions": [DELETION], "entities": [ENTITY]}
 READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
@@ -49,16 +66,20 @@ def conforms(value: Any, expected: Any, where: str = "$") -> list[str]:
     if isinstance(expected, dict):
         if not isinstance(value, dict):
             return [f"{where}: expected an object"]
-        problems = [f"{where}: fields {sorted(set(value) ^ set(expected))} differ"] \
-            if set(value) != set(expected) else []
+        problems = (
+            [f"{where}: fields {sorted(set(value) ^ set(expected))} differ"]
+            if set(value) != set(expected)
+            else []
+        )
         for key in set(value) & set(expected):
             problems += conforms(value[key], expected[key], f"{where}.{key}")
         return problems
     if isinstance(expected, list):
         if not isinstance(value, list):
             return [f"{where}: expected an array"]
-        return [p for i, item in enumerate(value) for p in conforms(item, expected[0],
-                                                                   f"{where}[{i}]")]
+        return [
+            p for i, item in enumerate(value) for p in conforms(item, expected[0], f"{where}[{i}]")
+        ]
     if expected is NUMBER:
         ok = isinstance(value, int | float) and not isinstance(value, bool)
     elif expected is int:
@@ -82,8 +103,7 @@ def test_messages_follow_foxglove_and_the_oracles_geometry(motion: baseline.Moti
     sent = 1_700_000_000_123_456_789
     messages = scene.scene_messages(model, motion.time_from_start, motion.positions, sent)
     # One every 50 ms of motion plus the last sample.
-    assert len(messages) == int(motion.duration / 0.05 + 1e-9) + 1 + (
-        motion.duration % 0.05 > 1e-9)
+    assert len(messages) == int(motion.duration / 0.05 + 1e-9) + 1 + (motion.duration % 0.05 > 1e-9)
     assert messages[0][0] == sent
     assert messages[-1][0] == sent + round(motion.duration * 1e9)
     validator = jsonschema.Draft202012Validator(scene.SCHEMA)
@@ -99,7 +119,7 @@ def test_messages_follow_foxglove_and_the_oracles_geometry(motion: baseline.Moti
     stamp, data = messages[len(messages) // 2]
     k = int(np.argmin(np.abs(motion.time_from_start - (stamp - sent) / 1e9)))
     for m, entity in enumerate(json.loads(data)["entities"]):
-        points = oracle.arm_points(doc["arms"][m], motion.positions[k, 7 * m: 7 * m + 7])[0]
+        points = oracle.arm_points(doc["arms"][m], motion.positions[k, 7 * m : 7 * m + 7])[0]
         radius = doc["arms"][m]["link_radius"]
         assert len(entity["spheres"]) == 5 and len(entity["cylinders"]) == 4
         for sphere, p in zip(entity["spheres"], points, strict=True):
@@ -130,7 +150,8 @@ def test_quaternion_turns_z_onto_the_direction(direction: list[float]) -> None:
 
 @pytest.mark.parametrize("on", [True, False])
 def test_the_service_logs_a_scene_channel_only_when_asked(
-        on: bool, start_service: Any, client_factory: Any, tmp_path: Path) -> None:
+    on: bool, start_service: Any, client_factory: Any, tmp_path: Path
+) -> None:
     """A real plan (the planner, not a stand-in) through a real service on loopback."""
     service = start_service(scene=on, log_dir=tmp_path / "logs")
     result = client_factory().plan(READY.tolist(), SCENE_GOAL.tolist())
@@ -144,11 +165,15 @@ def test_the_service_logs_a_scene_channel_only_when_asked(
     channel = scenes[0][0]
     schema = contents.schemas[channel.schema_id]
     assert (schema.name, schema.encoding, channel.message_encoding) == (
-        "foxglove.SceneUpdate", "jsonschema", "json")
+        "foxglove.SceneUpdate",
+        "jsonschema",
+        "json",
+    )
     assert json.loads(schema.data) == scene.SCHEMA
     [reply] = [m for c, m in contents.messages if c.topic == "plan/reply"]
     assert scenes[0][1].log_time == reply.publish_time
-    assert len(scenes) == len(scene.scene_messages(preset("default"), result.time_from_start,
-                                                   result.positions, 0))
+    assert len(scenes) == len(
+        scene.scene_messages(preset("default"), result.time_from_start, result.positions, 0)
+    )
     for _, message in scenes:
         assert conforms(json.loads(message.data), EXPECTED) == []

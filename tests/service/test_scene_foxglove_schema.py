@@ -32,8 +32,12 @@ NODE_TIMEOUT_S = 60
 def foxglove_schema() -> dict[str, Any]:
     """Foxglove's published JSON Schema for ``foxglove.SceneUpdate``."""
     node = node_with(PACKAGE, "@foxglove/schemas")
-    done = subprocess.run([node, str(PACKAGE / "print_schema.mjs"), "SceneUpdate"],
-                          capture_output=True, text=True, timeout=NODE_TIMEOUT_S)
+    done = subprocess.run(
+        [node, str(PACKAGE / "print_schema.mjs"), "SceneUpdate"],
+        capture_output=True,
+        text=True,
+        timeout=NODE_TIMEOUT_S,
+    )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout)
 
@@ -44,29 +48,34 @@ def test_the_published_schema_is_the_scene_update(foxglove_schema: dict[str, Any
 
 
 def test_every_logged_scene_message_validates_against_foxglove_schema(
-        foxglove_schema: dict[str, Any], start_service: Any, client_factory: Any,
-        tmp_path: Path) -> None:
+    foxglove_schema: dict[str, Any], start_service: Any, client_factory: Any, tmp_path: Path
+) -> None:
     service = start_service(scene=True, log_dir=tmp_path / "logs")
     client = client_factory()
     plans = [client.plan(SAMPLE_START, goal) for goal in (SAMPLE_GOAL, SAMPLE_START)]
     service.stop()
     contents = read_log(service.log_paths[0])
     messages = [m for c, m in contents.messages if c.topic == "scene"]
-    expected = sum(len(scene.scene_messages(preset("default"), p.time_from_start, p.positions, 0))
-                   for p in plans)
+    expected = sum(
+        len(scene.scene_messages(preset("default"), p.time_from_start, p.positions, 0))
+        for p in plans
+    )
     assert len(messages) == expected > 2
     validator = jsonschema.Draft202012Validator(foxglove_schema)
     for message in messages:
         update = json.loads(message.data)
-        problems = [f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
-                    for e in validator.iter_errors(update)]
+        problems = [
+            f"{'/'.join(map(str, e.absolute_path))}: {e.message}"
+            for e in validator.iter_errors(update)
+        ]
         assert problems == []
         for entity in update["entities"]:
             assert len(entity["cylinders"]) == 4 and len(entity["spheres"]) == 5
 
 
 def test_foxglove_schema_rejects_what_the_app_could_not_read(
-        foxglove_schema: dict[str, Any]) -> None:
+    foxglove_schema: dict[str, Any],
+) -> None:
     """The check can fail: a message with a malformed timestamp or a cylinder without a pose
     is refused by the published schema."""
     [(_, data)] = scene.scene_messages(preset("default"), np.zeros(1), np.array([SAMPLE_START]), 0)

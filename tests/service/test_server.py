@@ -48,31 +48,72 @@ def plan_error(client: PlannerClient, errors: list[PlannerError]) -> None:
 
 
 BAD_QUERIES = [  # payload, declared encoding, code, message
-    (b"", JSON, "MALFORMED",
-     "empty payload: a plan query carries a PlanRequest in JSON or MessagePack"),
-    (b"\x00\x01binary", "application/octet-stream", "MALFORMED",
-     "payload is not valid JSON: JSON is malformed: invalid character (byte 0)"),
-    (b"\x93\x01\x02", MSGPACK, "INVALID_INPUT",
-     "invalid plan request: Expected `object`, got `array`"),
-    (encode({"start": ZEROS, "goal": "home"}, JSON), JSON, "INVALID_INPUT",
-     "invalid plan request: Expected `array`, got `str` - at `$.goal`"),
-    (encode({"start": ZEROS[:7], "goal": ZEROS}, MSGPACK), MSGPACK, "INVALID_INPUT",
-     "invalid plan request: Expected `array` of length >= 14 - at `$.start`"),
-    (encode({"start": [*ZEROS[:13], float("nan")], "goal": ZEROS}, MSGPACK), MSGPACK,
-     "INVALID_INPUT", "invalid plan request: Expected `float` >= -100.0 - at `$.start[13]`"),
-    (b'{"start": [0,0,0,0,0,0,0,0,0,0,0,0,0,NaN], "goal": []}', JSON, "MALFORMED",
-     "payload is not valid JSON: JSON is malformed: invalid character (byte 37)"),
-    (encode({"start": ZEROS, "goal": ZEROS, "speed": 2}, JSON), JSON, "INVALID_INPUT",
-     "invalid plan request: Object contains unknown field `speed`"),
-    (b"{" + b" " * 70_000 + b"}", JSON, "PAYLOAD_TOO_LARGE",
-     "payload of 70002 bytes exceeds the limit of 65536 bytes"),
-    (b"{}", "application/cbor", "UNSUPPORTED_ENCODING",
-     "unsupported encoding 'application/cbor': send application/json or application/msgpack"),
+    (
+        b"",
+        JSON,
+        "MALFORMED",
+        "empty payload: a plan query carries a PlanRequest in JSON or MessagePack",
+    ),
+    (
+        b"\x00\x01binary",
+        "application/octet-stream",
+        "MALFORMED",
+        "payload is not valid JSON: JSON is malformed: invalid character (byte 0)",
+    ),
+    (
+        b"\x93\x01\x02",
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `object`, got `array`",
+    ),
+    (
+        encode({"start": ZEROS, "goal": "home"}, JSON),
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `array`, got `str` - at `$.goal`",
+    ),
+    (
+        encode({"start": ZEROS[:7], "goal": ZEROS}, MSGPACK),
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `array` of length >= 14 - at `$.start`",
+    ),
+    (
+        encode({"start": [*ZEROS[:13], float("nan")], "goal": ZEROS}, MSGPACK),
+        MSGPACK,
+        "INVALID_INPUT",
+        "invalid plan request: Expected `float` >= -100.0 - at `$.start[13]`",
+    ),
+    (
+        b'{"start": [0,0,0,0,0,0,0,0,0,0,0,0,0,NaN], "goal": []}',
+        JSON,
+        "MALFORMED",
+        "payload is not valid JSON: JSON is malformed: invalid character (byte 37)",
+    ),
+    (
+        encode({"start": ZEROS, "goal": ZEROS, "speed": 2}, JSON),
+        JSON,
+        "INVALID_INPUT",
+        "invalid plan request: Object contains unknown field `speed`",
+    ),
+    (
+        b"{" + b" " * 70_000 + b"}",
+        JSON,
+        "PAYLOAD_TOO_LARGE",
+        "payload of 70002 bytes exceeds the limit of 65536 bytes",
+    ),
+    (
+        b"{}",
+        "application/cbor",
+        "UNSUPPORTED_ENCODING",
+        "unsupported encoding 'application/cbor': send application/json or application/msgpack",
+    ),
 ]
 
 
 def test_every_bad_query_gets_its_error_is_logged_and_the_service_keeps_serving(
-        start_service, client_factory) -> None:
+    start_service, client_factory
+) -> None:
     service = start_service()
     client = client_factory()
     for payload, declared, code, message in BAD_QUERIES:
@@ -87,11 +128,17 @@ def test_every_bad_query_gets_its_error_is_logged_and_the_service_keeps_serving(
     logged = [e for e in exchanges(read_log(service.log_paths[0])) if e.kind == "plan"]
     limit = service.config.max_payload
     assert [(e.request, error_code(e)) for e in logged] == [
-        (payload if len(payload) <= limit else b"", code) for payload, _, code, _ in BAD_QUERIES]
+        (payload if len(payload) <= limit else b"", code) for payload, _, code, _ in BAD_QUERIES
+    ]
     (oversized,) = [payload for payload, _, _, _ in BAD_QUERIES if len(payload) > limit]
-    assert [e.request_digest for e in logged if e.request_digest] == [{
-        "size": len(oversized), "sha256": hashlib.sha256(oversized).hexdigest(),
-        "head": base64.b64encode(oversized[:256]).decode(), "encoding": JSON}]
+    assert [e.request_digest for e in logged if e.request_digest] == [
+        {
+            "size": len(oversized),
+            "sha256": hashlib.sha256(oversized).hexdigest(),
+            "head": base64.b64encode(oversized[:256]).decode(),
+            "encoding": JSON,
+        }
+    ]
 
 
 def test_model_query_returns_the_served_model(start_service, client_factory) -> None:
@@ -100,25 +147,30 @@ def test_model_query_returns_the_served_model(start_service, client_factory) -> 
     assert msgspec.to_builtins(document) == preset("paper").to_document()
 
 
-def test_a_query_without_encoding_like_z_get_is_answered_in_json(start_service,
-                                                                 endpoint) -> None:
+def test_a_query_without_encoding_like_z_get_is_answered_in_json(start_service, endpoint) -> None:
     start_service()
     with zenoh_session(endpoint) as session:
-        replies = list(session.get("twinarm/plan", payload='{"id": "z", "start": [1]}',
-                                   timeout=5.0))
+        replies = list(
+            session.get("twinarm/plan", payload='{"id": "z", "start": [1]}', timeout=5.0)
+        )
     assert len(replies) == 1 and replies[0].err is not None
     assert str(replies[0].err.encoding) == JSON
     assert json.loads(replies[0].err.payload.to_string()) == {
-        "schema_version": 1, "id": "z", "code": "INVALID_INPUT",
+        "schema_version": 1,
+        "id": "z",
+        "code": "INVALID_INPUT",
         "message": "invalid plan request: Expected `array` of length >= 14 - at `$.start`",
-        "detail": {"path": "$.start"}}
+        "detail": {"path": "$.start"},
+    }
 
 
 def test_the_namespace_and_liveliness_token(start_service, endpoint) -> None:
     service = start_service(namespace="robots/r1/twinarm")
     with zenoh_session(endpoint) as session:
-        tokens = [str(r.ok.key_expr) for r in
-                  session.liveliness().get("robots/r1/twinarm/instances/*", timeout=5.0)]
+        tokens = [
+            str(r.ok.key_expr)
+            for r in session.liveliness().get("robots/r1/twinarm/instances/*", timeout=5.0)
+        ]
         assert tokens == [service.token_key]
         assert list(session.get("twinarm/model", timeout=1.0)) == []
         assert len(list(session.get("robots/r1/twinarm/model", timeout=5.0))) == 1
@@ -149,11 +201,12 @@ def test_a_full_queue_answers_busy(start_service, client_factory) -> None:
         second.model()
     thread.join(timeout=10)
     assert (error.value.code, error.value.message) == (
-        "BUSY", "more than 1 queries are waiting; retry later")
+        "BUSY",
+        "more than 1 queries are waiting; retry later",
+    )
 
 
-def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service,
-                                                            client_factory) -> None:
+def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service, client_factory) -> None:
     service = start_service(planner=slow_planner)
     client = client_factory()
     errors: list[PlannerError] = []
@@ -169,7 +222,8 @@ def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service,
 
 
 def test_an_answer_that_cannot_be_logged_is_still_sent_and_the_stop_reported(
-        start_service, client_factory, caplog) -> None:
+    start_service, client_factory, caplog
+) -> None:
     service = start_service()
     service._recorder.close()  # as if the disk had gone away
     client = client_factory()
@@ -180,7 +234,8 @@ def test_an_answer_that_cannot_be_logged_is_still_sent_and_the_stop_reported(
     assert [r.getMessage() for r in caplog.records if "LOG STOPPED" in r.getMessage()] == [
         f"LOG STOPPED, STILL SERVING: the recorder is closed; later queries are answered but "
         f"not logged. Free space in or move files out of {service.config.log_dir} (or raise "
-        f"--log-max-mb) and restart the service to log again."]
+        f"--log-max-mb) and restart the service to log again."
+    ]
 
 
 def test_no_log_writes_no_file(start_service, client_factory, tmp_path: Path) -> None:
@@ -193,8 +248,9 @@ def test_no_log_writes_no_file(start_service, client_factory, tmp_path: Path) ->
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(service_process, endpoint,
-                                                                tmp_path: Path, sig) -> None:
+def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(
+    service_process, endpoint, tmp_path: Path, sig
+) -> None:
     service = service_process("--listen", endpoint, "--log-dir", str(tmp_path / "logs"))
     assert f"listening on {endpoint}" in service.ready_line
     with PlannerClient(connect=[endpoint], timeout=5) as client:
@@ -208,7 +264,8 @@ def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(service_process,
 
 
 def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
-        service_process, tmp_path: Path) -> None:
+    service_process, tmp_path: Path
+) -> None:
     from twinarm.service.zenoh_config import DEFAULT_ENDPOINT
 
     try:
@@ -226,42 +283,61 @@ def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
     assert len(list((tmp_path / "twinarm-logs").glob("*.mcap"))) == 1
 
 
-def test_serve_reads_a_config_file_and_flags_override_it(service_process, endpoint,
-                                                          tmp_path: Path) -> None:
+def test_serve_reads_a_config_file_and_flags_override_it(
+    service_process, endpoint, tmp_path: Path
+) -> None:
     config = tmp_path / "twinarm.toml"
-    config.write_text(f'model = "paper"\nnamespace = "lab/twinarm"\nlisten = ["{endpoint}"]\n'
-                      'log_dir = "from-file"\nworkers = 2\nlog_max_mb = 0.0001\n')
+    config.write_text(
+        f'model = "paper"\nnamespace = "lab/twinarm"\nlisten = ["{endpoint}"]\n'
+        'log_dir = "from-file"\nworkers = 2\nlog_max_mb = 0.0001\n'
+    )
     service = service_process("--config", str(config), "--namespace", "lab/b")
     assert "serving model 'paper' on lab/b/plan" in service.ready_line
     folder = str(tmp_path / "from-file")
-    assert f"log STOPPED (the log folder {folder!r} is at its cap of 104 bytes" in \
-        service.ready_line
+    assert (
+        f"log STOPPED (the log folder {folder!r} is at its cap of 104 bytes" in service.ready_line
+    )
     with PlannerClient(connect=[endpoint], namespace="lab/b", timeout=5) as client:
         assert client.model().name == "paper"
     assert service.stop()[0] == 0
     assert list((tmp_path / "from-file").glob("*.mcap")) == []
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--model", "nonesuch"], "twinarm serve: model 'nonesuch' is neither a preset "
-                              "(default, paper, dual-iiwa14) nor an existing .json/.toml "
-                              "model file"),
-    (["--namespace", "a/*/b"], "twinarm serve: namespace 'a/*/b' must be '/'-separated chunks "
-                               "of letters, digits, '_', '-' or '.', without wildcards, e.g. "
-                               "'robots/r1/twinarm'"),
-    (["--workers", "0"], "twinarm serve: workers must be at least 1, got 0"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--model", "nonesuch"],
+            "twinarm serve: model 'nonesuch' is neither a preset "
+            "(default, paper, dual-iiwa14) nor an existing .json/.toml "
+            "model file",
+        ),
+        (
+            ["--namespace", "a/*/b"],
+            "twinarm serve: namespace 'a/*/b' must be '/'-separated chunks "
+            "of letters, digits, '_', '-' or '.', without wildcards, e.g. "
+            "'robots/r1/twinarm'",
+        ),
+        (["--workers", "0"], "twinarm serve: workers must be at least 1, got 0"),
+    ],
+)
 def test_serve_refuses_bad_settings_with_exit_2(args, message, tmp_path: Path) -> None:
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=30)
+    done = subprocess.run(
+        [sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert (done.returncode, done.stderr.strip()) == (2, message)
 
 
-def test_after_sigkill_every_answered_query_is_in_the_log(service_process, endpoint,
-                                                          tmp_path: Path) -> None:
+def test_after_sigkill_every_answered_query_is_in_the_log(
+    service_process, endpoint, tmp_path: Path
+) -> None:
     service = service_process("--listen", endpoint, "--log-dir", str(tmp_path / "logs"))
     answered = 0
     with PlannerClient(connect=[endpoint], timeout=5, encoding=JSON) as client:
@@ -288,9 +364,9 @@ def sample_request(**fields: object) -> dict[str, object]:
 
 
 @pytest.mark.parametrize("encoding", [JSON, MSGPACK])
-def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(start_service,
-                                                                   client_factory, planner,
-                                                                   encoding) -> None:
+def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(
+    start_service, client_factory, planner, encoding
+) -> None:
     from twinarm.clients.replay import compare
     from twinarm.service.handler import Handler
 
@@ -307,8 +383,9 @@ def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(start_service
     assert compare(first.payload, encoding, local.payload, local.encoding) == ([], 0.0)
 
 
-def test_out_of_limit_joints_are_refused_naming_the_joint(start_service, client_factory,
-                                                          planner) -> None:
+def test_out_of_limit_joints_are_refused_naming_the_joint(
+    start_service, client_factory, planner
+) -> None:
     start_service()
     request = sample_request()
     request["goal"] = list(request["goal"])
@@ -319,8 +396,7 @@ def test_out_of_limit_joints_are_refused_naming_the_joint(start_service, client_
     assert "right_joint_2" in error.value.message
 
 
-def test_concurrent_clients_all_get_their_plans(start_service, client_factory,
-                                                planner) -> None:
+def test_concurrent_clients_all_get_their_plans(start_service, client_factory, planner) -> None:
     service = start_service(workers=4)
     clients = [client_factory() for _ in range(4)]
     request = sample_request()
@@ -330,8 +406,7 @@ def test_concurrent_clients_all_get_their_plans(start_service, client_factory,
     def ask(client: PlannerClient, name: str) -> None:
         try:
             for index in range(10):
-                ids.append(client.plan(request["start"], request["goal"],
-                                       id=f"{name}-{index}").id)
+                ids.append(client.plan(request["start"], request["goal"], id=f"{name}-{index}").id)
         except BaseException as error:
             failures.append(error)
 
@@ -353,34 +428,47 @@ def run_serve(*args: str, cwd: Path) -> tuple[int, str]:
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-m", "twinarm.clients.cli", "serve", "--no-log",
-                           *args], cwd=cwd, capture_output=True, text=True, timeout=30)
+    done = subprocess.run(
+        [sys.executable, "-m", "twinarm.clients.cli", "serve", "--no-log", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     return done.returncode, done.stderr.strip()
 
 
-def test_serve_on_a_port_in_use_exits_2_with_a_hint(service_process, endpoint,
-                                                    tmp_path: Path) -> None:
+def test_serve_on_a_port_in_use_exits_2_with_a_hint(
+    service_process, endpoint, tmp_path: Path
+) -> None:
     service_process("--listen", endpoint, "--no-log")
     assert run_serve("--listen", endpoint, cwd=tmp_path) == (
-        2, f"twinarm serve: cannot listen on {endpoint}: the address is in use (another twinarm "
-           f"serve or Zenoh router there?); choose a free port, e.g. --listen "
-           f"tcp/127.0.0.1:7448")
+        2,
+        f"twinarm serve: cannot listen on {endpoint}: the address is in use (another twinarm "
+        f"serve or Zenoh router there?); choose a free port, e.g. --listen "
+        f"tcp/127.0.0.1:7448",
+    )
 
 
-@pytest.mark.parametrize("listen, reason", [
-    ("tcp/127.0.0.1:notaport", "invalid port value"),
-    ("bogus", "Endpoints must be of the form <protocol>/<address>[?<metadata>][#<config>]: "
-              "bogus"),
-])
-def test_serve_on_a_malformed_endpoint_exits_2_naming_it(listen, reason,
-                                                         tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "listen, reason",
+    [
+        ("tcp/127.0.0.1:notaport", "invalid port value"),
+        (
+            "bogus",
+            "Endpoints must be of the form <protocol>/<address>[?<metadata>][#<config>]: bogus",
+        ),
+    ],
+)
+def test_serve_on_a_malformed_endpoint_exits_2_naming_it(listen, reason, tmp_path: Path) -> None:
     assert run_serve("--listen", listen, cwd=tmp_path) == (
-        2, f"twinarm serve: invalid endpoint in {listen}: {reason}; an endpoint is "
-           f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447")
+        2,
+        f"twinarm serve: invalid endpoint in {listen}: {reason}; an endpoint is "
+        f"<protocol>/<host>:<port>, e.g. tcp/127.0.0.1:7447",
+    )
 
 
-def test_numpy_warnings_stay_off_the_services_stderr(service_process, endpoint,
-                                                     planner) -> None:
+def test_numpy_warnings_stay_off_the_services_stderr(service_process, endpoint, planner) -> None:
     from hostile_queries import with_goal
 
     service = service_process("--listen", endpoint, "--no-log")

@@ -32,20 +32,54 @@ COARSE = {"sample_period": 0.1}
 REQUESTS: list[tuple[str, dict]] = [
     (JSON, {"id": "json", "start": SAMPLE_START, "goal": SAMPLE_GOAL, "options": COARSE}),
     (MSGPACK, {"id": "msgpack", "start": SAMPLE_START, "goal": SAMPLE_GOAL, "options": COARSE}),
-    (JSON, {"id": "slow", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
-            "options": {"velocity_scale": 0.5, "acceleration_scale": 0.25,
-                        "sample_period": 0.2}}),
-    (MSGPACK, {"id": "back", "start": SAMPLE_GOAL, "goal": SAMPLE_START,
-               "options": {"safety_distance": 0.2, **COARSE}}),
+    (
+        JSON,
+        {
+            "id": "slow",
+            "start": SAMPLE_START,
+            "goal": SAMPLE_GOAL,
+            "options": {"velocity_scale": 0.5, "acceleration_scale": 0.25, "sample_period": 0.2},
+        },
+    ),
+    (
+        MSGPACK,
+        {
+            "id": "back",
+            "start": SAMPLE_GOAL,
+            "goal": SAMPLE_START,
+            "options": {"safety_distance": 0.2, **COARSE},
+        },
+    ),
     (JSON, {"id": "short-start", "start": SAMPLE_START[:7], "goal": SAMPLE_GOAL}),
     (MSGPACK, {"id": "nan", "start": [math.nan] * 14, "goal": SAMPLE_GOAL}),
     (JSON, {"id": "out-of-limits", "start": SAMPLE_START, "goal": [3.1] * 14}),
-    (JSON, {"id": "paper", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
-            "options": {"strategy": "paper", **COARSE}}),
-    (MSGPACK, {"id": "fallback", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
-               "options": {"strategy": "fallback", "budget": 5.0, **COARSE}}),
-    (JSON, {"id": "bad-strategy", "start": SAMPLE_START, "goal": SAMPLE_GOAL,
-            "options": {"strategy": "teleport"}}),
+    (
+        JSON,
+        {
+            "id": "paper",
+            "start": SAMPLE_START,
+            "goal": SAMPLE_GOAL,
+            "options": {"strategy": "paper", **COARSE},
+        },
+    ),
+    (
+        MSGPACK,
+        {
+            "id": "fallback",
+            "start": SAMPLE_START,
+            "goal": SAMPLE_GOAL,
+            "options": {"strategy": "fallback", "budget": 5.0, **COARSE},
+        },
+    ),
+    (
+        JSON,
+        {
+            "id": "bad-strategy",
+            "start": SAMPLE_START,
+            "goal": SAMPLE_GOAL,
+            "options": {"strategy": "teleport"},
+        },
+    ),
 ]
 
 
@@ -59,8 +93,10 @@ def main() -> int:
     endpoint = free_endpoint()
     with tempfile.TemporaryDirectory() as folder:
         config = ServiceConfig(listen=(endpoint,), log_dir=Path(folder))
-        with PlanningService(config) as service, \
-                PlannerClient(connect=[endpoint], timeout=10) as client:
+        with (
+            PlanningService(config) as service,
+            PlannerClient(connect=[endpoint], timeout=10) as client,
+        ):
             for encoding, request in REQUESTS:
                 raw = client.request("plan", encode(request, encoding), encoding)
                 print(f"{request['id']:<16} {'reply' if raw.ok else 'error'}")

@@ -5,6 +5,8 @@ outside the tests; it still imports nothing from ``twinarm.planner``. Tests keep
 ``import oracle`` / ``oracle.check_trajectory(...)``.
 """
 
+from typing import Any
+
 from twinarm.evaluation.checker import (
     ACCELERATION_CONSISTENCY_FRACTION,
     ARM_COUNT,
@@ -38,6 +40,23 @@ from twinarm.evaluation.checker import (
     segment_distance,
 )
 
+
+def plan_violations(document: Any, start: Any, goal: Any, result: Any, **options: Any) -> list[str]:
+    """:func:`check_trajectory` of a plan (anything with a ``trajectory`` holding
+    ``time_from_start``, ``positions``, ``velocities`` and ``accelerations``)."""
+    t = result.trajectory
+    return check_trajectory(
+        document,
+        start,
+        goal,
+        t.time_from_start,
+        t.positions,
+        t.velocities,
+        t.accelerations,
+        **options,
+    )
+
+
 __all__ = [
     "ACCELERATION_CONSISTENCY_FRACTION",
     "ARM_COUNT",
@@ -67,6 +86,7 @@ __all__ = [
     "hand_forearm_limit",
     "joint_reach",
     "link_distance",
+    "plan_violations",
     "rpy_matrix",
     "segment_distance",
 ]

@@ -23,14 +23,6 @@ DIRECT_OVERHEAD = 1.1
 straight line (the issue's aim, per plan here; the closed form adds one filter width)."""
 
 
-def violations(start: np.ndarray, goal: np.ndarray, options: PlanOptions) -> list[str]:
-    result = plan(MODEL, start, goal, options)
-    t = result.trajectory
-    return oracle.check_trajectory(
-        DOCUMENT, start, goal, t.time_from_start, t.positions, t.velocities, t.accelerations
-    )
-
-
 def crossing() -> tuple[np.ndarray, np.ndarray]:
     """A seeded crossing whose straight line collides (the case the other candidates are for)."""
     scenario = crossing_scenarios(MODEL, 3, 0)[2]
@@ -44,7 +36,7 @@ def test_each_candidate_alone_returns_a_plan_the_oracle_accepts(method: str) -> 
     assert result.report.method == method
     assert [(a.method, a.outcome) for a in result.report.tried] == [(method, VERIFIED)]
     assert result.report.tried[0].duration == result.report.duration
-    assert violations(start, goal, PlanOptions(strategy=method)) == []
+    assert oracle.plan_violations(DOCUMENT, start, goal, result) == []
 
 
 def test_auto_returns_the_straight_line_where_it_is_clear() -> None:
@@ -65,7 +57,7 @@ def test_auto_reports_every_refused_candidate_before_the_one_it_returns() -> Non
     verified = [a for a in tried if a.outcome == VERIFIED]
     assert result.report.method in {a.method for a in verified}
     assert result.report.duration == min(a.duration for a in verified)
-    assert violations(start, goal, PlanOptions()) == []
+    assert oracle.plan_violations(DOCUMENT, start, goal, result) == []
 
 
 def test_a_direct_request_through_a_collision_is_refused_with_the_links() -> None:

@@ -81,19 +81,7 @@ def check(name: str, start: np.ndarray, goal: np.ndarray) -> bool:
         assert error.code in CODES
         assert error.message
         return False
-    t = result.trajectory
-    assert (
-        oracle.check_trajectory(
-            DOCUMENTS[name],
-            start,
-            goal,
-            t.time_from_start,
-            t.positions,
-            t.velocities,
-            t.accelerations,
-        )
-        == []
-    )
+    assert oracle.plan_violations(DOCUMENTS[name], start, goal, result) == []
     return True
 
 
@@ -162,18 +150,6 @@ def test_crossing_requests_all_plan_and_pass_the_oracle(name: str) -> None:
     methods = []
     for start, goal in zip(starts, goals, strict=True):
         result = plan(MODELS[name], start, goal, PlanOptions(budget=MAX_BUDGET_S))
-        t = result.trajectory
-        assert (
-            oracle.check_trajectory(
-                DOCUMENTS[name],
-                start,
-                goal,
-                t.time_from_start,
-                t.positions,
-                t.velocities,
-                t.accelerations,
-            )
-            == []
-        )
+        assert oracle.plan_violations(DOCUMENTS[name], start, goal, result) == []
         methods.append(result.report.method)
     assert methods == expected

@@ -42,18 +42,7 @@ def test_every_request_of_the_seeded_suite_plans(name: str, family: str) -> None
     methods: Counter[str] = Counter()
     for scenario in FAMILIES[family](model, SUITE_SIZE, SEED):
         result = plan(model, scenario.start, scenario.goal, PlanOptions(budget=MAX_BUDGET_S))
-        t = result.trajectory
-        assert (
-            oracle.check_trajectory(
-                document,
-                scenario.start,
-                scenario.goal,
-                t.time_from_start,
-                t.positions,
-                t.velocities,
-                t.accelerations,
-            )
-            == []
-        ), scenario.name
+        violations = oracle.plan_violations(document, scenario.start, scenario.goal, result)
+        assert violations == [], scenario.name
         methods[result.report.method] += 1
     assert dict(methods) == EXPECTED[name, family]

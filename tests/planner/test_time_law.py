@@ -193,16 +193,5 @@ def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) ->
     uniform = plan(model, scenario.start, scenario.goal, options)
     assert local.report.duration < 0.8 * uniform.report.duration
     for result in (local, uniform):
-        t = result.trajectory
-        assert (
-            oracle.check_trajectory(
-                model.to_document(),
-                scenario.start,
-                scenario.goal,
-                t.time_from_start,
-                t.positions,
-                t.velocities,
-                t.accelerations,
-            )
-            == []
-        )
+        document = model.to_document()
+        assert oracle.plan_violations(document, scenario.start, scenario.goal, result) == []

@@ -110,6 +110,7 @@ def plan(
                 attempts.append(Attempt(method, error.code, error.message))
                 last_error = error
                 continue
+            stages.update(motion.stages)  # the candidate's own parts, e.g. "paper.path"
             stages[method] = time.perf_counter() - tick
             attempts.append(Attempt(method, VERIFIED, duration=motion.duration))
             if best is None or motion.duration < best.duration:

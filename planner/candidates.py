@@ -24,10 +24,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .coordination import coordinate
+from .coordination import coordinate, straight_line_durations
 from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, PlanningError
 from .kinematics import ELBOW, HAND, WRIST, wrist_shell
-from .line_profile import bang_bang_duration, line_samples
+from .line_profile import line_samples
 from .model import RobotModel
 from .path import ArmPath, keep_clear, respect_limits, toward_strategy
 from .polyline import BLEND_SHARE, Polyline
@@ -239,21 +239,13 @@ def _joint_waypoints(request: Request, line: Polyline, samples: Samples) -> Wayp
     )  # type: ignore[return-value]
 
 
-def _arm_times(request: Request) -> tuple[float, float]:
-    """Each arm's own time-optimal duration (s) along its straight joint line."""
-    delta = request.goal - request.start
-    times = []
-    for own in (slice(0, 7), slice(7, 14)):
-        times.append(
-            bang_bang_duration(delta[own], request.velocity[own], request.acceleration[own])
-        )
-    return times[0], times[1]
-
-
 def coordinated(request: Request) -> Motion:
     """Each arm on its own straight joint line, one yielding to the other where they meet."""
     tick = time.perf_counter()
-    points = coordinate(request.start, request.goal, request.validity(), _arm_times(request))
+    arm_times = straight_line_durations(
+        request.start, request.goal, request.velocity, request.acceleration
+    )
+    points = coordinate(request.start, request.goal, request.validity(), tuple(arm_times))
     if points is None:
         raise PlanningError(
             NO_COLLISION_FREE_PATH,

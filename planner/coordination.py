@@ -40,6 +40,8 @@ from typing import Protocol
 
 import numpy as np
 
+from .line_profile import bang_bang_duration
+
 GRID = 48
 """Intervals per axis of the grid over the square of path parameters (s1, s2)."""
 JOINTS_PER_ARM = 7
@@ -221,19 +223,13 @@ def straight_line_durations(
         start, goal: shape (14,), rad.
         velocity_limits, acceleration_limits: shape (14,), rad/s and rad/s^2, positive.
     """
-    delta = np.abs(np.asarray(goal, dtype=float) - np.asarray(start, dtype=float))
-    durations = np.zeros(2)
-    for a, arm in enumerate(_ARMS):
-        moving = delta[arm] > 0
-        if not moving.any():
-            continue
-        speed = float(np.min(velocity_limits[arm][moving] / delta[arm][moving]))
-        acceleration = float(np.min(acceleration_limits[arm][moving] / delta[arm][moving]))
-        if speed * speed / acceleration <= 1.0:
-            durations[a] = 1.0 / speed + speed / acceleration
-        else:
-            durations[a] = 2.0 / math.sqrt(acceleration)
-    return durations
+    delta = np.asarray(goal, dtype=float) - np.asarray(start, dtype=float)
+    return np.array(
+        [
+            bang_bang_duration(delta[arm], velocity_limits[arm], acceleration_limits[arm])
+            for arm in _ARMS
+        ]
+    )
 
 
 def configurations_at(start: np.ndarray, goal: np.ndarray, parameters: np.ndarray) -> np.ndarray:

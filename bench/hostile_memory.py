@@ -12,12 +12,13 @@ One run; figures vary with the machine, so print, never assert.
 from __future__ import annotations
 
 import argparse
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from service_roundtrip import free_endpoint  # the sibling bench script (bench/ is on sys.path)
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
@@ -25,12 +26,6 @@ SETTLE_S = 1.0
 """Wait (s) after a phase before the RSS is read."""
 STARTUP_TIMEOUT_S = 20.0
 MB = 1_000_000
-
-
-def free_endpoint() -> str:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{probe.getsockname()[1]}"
 
 
 def rss_mb(pid: int) -> float:

@@ -2,7 +2,7 @@
 
     python bench/coordination_bench.py [--count 100] [--seed 0] [--grid 48] [--preset dual-iiwa14]
 
-For each scenario family of :mod:`twinarm.planner.scenarios` (crossing, random and, where the
+For each scenario family of :mod:`twinarm.evaluation.scenarios` (crossing, random and, where the
 planner has it, uniform; ``--count`` scenarios each, seed ``--seed``), calls
 :func:`twinarm.planner.coordination.search` once per scenario (after one warm-up call) with a
 :class:`~twinarm.planner.validity.Validity` at the model's safety distance and each arm's
@@ -30,12 +30,12 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from twinarm.evaluation import scenarios as scenario_families
 from twinarm.evaluation.checker import link_distance
 from twinarm.evaluation.report import machine_note
+from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import RobotModel, preset
-from twinarm.planner import scenarios as scenario_families
 from twinarm.planner.coordination import GRID, search, straight_line_durations
-from twinarm.planner.scenarios import Scenario
 from twinarm.planner.validity import Validity
 
 ORACLE_SAMPLES = 200
@@ -53,7 +53,7 @@ def families(model: RobotModel, count: int, seed: int) -> dict[str, list[Scenari
             scenario_families, f"{name}_scenarios", None
         )
         if generate is None:
-            print(f"({name}_scenarios is not in twinarm.planner.scenarios: skipped)")
+            print(f"({name}_scenarios is not in twinarm.evaluation.scenarios: skipped)")
             continue
         out[name] = generate(model, count, seed)
     return out

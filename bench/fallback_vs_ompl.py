@@ -42,10 +42,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from twinarm.evaluation import scenarios as scenario_families
+from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import PLANNER_VERSION, RobotModel, preset
-from twinarm.planner import scenarios as scenario_families
 from twinarm.planner.rrt import connect, path_time, shortcut
-from twinarm.planner.scenarios import Scenario
 from twinarm.planner.validity import Validity
 
 REPO = Path(__file__).resolve().parents[1]

@@ -59,7 +59,7 @@ def main() -> int:
                 [
                     sys.executable,
                     "-m",
-                    "twinarm.clients.cli",
+                    "twinarm.cli.main",
                     "serve",
                     "--listen",
                     endpoint,

@@ -3,7 +3,7 @@
     python bench/planner_bench.py [--count 200] [--crossing 100] [--uniform 100] [--seed 0]
                                   [--preset default]
 
-Plans a seeded suite of :mod:`twinarm.planner.scenarios` (``--count`` random, ``--crossing``
+Plans a seeded suite of :mod:`twinarm.evaluation.scenarios` (``--count`` random, ``--crossing``
 crossing and ``--uniform`` uniform scenarios of ``--preset``, the last drawn over the whole
 joint ranges), one plan each after one warm-up plan, in this process, and prints per family
 (random, crossing, uniform):
@@ -37,13 +37,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from twinarm.planner import PLANNER_VERSION, PlanningError, RobotModel, plan, preset
-from twinarm.planner.scenarios import (
+from twinarm.evaluation.scenarios import (
     Scenario,
     crossing_scenarios,
     random_scenarios,
     uniform_scenarios,
 )
+from twinarm.planner import PLANNER_VERSION, PlanningError, RobotModel, plan, preset
 
 AIM_MEDIAN_S = 300e-6
 """The issue's aim for the median wall time per plan, s."""

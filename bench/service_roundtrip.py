@@ -107,7 +107,7 @@ def start_service(endpoint: str, log: bool, folder: Path) -> subprocess.Popen:
     args = [
         sys.executable,
         "-m",
-        "twinarm.clients.cli",
+        "twinarm.cli.main",
         "serve",
         "--listen",
         endpoint,

@@ -5,7 +5,7 @@
 
 Needs the ``bench`` extra (``pip install '.[bench]'``: toppra, which brings scipy).
 
-For every successful plan of a seeded suite of :mod:`twinarm.planner.scenarios`, takes twinarm's
+For every successful plan of a seeded suite of :mod:`twinarm.evaluation.scenarios`, takes twinarm's
 geometric path (the sampled joint positions, as a path in joint space) and asks TOPP-RA for the
 time-optimal motion along it under the same joint velocity and acceleration limits:
 

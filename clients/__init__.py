@@ -1,6 +1,8 @@
-"""twinarm.clients: the Python client SDK and the ``twinarm`` command line.
+"""twinarm.clients: the Python client SDK.
 
-Depends on ``twinarm.schemas`` and Zenoh only; numpy is imported when a plan is returned.
+``client``: :class:`PlannerClient`, plans and models over Zenoh. ``session``: Zenoh session
+configurations with safe defaults (also used by the service). Depends on ``twinarm.schemas``
+and Zenoh only; numpy is imported when a plan is returned.
 """
 
 from .client import PlannerClient, PlannerError, PlanResult, ServiceUnavailable

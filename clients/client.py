@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import msgspec
 import zenoh
+from twinarm.clients.session import client_config
 from twinarm.schemas import codes, messages
 from twinarm.schemas.codec import (
     ENCODINGS,
@@ -31,7 +32,6 @@ from twinarm.schemas.codec import (
     codec,
     resolve_encoding,
 )
-from twinarm.service.zenoh_config import client_config
 
 if TYPE_CHECKING:
     import numpy as np

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 from twinarm.evaluation import render
+from twinarm.evaluation.scenarios import crossing_scenarios
 from twinarm.planner import preset
-from twinarm.planner.scenarios import crossing_scenarios
 from twinarm.schemas.codec import JSON
 from twinarm.service.handler import Handler
 

@@ -42,8 +42,8 @@ def load_reply(path: str | Path) -> dict[str, Any]:
 
 def load_logged_reply(path: str | Path, index: int) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``index``-th (from 0) plan reply of a service log and the log's model document."""
+    from twinarm.log.reader import exchanges, read_log
     from twinarm.schemas.codec import codec
-    from twinarm.service.log_tools import exchanges, read_log
 
     contents = read_log(path)
     replies = [e for e in exchanges(contents) if e.kind == "plan" and e.ok and e.reply]

@@ -25,8 +25,8 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, TextIO
 
 import numpy as np
+from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import PlanningError, RobotModel, plan
-from twinarm.planner.scenarios import Scenario
 
 from . import baseline, checker
 from .suite import family

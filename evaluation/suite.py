@@ -8,7 +8,7 @@ A suite file (``twinarm evaluate --write-suite FILE.json``) holds everything a r
 The model document is stored, not only the preset's name, so a suite replays exactly even after
 a preset changes. A bare list of scenario documents (``suite_document``'s output) is accepted
 too; the model then comes from the preset given. The family of a scenario (``random``,
-``crossing`` or ``uniform``, see :mod:`twinarm.planner.scenarios`) is read from its name
+``crossing`` or ``uniform``, see :mod:`twinarm.evaluation.scenarios`) is read from its name
 (``<model>-<family>-s<seed>-<k>``).
 """
 
@@ -19,8 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from twinarm.planner import RobotModel, preset
-from twinarm.planner.scenarios import (
+from twinarm.evaluation.scenarios import (
     Scenario,
     crossing_scenarios,
     random_scenarios,
@@ -28,6 +27,7 @@ from twinarm.planner.scenarios import (
     suite_from_document,
     uniform_scenarios,
 )
+from twinarm.planner import RobotModel, preset
 
 FORMAT = "twinarm.suite"
 VERSION = 1

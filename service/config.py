@@ -64,7 +64,7 @@ class ServiceConfig:
         log: write the MCAP log.
         log_dir: the log's folder.
         scene: also log a ``foxglove.SceneUpdate`` channel of both arms moving through every
-            plan (``twinarm.service.scene``).
+            plan (``twinarm.log.scene``).
         rotate_mb: size (MiB) past which the log starts a new file.
         log_max_mb: cap (MiB) of the log folder's ``twinarm-*.mcap`` files, earlier runs
             included; when the next query would pass it, logging stops and the service keeps

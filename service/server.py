@@ -12,7 +12,7 @@ alive) and finishes the log.
 
 Every query gets an answer: a failure anywhere in a worker becomes an ``INTERNAL`` error reply.
 When the log stops (the folder's cap, or a failed write such as a full disk; see
-``twinarm.service.recorder``) the service keeps serving: a robot's motion service that refused
+``twinarm.log.recorder``) the service keeps serving: a robot's motion service that refused
 to plan for want of a log would stop the robot. It says so loudly instead: an ERROR line on
 stderr when it happens and at shutdown (with the count of queries served without a log), and,
 at the cap, a ``twinarm.log_stopped`` record in the last file.
@@ -33,6 +33,8 @@ from types import FrameType
 from typing import Any
 
 import zenoh
+from twinarm.clients.session import DEFAULT_ENDPOINT, service_config
+from twinarm.log.recorder import Exchange, Recorder, run_info
 from twinarm.planner import PRESETS, RobotModel, load_model, preset
 from twinarm.planner.result import PLANNER_VERSION
 from twinarm.schemas import codes
@@ -42,8 +44,6 @@ from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
 from .handler import Handler, Outcome, PlanFunction, error_outcome
 from .memory import bound_retained_memory, release_freed_memory
-from .recorder import Exchange, Recorder, run_info
-from .zenoh_config import DEFAULT_ENDPOINT, service_config
 
 LOG = logging.getLogger("twinarm.service")
 
@@ -287,9 +287,8 @@ class PlanningService:
     def _record_scene(self, outcome: Outcome, sent_ns: int) -> None:
         """The ``foxglove.SceneUpdate`` messages of a plan reply; a failure is logged only (the
         scene is a view of the reply, which is already recorded)."""
+        from twinarm.log.scene import scene_messages
         from twinarm.schemas.codec import codec
-
-        from .scene import scene_messages
 
         assert self._recorder is not None
         try:

@@ -104,7 +104,7 @@ class ServiceProcess:
     def __init__(self, args: list[str], cwd: Path, file_size_limit: int | None = None) -> None:
         self.args = args
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
+            [sys.executable, "-m", "twinarm.cli.main", "serve", *args],
             cwd=cwd,
             stdin=subprocess.DEVNULL,
             stdout=subprocess.PIPE,

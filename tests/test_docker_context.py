@@ -153,7 +153,7 @@ def test_dockerignore_rules_follow_dockers_matching() -> None:
 
 def test_the_context_holds_the_packages_and_nothing_of_the_workspace(tmp_path: Path) -> None:
     files = build_context(ROOT, tmp_path / "context")
-    packages = {"planner", "schemas", "service", "clients", "evaluation"}
+    packages = {"planner", "schemas", "log", "service", "clients", "cli", "evaluation"}
     assert {"pyproject.toml", "README.md"} <= set(files)
     assert {path.split("/")[0] for path in files} == packages | {"pyproject.toml", "README.md"}
     assert not [path for path in files if "__pycache__" in path or ".egg-info" in path]

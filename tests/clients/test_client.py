@@ -101,7 +101,7 @@ def test_bad_client_settings_are_refused() -> None:
 
 def test_importing_the_client_imports_neither_numpy_nor_the_planner() -> None:
     code = (
-        "import sys, twinarm.clients, twinarm.clients.cli; "
+        "import sys, twinarm.clients, twinarm.cli.main; "
         "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numpy', 'mcap') "
         "or m.startswith('twinarm.planner')))"
     )

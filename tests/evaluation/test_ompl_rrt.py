@@ -9,8 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from twinarm.evaluation import checker, ompl_rrt
+from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import preset
-from twinarm.planner.scenarios import Scenario
 
 READY = np.array([-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0])
 """rad: the dual-iiwa14 ready posture."""

@@ -7,13 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from twinarm.clients.cli import main
+from twinarm.cli.main import main
 from twinarm.evaluation import baseline, checker, render
 from twinarm.planner import preset
 
 pytest.importorskip("matplotlib")
 
-GOLDEN = Path(__file__).resolve().parents[1] / "clients" / "golden" / "golden.mcap"
+GOLDEN = Path(__file__).resolve().parents[1] / "cli" / "golden" / "golden.mcap"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 READY = [-0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0, 0.4, 0.5, 0.0, -1.9, 0.0, -0.5, 0.0]
 

@@ -9,7 +9,7 @@ import numpy as np
 import oracle
 import pytest
 from twinarm.evaluation import suite
-from twinarm.planner.scenarios import READY_POSTURES
+from twinarm.evaluation.scenarios import READY_POSTURES
 
 
 def test_generated_suite_round_trips_exactly(tmp_path: Path) -> None:

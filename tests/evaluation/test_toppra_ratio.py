@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 from twinarm.evaluation import toppra_ratio
+from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import PlanOptions, plan, preset
-from twinarm.planner.scenarios import random_scenarios
 
 pytest.importorskip("toppra")
 

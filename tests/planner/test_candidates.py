@@ -7,11 +7,11 @@ import numpy as np
 import oracle
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH
 from twinarm.planner.line_profile import bang_bang_duration
 from twinarm.planner.result import STRATEGIES, VERIFIED
-from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.schemas import messages
 
 MODEL = preset("dual-iiwa14")

@@ -14,6 +14,7 @@ import itertools
 import numpy as np
 import oracle
 import pytest
+from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import RobotModel, coordination, preset
 from twinarm.planner.coordination import (
     MOVES,
@@ -28,7 +29,6 @@ from twinarm.planner.coordination import (
     step_costs,
     straight_line_durations,
 )
-from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner.validity import Validity
 
 SQUARE_SAMPLES = 2001

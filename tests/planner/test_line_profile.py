@@ -8,9 +8,9 @@ import math
 import numpy as np
 import oracle
 import pytest
+from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import preset
 from twinarm.planner.line_profile import bang_bang_duration, line_samples
-from twinarm.planner.scenarios import random_scenarios
 from twinarm.planner.time_law import filter_width
 
 PERIOD = 0.01

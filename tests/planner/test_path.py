@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
+from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
 from twinarm.planner.path import ArmPath, keep_clear, respect_limits
-from twinarm.planner.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner.wrists import plan_wrists
 
 MODEL = preset("dual-iiwa14")

@@ -11,9 +11,9 @@ import numpy as np
 import oracle
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.evaluation.scenarios import READY_POSTURES
 from twinarm.planner import Plan, PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH, OUT_OF_LIMITS
-from twinarm.planner.scenarios import READY_POSTURES
 
 ENDPOINT = 1e-9
 """rad: first and last samples vs start and goal."""
@@ -362,7 +362,7 @@ def test_sampled_accelerations_agree_with_the_velocities_where_the_spline_has_a_
     """Regression from the 3000-scenario evaluation: this crossing scenario's plan had one
     sample interval whose mean acceleration lay outside its two sampled accelerations by more
     than the oracle's 2 % of the limit (a spline knot inside a sharp acceleration change)."""
-    from twinarm.planner.scenarios import crossing_scenarios
+    from twinarm.evaluation.scenarios import crossing_scenarios
 
     scenario = crossing_scenarios(MODEL, 81, 0)[80]
     result = plan(MODEL, scenario.start, scenario.goal)

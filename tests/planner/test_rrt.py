@@ -12,11 +12,11 @@ from typing import Any
 import numpy as np
 import oracle
 import pytest
+from twinarm.evaluation.scenarios import Scenario, crossing_scenarios, uniform_scenarios
 from twinarm.planner import preset
 from twinarm.planner.errors import INVALID_INPUT, PlanningError
 from twinarm.planner.model import RobotModel
 from twinarm.planner.rrt import connect, path_time, piece_times, shortcut
-from twinarm.planner.scenarios import Scenario, crossing_scenarios, uniform_scenarios
 from twinarm.planner.validity import Validity
 
 UNIT_BOX = np.array([[0.0, 1.0], [0.0, 1.0]])

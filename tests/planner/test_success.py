@@ -13,9 +13,9 @@ from collections import Counter
 
 import oracle
 import pytest
+from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.result import MAX_BUDGET_S
-from twinarm.planner.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 
 SUITE_SIZE = 20
 SEED = 3

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 from hostile_queries import JSON, MSGPACK, REPORTED, fuzz_queries, request
+from twinarm.log.reader import error_code, exchanges, read_log, summarize
 from twinarm.schemas import codes, messages
 from twinarm.schemas.codec import codec, decode, encode, resolve_encoding
 from twinarm.service.handler import REPLY_OVERHEAD_BYTES, REPLY_SAMPLE_BYTES
-from twinarm.service.log_tools import error_code, exchanges, read_log, summarize
 
 FUZZ_SEED = 20261216
 FUZZ_COUNT = 2500
@@ -49,7 +49,7 @@ def test_a_reported_input_gets_its_coded_answer_and_one_log_record(
 def test_an_escape_in_a_field_name_does_not_reach_the_terminal(
     start_service, endpoint, tmp_path: Path, capsys
 ) -> None:
-    from twinarm.clients.cli import main
+    from twinarm.cli.main import main
 
     start_service()
     path = tmp_path / "request.json"

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import zenoh
 from twinarm.clients import PlannerClient, ServiceUnavailable
-from twinarm.service.zenoh_config import client_config
+from twinarm.clients.session import client_config
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "security"
 CA_SCRIPT_TIMEOUT_S = 60
@@ -158,7 +158,7 @@ def test_an_access_control_rule_denying_plan(service_process, workdir: Path, end
 def test_the_command_line_says_why_it_was_refused(
     service_process, workdir: Path, endpoint: str, capsys
 ) -> None:
-    from twinarm.clients.cli import EXIT_UNAVAILABLE, EXIT_USAGE, main
+    from twinarm.cli.main import EXIT_UNAVAILABLE, EXIT_USAGE, main
 
     write_credentials(workdir)
     service_process("--zenoh-config", "usrpwd-service.json5", "--listen", endpoint, "--no-log")

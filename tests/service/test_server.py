@@ -15,11 +15,11 @@ import msgspec
 import pytest
 import zenoh
 from twinarm.clients import PlannerClient, PlannerError
+from twinarm.log.reader import error_code, exchanges, read_log
 from twinarm.planner import PlanningError, preset
 from twinarm.planner.errors import NO_COLLISION_FREE_PATH
 from twinarm.schemas import messages
 from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
-from twinarm.service.log_tools import error_code, exchanges, read_log
 
 ZEROS = [0.0] * 14
 SLOW_PLAN_S = 0.8
@@ -266,7 +266,7 @@ def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(
 def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
     service_process, tmp_path: Path
 ) -> None:
-    from twinarm.service.zenoh_config import DEFAULT_ENDPOINT
+    from twinarm.clients.session import DEFAULT_ENDPOINT
 
     try:
         service = service_process()
@@ -326,7 +326,7 @@ def test_serve_refuses_bad_settings_with_exit_2(args, message, tmp_path: Path) -
     import sys
 
     done = subprocess.run(
-        [sys.executable, "-m", "twinarm.clients.cli", "serve", *args],
+        [sys.executable, "-m", "twinarm.cli.main", "serve", *args],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -367,7 +367,7 @@ def sample_request(**fields: object) -> dict[str, object]:
 def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(
     start_service, client_factory, planner, encoding
 ) -> None:
-    from twinarm.clients.replay import compare
+    from twinarm.cli.replay import compare
     from twinarm.service.handler import Handler
 
     start_service()
@@ -429,7 +429,7 @@ def run_serve(*args: str, cwd: Path) -> tuple[int, str]:
     import sys
 
     done = subprocess.run(
-        [sys.executable, "-m", "twinarm.clients.cli", "serve", "--no-log", *args],
+        [sys.executable, "-m", "twinarm.cli.main", "serve", "--no-log", *args],
         cwd=cwd,
         capture_output=True,
         text=True,

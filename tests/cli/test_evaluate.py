@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from twinarm.clients.cli import main
+from twinarm.cli.main import main
 from twinarm.evaluation import baseline, runner, suite
 from twinarm.planner import PlanningError
 
@@ -178,7 +178,7 @@ def test_usage_errors_exit_2(tmp_path: Path) -> None:
 
 def test_cli_imports_no_heavy_package() -> None:
     code = (
-        "import sys, twinarm.clients.cli as c; c.build_parser(); "
+        "import sys, twinarm.cli.main as c; c.build_parser(); "
         "heavy = [m for m in ('matplotlib', 'toppra', 'ompl', 'scipy', 'twinarm.planner', "
         "'twinarm.evaluation') if m in sys.modules]; print(heavy); sys.exit(bool(heavy))"
     )
@@ -197,7 +197,7 @@ def test_checker_imports_nothing_of_the_planner() -> None:
 
 
 def test_the_ompl_scenarios_are_spread_over_every_family() -> None:
-    from twinarm.clients.evaluate import spread
+    from twinarm.cli.evaluate import spread
     from twinarm.evaluation.suite import family_counts
 
     picked = spread(3000, 50)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
-from twinarm.clients.cli import main
+from twinarm.cli.main import main
 from twinarm.planner import PlanningError
 from twinarm.planner.errors import UNREACHABLE
 from twinarm.schemas.codec import JSON, encode

@@ -17,11 +17,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import msgspec
-from twinarm.schemas import messages
-from twinarm.schemas.codec import JSON, MSGPACK, codec
-from twinarm.schemas.text import printable
-
-from .client import (
+from twinarm.clients.client import (
     DEFAULT_NAMESPACE,
     DEFAULT_TIMEOUT_S,
     PlannerClient,
@@ -29,6 +25,10 @@ from .client import (
     ServiceUnavailable,
     decode_reply,
 )
+from twinarm.schemas import messages
+from twinarm.schemas.codec import JSON, MSGPACK, codec
+from twinarm.schemas.messages import ARM_JOINTS, JOINT_COUNT
+from twinarm.schemas.text import printable
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -285,8 +285,16 @@ def _plan_parser(commands: Any) -> None:
     p.add_argument(
         "--request", "-r", metavar="FILE", help="JSON PlanRequest file ('-' for standard input)"
     )
-    p.add_argument("--start", type=float, nargs=14, metavar="Q", help="14 start joints, rad")
-    p.add_argument("--goal", type=float, nargs=14, metavar="Q", help="14 goal joints, rad")
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=JOINT_COUNT,
+        metavar="Q",
+        help=f"{JOINT_COUNT} start joints, rad",
+    )
+    p.add_argument(
+        "--goal", type=float, nargs=JOINT_COUNT, metavar="Q", help=f"{JOINT_COUNT} goal joints, rad"
+    )
     p.add_argument("--id", help="request id, echoed in the reply")
     for name, what in (
         ("safety-distance", "least link distance, model units"),
@@ -324,7 +332,9 @@ def _plan_request(args: argparse.Namespace) -> dict[str, Any]:
     elif args.start is not None and args.goal is not None:
         request = {"start": args.start, "goal": args.goal}
     else:
-        raise UsageError("give --request FILE, or both --start and --goal (14 values each)")
+        raise UsageError(
+            f"give --request FILE, or both --start and --goal ({JOINT_COUNT} values each)"
+        )
     if args.id is not None:
         request["id"] = args.id
     options = {
@@ -399,7 +409,7 @@ def _run_model(args: argparse.Namespace) -> int:
         f"{document.safety_distance:g}"
     )
     for index, arm in enumerate(document.arms):
-        names = document.joint_names[7 * index : 7 * index + 7]
+        names = document.joint_names[ARM_JOINTS * index : ARM_JOINTS * (index + 1)]
         print(
             f"arm {arm.name!r}: base xyz {arm.base.xyz}, rpy {arm.base.rpy}, "
             f"link radius {arm.link_radius:g}"
@@ -472,7 +482,7 @@ def _log_parser(commands: Any) -> None:
 
 
 def _run_log_info(args: argparse.Namespace) -> int:
-    from twinarm.service.log_tools import format_summary, read_log, summarize
+    from twinarm.log.reader import format_summary, read_log, summarize
 
     summaries = []
     for path in args.logs:
@@ -486,7 +496,7 @@ def _run_log_info(args: argparse.Namespace) -> int:
 
 
 def _run_log_recover(args: argparse.Namespace) -> int:
-    from twinarm.service.log_tools import recover
+    from twinarm.log.reader import recover
 
     _require_file(args.broken)
     if args.fixed.exists():

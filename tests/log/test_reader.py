@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
+from twinarm.log.reader import exchanges, format_summary, read_log, recover, summarize
+from twinarm.log.recorder import Exchange, Recorder, run_info
 from twinarm.planner import preset
 from twinarm.schemas.codec import JSON, MSGPACK, encode
-from twinarm.service.log_tools import exchanges, format_summary, read_log, recover, summarize
-from twinarm.service.recorder import Exchange, Recorder, run_info
 
 
 def error_payload(code: str, encoding: str) -> bytes:

@@ -46,20 +46,18 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-
-from .errors import PlanningError
-from .geometry import norm, unit
-from .inverse_kinematics import arm_angle, branches_of, elbow_at_arm_angle, solve
-from .kinematics import HAND, WRIST
-from .model import RobotModel
-from .verification import (
+from twinarm.planner.errors import PlanningError
+from twinarm.planner.geometry import norm, unit
+from twinarm.planner.inverse_kinematics import arm_angle, branches_of, elbow_at_arm_angle, solve
+from twinarm.planner.kinematics import HAND, WRIST
+from twinarm.planner.layout import JOINT_COUNT
+from twinarm.planner.model import RobotModel
+from twinarm.planner.verification import (
     arm_points,
     hand_direction_cosines,
     least_hand_cosines,
     link_distances,
 )
-
-JOINT_COUNT = 14
 
 READY_POSTURES: dict[str, tuple[float, ...]] = {
     # Elbows bent up and out, wrists 0.43 m in front of the shoulders, 0.33 m apart at 0.43 m

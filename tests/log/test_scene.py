@@ -17,9 +17,9 @@ import numpy as np
 import oracle
 import pytest
 from twinarm.evaluation import baseline
+from twinarm.log import scene
+from twinarm.log.reader import read_log
 from twinarm.planner import preset
-from twinarm.service import scene
-from twinarm.service.log_tools import read_log
 
 NUMBER = float
 VECTOR3 = {"x": NUMBER, "y": NUMBER, "z": NUMBER}

@@ -26,10 +26,9 @@ from twinarm.schemas import codes
 from twinarm.schemas.codec import JSON, codec, resolve_encoding
 
 if TYPE_CHECKING:
+    from twinarm.clients.client import PlannerClient
+    from twinarm.log.reader import LoggedExchange
     from twinarm.service.handler import Handler
-    from twinarm.service.log_tools import LoggedExchange
-
-    from .client import PlannerClient
 
 EXCLUDED_PATHS = frozenset({"$.report.timing"})
 """Parts of a reply left out of comparisons: wall-clock planning time."""
@@ -231,7 +230,7 @@ class ReplayCase:
 
 def load_cases(path: str | Path) -> tuple[list[ReplayCase], dict[str, int]]:
     """The replayable queries of a log file, and the counts of those skipped, by reason."""
-    from twinarm.service.log_tools import error_code, exchanges, read_log
+    from twinarm.log.reader import error_code, exchanges, read_log
 
     contents = read_log(path)
     document = contents.model_document

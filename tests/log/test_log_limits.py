@@ -13,8 +13,8 @@ import json
 from pathlib import Path
 
 from twinarm.clients import PlannerClient
+from twinarm.log.reader import exchanges, format_summary, read_log, summarize
 from twinarm.schemas.codec import JSON, encode
-from twinarm.service.log_tools import exchanges, format_summary, read_log, summarize
 
 QUERIES = 120
 CAP_MB = 0.06
@@ -82,7 +82,7 @@ def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
 def test_when_a_write_fails_logging_stops_and_the_service_keeps_serving(
     service_process, endpoint, tmp_path: Path
 ) -> None:
-    from twinarm.service.log_tools import recover
+    from twinarm.log.reader import recover
 
     logs = tmp_path / "logs"
     service = service_process(

@@ -12,8 +12,7 @@ import math
 import numpy as np
 import oracle
 import pytest
-from twinarm.planner import preset
-from twinarm.planner.scenarios import (
+from twinarm.evaluation.scenarios import (
     READY_POSTURES,
     Scenario,
     ScenarioError,
@@ -23,6 +22,7 @@ from twinarm.planner.scenarios import (
     suite_from_document,
     uniform_scenarios,
 )
+from twinarm.planner import preset
 
 PRESET_NAMES = ("default", "paper")
 COUNT = 12

@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 from node_packages import node_with
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.log import scene
+from twinarm.log.reader import read_log
 from twinarm.planner import preset
-from twinarm.service import scene
-from twinarm.service.log_tools import read_log
 
 PACKAGE = Path(__file__).parent / "foxglove_schemas"
 NODE_TIMEOUT_S = 60

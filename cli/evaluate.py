@@ -106,8 +106,8 @@ def add_parser(commands: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the evaluation described by ``args``; returns the exit status."""
     from twinarm.evaluation import plots, report, runner, suite
+    from twinarm.evaluation.scenarios import ScenarioError
     from twinarm.planner import PlanningError
-    from twinarm.planner.scenarios import ScenarioError
 
     if args.count < 1 or args.jobs < 1 or args.ompl < 0 or args.ompl_budget <= 0:
         return _usage("--count and --jobs must be >= 1, --ompl >= 0, --ompl-budget > 0")

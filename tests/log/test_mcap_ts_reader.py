@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 from node_packages import node_with
+from twinarm.log.reader import LogContents, read_log
 from twinarm.schemas.codec import JSON, MSGPACK, encode
-from twinarm.service.log_tools import LogContents, read_log
 
 READER = Path(__file__).parent / "ts_reader"
 NODE_TIMEOUT_S = 60

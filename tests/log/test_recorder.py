@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
+from twinarm.log.reader import exchanges, read_log
+from twinarm.log.recorder import Exchange, Recorder, run_info
 from twinarm.planner import preset
 from twinarm.schemas.codec import JSON, MSGPACK
 from twinarm.schemas.generate import load_schema_bytes
-from twinarm.service.log_tools import exchanges, read_log
-from twinarm.service.recorder import Exchange, Recorder, run_info
 
 MODEL = preset().to_document()
 
@@ -58,7 +58,7 @@ def test_records_read_back_exactly(tmp_path: Path) -> None:
 
 
 def _logged(sent: Exchange):
-    from twinarm.service.log_tools import LoggedExchange
+    from twinarm.log.reader import LoggedExchange
 
     return LoggedExchange(
         sent.kind,

@@ -1,6 +1,6 @@
 """Write ``golden.mcap`` beside this file: a small real service log that the suite replays.
 
-    python tests/clients/golden/make_golden.py
+    python tests/cli/golden/make_golden.py
 
 Runs the service in-process on a free loopback port with the default model, sends a fixed set
 of plan requests (JSON and MessagePack, with and without options) and bad ones, and a model

@@ -1,6 +1,6 @@
 """Turn a service log into pytest cases: every logged query becomes one test.
 
-    from twinarm.clients.replay_testing import replay_params, assert_replays
+    from twinarm.cli.replay_testing import replay_params, assert_replays
 
     @pytest.mark.parametrize("case", replay_params("tests/golden/run.mcap"))
     def test_logged_run_replays(case):

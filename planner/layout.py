@@ -1,0 +1,18 @@
+"""The joint layout of the robot: two arms of seven joints, one array of 14 joint columns.
+
+Every joint array of the planner (a configuration (14,), a path (N, 14)) holds the first arm's
+seven joints, base to hand, then the second arm's, in the model's ``joint_names`` order.
+"""
+
+ARM_COUNT = 2
+JOINTS_PER_ARM = 7
+JOINT_COUNT = ARM_COUNT * JOINTS_PER_ARM
+
+
+def arm_columns(arm: int) -> slice:
+    """The seven joint columns of arm ``arm`` (0 or 1) in a 14-joint array."""
+    return slice(JOINTS_PER_ARM * arm, JOINTS_PER_ARM * (arm + 1))
+
+
+ARMS = tuple(arm_columns(arm) for arm in range(ARM_COUNT))
+"""The joint columns of each arm, in arm order."""

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+# The checker states the joint layout itself: it is independent of the planner by design.
 JOINTS_PER_ARM = 7
 ARM_COUNT = 2
 JOINT_COUNT = ARM_COUNT * JOINTS_PER_ARM

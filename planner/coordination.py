@@ -40,13 +40,11 @@ from typing import Protocol
 
 import numpy as np
 
+from .layout import ARMS, JOINT_COUNT, JOINTS_PER_ARM
 from .line_profile import bang_bang_duration
 
 GRID = 48
 """Intervals per axis of the grid over the square of path parameters (s1, s2)."""
-JOINTS_PER_ARM = 7
-JOINT_COUNT = 2 * JOINTS_PER_ARM
-_ARMS = (slice(0, JOINTS_PER_ARM), slice(JOINTS_PER_ARM, JOINT_COUNT))
 FIRST_SHORTCUT_BATCH = 1
 """Shortcut candidates checked in the first batch from a kept node (then 2x more each batch)."""
 LAZY_ROUNDS = 8
@@ -139,7 +137,7 @@ def search(
         return Coordination(
             np.stack([start, goal]), corners, 0, 0, 0, 1, segment_duration(corners, times)
         )
-    if any(np.array_equal(start[arm], goal[arm]) for arm in _ARMS):
+    if any(np.array_equal(start[arm], goal[arm]) for arm in ARMS):
         return Coordination(None, None, 0, 0, 0, 1, math.inf)
     nodes, free = _grid_nodes(start, goal, validity, grid)
     blocked = int(free.size - np.count_nonzero(free))
@@ -227,7 +225,7 @@ def straight_line_durations(
     return np.array(
         [
             bang_bang_duration(delta[arm], velocity_limits[arm], acceleration_limits[arm])
-            for arm in _ARMS
+            for arm in ARMS
         ]
     )
 

@@ -38,9 +38,8 @@ from typing import Any
 import numpy as np
 
 from .errors import invalid_model
+from .layout import ARM_COUNT, JOINT_COUNT, JOINTS_PER_ARM
 
-JOINTS_PER_ARM = 7
-ARM_COUNT = 2
 DH_FIELDS = ("a", "alpha", "d", "theta_offset")
 
 SRS_LENGTH_TOLERANCE = 1e-9
@@ -218,7 +217,7 @@ def _parse_model(document: Any) -> RobotModel:
         raise invalid_model(f"$.arms must list exactly {ARM_COUNT} arms", path="$.arms")
     arms = tuple(_parse_arm(arm, index) for index, arm in enumerate(arms_doc))
     names = document.get("joint_names")
-    count = ARM_COUNT * JOINTS_PER_ARM
+    count = JOINT_COUNT
     if (
         not isinstance(names, list)
         or len(names) != count

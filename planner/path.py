@@ -52,6 +52,7 @@ from .geometry import (
 from .hands import side_of, strategy_hand
 from .inverse_kinematics import arm_angle, branches_of, reference_direction, solve, unwrap_towards
 from .kinematics import ELBOW, HAND, WRIST, points
+from .layout import ARMS, JOINT_COUNT, arm_columns
 from .model import RobotModel
 from .verification import arm_points, link_distances
 from .wrists import WristPath, closest_approach
@@ -123,11 +124,6 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return np.angle(np.exp(1j * angle))
 
 
-def _arm(i: int) -> slice:
-    """The 7 joint columns of arm i in a 14-joint array."""
-    return slice(7 * i, 7 * i + 7)
-
-
 class ArmPath:
     """Both arms' geometric path ``q(t)``, an immutable value; see the module docstring.
 
@@ -161,9 +157,7 @@ class ArmPath:
         self.wrists = wrists
         interior = wrists.times[1:-1]
         self.window = (float(interior[0]), float(interior[-1])) if interior.size else (0.5, 0.5)
-        self.branches = [
-            branches_of(arm, start[7 * i : 7 * i + 7]) for i, arm in enumerate(self.arms)
-        ]
+        self.branches = [branches_of(arm, start[arm_columns(i)]) for i, arm in enumerate(self.arms)]
         self.over, self.sides = self._sides()
         ends = np.array([0.0, 1.0])
         self._elbow_offsets, self._bends, self._azimuths = self._end_offsets(ends)
@@ -189,7 +183,7 @@ class ArmPath:
     def _rebuild(self) -> None:
         """Unwrap the reference path, derive the goal's joint-space correction, and keep the
         reference path's joints (its link distances are derived on demand) for the repairs."""
-        self.correction = np.zeros(14)
+        self.correction = np.zeros(JOINT_COUNT)
         self._reference_q = unwrap_towards(self._raw_joints(self._reference_t), self.start)
         correction = self.goal - self._reference_q[-1]
         correction[np.abs(correction) < CORRECTION_THRESHOLD] = 0.0
@@ -235,7 +229,7 @@ class ArmPath:
     @property
     def goal_transition(self) -> tuple[bool, bool]:
         """Per arm: whether the goal needs the joint-space transition."""
-        return bool(np.any(self.correction[:7])), bool(np.any(self.correction[7:]))
+        return tuple(bool(np.any(self.correction[own])) for own in ARMS)
 
     def fades(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weights (N,) of the start's and the goal's offsets at conditional times t (N,)."""
@@ -290,7 +284,7 @@ class ArmPath:
     def _points(self, q: np.ndarray) -> np.ndarray:
         """Characteristic points (2 arms, 5, 3) of one 14-joint configuration."""
         return np.stack(
-            [points(arm, q[None, 7 * i : 7 * i + 7])[0] for i, arm in enumerate(self.arms)]
+            [points(arm, q[None, own])[0] for own, arm in zip(ARMS, self.arms, strict=True)]
         )
 
     def _strategy_hand(self, i: int, elbows: np.ndarray, wrists: np.ndarray) -> np.ndarray:
@@ -317,7 +311,7 @@ class ArmPath:
         angles = np.empty((2, 2))
         azimuths = np.empty((2, 2))
         for i, arm in enumerate(self.arms):
-            angles[:, i] = arm_angle(arm, q[:, _arm(i)])
+            angles[:, i] = arm_angle(arm, q[:, arm_columns(i)])
             elbow, wrist, hand = (actual[:, i, k] for k in (ELBOW, WRIST, HAND))
             forearm = unit(wrist - elbow)
             normal = self._plane_normal(i, elbow, wrist, forearm)
@@ -424,10 +418,10 @@ class ArmPath:
     def _ik(
         self, t: np.ndarray, wrists: np.ndarray, elbows: np.ndarray, hands: np.ndarray
     ) -> np.ndarray:
-        q = np.empty((t.shape[0], 14))
+        q = np.empty((t.shape[0], JOINT_COUNT))
         for i, arm in enumerate(self.arms):
-            own = slice(7 * i, 7 * i + 7)
-            joint7 = self.start[7 * i + 6] + (self.goal[7 * i + 6] - self.start[7 * i + 6]) * t
+            own = arm_columns(i)
+            joint7 = self.start[own][-1] + (self.goal[own][-1] - self.start[own][-1]) * t
             q[:, own] = solve(
                 arm,
                 elbows[:, i],
@@ -465,7 +459,7 @@ def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
     Returns the path unchanged where nothing works (the verification then reports it).
     """
     for i in range(2):
-        own, other = _arm(i), _arm(1 - i)
+        own, other = arm_columns(i), arm_columns(1 - i)
         outside = path.outside(limits, own)
         span = path.span(outside) if outside.any() else NO_SPAN
         if span[2] <= 0.0:
@@ -503,12 +497,12 @@ def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
         span = path.span(close) if close.any() else NO_SPAN
         if span[2] <= 0.0:
             continue
-        allowed = int(path.outside(limits, slice(0, 14)).sum())
+        allowed = int(path.outside(limits, slice(0, JOINT_COUNT)).sum())
 
         def accept(candidate: ArmPath, allowed: int = allowed) -> bool:
             return (
                 bool(np.all(candidate.clearance() >= target))
-                and int(candidate.outside(limits, slice(0, 14)).sum()) <= allowed
+                and int(candidate.outside(limits, slice(0, JOINT_COUNT)).sum()) <= allowed
             )
 
         found = _search(path, i, span, accept, ("hand", "arm_angle"))
@@ -527,7 +521,7 @@ def _search(
     """The first path, trying :data:`ARM_ANGLE_STEPS` on arm i's offsets of each of ``kinds``
     in turn over ``span``, that ``accept`` takes and that keeps the goal's joint-space
     transition as it was; None if there is none."""
-    own = _arm(i)
+    own = arm_columns(i)
     transition = path.correction[own]
     for kind in kinds:
         for step in ARM_ANGLE_STEPS:

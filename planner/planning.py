@@ -21,6 +21,7 @@ from .errors import (
     OUT_OF_LIMITS,
     PlanningError,
 )
+from .layout import JOINT_COUNT
 from .model import RobotModel
 from .result import (
     LINK_NAMES,
@@ -39,12 +40,12 @@ from .result import (
 from .verification import (
     ClosestApproach,
     arm_points,
-    check_hands,
     closest_approach,
+    hand_message,
+    hand_violation,
     link_distances,
 )
 
-JOINT_COUNT = 14
 AUTO_ORDER = (("direct",), ("coordinated", "paper"), ("fallback",))
 """The candidates of ``auto``, in rounds: the shortest verified motion of the first round that
 has one is returned."""
@@ -286,14 +287,12 @@ def _joints(model: RobotModel, name: str, values: Sequence[float] | np.ndarray) 
 
 def _check_endpoint(model: RobotModel, name: str, p: np.ndarray, safety: float) -> None:
     """Refuse a start or goal (points (1, 2, 5, 3)) that is itself in collision or bent."""
-    try:
-        check_hands(model, np.zeros(1), p)
-    except PlanningError as error:
+    violation = hand_violation(model, p)
+    if violation is not None:
+        del violation["sample"]
         raise PlanningError(
-            OUT_OF_LIMITS,
-            f"{name}: {error.message.replace(' at t = 0.000 s', '')}",
-            {**error.detail, "field": name},
-        ) from None
+            OUT_OF_LIMITS, f"{name}: {hand_message(violation)}", {**violation, "field": name}
+        )
     distances = link_distances(p)[0][0]
     i, j = divmod(int(distances.argmin()), 4)
     if distances[i, j] < safety:

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import INVALID_INPUT, OUT_OF_LIMITS, PlanningError
+from .layout import JOINT_COUNT
 
 KNOTS_PER_SEGMENT = 24
 """Knots of the path spline on each segment."""
@@ -241,10 +242,10 @@ def _splines(path: PathFunction, breakpoints: np.ndarray, resolution: int) -> li
     inner = np.clip(knots, a + h, b - h)
     times = np.concatenate([(inner - h).ravel(), inner.ravel(), (inner + h).ravel(), breakpoints])
     order = np.argsort(times, kind="stable")
-    values = np.empty((times.size, 14))
+    values = np.empty((times.size, JOINT_COUNT))
     values[order] = path(times[order])
     count = knots.size
-    shape = (*knots.shape, 14)
+    shape = (*knots.shape, JOINT_COUNT)
     before = values[:count].reshape(shape)
     at = values[count : 2 * count].reshape(shape).copy()
     after = values[2 * count : 3 * count].reshape(shape)
@@ -431,16 +432,16 @@ def _profiles(
     shares = np.asarray(CHECK_SHARES)
     # Grid points, then the checked points inside each interval, per segment.
     inside = grids[:, :-1, None] + np.diff(grids, axis=1)[:, :, None] * shares  # (S, n, L)
-    d1 = np.empty((len(splines), n + 1, 14))
+    d1 = np.empty((len(splines), n + 1, JOINT_COUNT))
     d2 = np.empty_like(d1)
-    e1 = np.empty((*inside.shape, 14))
+    e1 = np.empty((*inside.shape, JOINT_COUNT))
     e2 = np.empty_like(e1)
     for i, spline in enumerate(splines):
         at = spline.knots[0] + np.concatenate([grids[i], inside[i].ravel()])
         _, first, second = spline(at)
         d1[i], d2[i] = first[: n + 1], second[: n + 1]
-        e1[i] = first[n + 1 :].reshape(n, shares.size, 14)
-        e2[i] = second[n + 1 :].reshape(n, shares.size, 14)
+        e1[i] = first[n + 1 :].reshape(n, shares.size, JOINT_COUNT)
+        e2[i] = second[n + 1 :].reshape(n, shares.size, JOINT_COUNT)
     cap = (spans / FASTEST_SEGMENT_S) ** 2
     mvc = np.minimum(np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None]), caps)
     for i, spline in enumerate(splines):
@@ -648,7 +649,7 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
     owner = np.minimum(owner, len(segments) - 1)
     last = moving[-1]
     owner = np.where(clock >= ends[last], last, owner)
-    q = np.empty((clock.size, 14))
+    q = np.empty((clock.size, JOINT_COUNT))
     v, a = np.empty_like(q), np.empty_like(q)
     t = np.empty(clock.size)
     for i in moving:

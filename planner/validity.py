@@ -42,7 +42,8 @@ import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
 from .kinematics import POINT_FRAMES, base_transform, dh_matrices
-from .model import JOINTS_PER_ARM, RobotModel
+from .layout import JOINT_COUNT, JOINTS_PER_ARM
+from .model import RobotModel
 from .verification import (
     POSITION_TOLERANCE,
     hand_direction_cosines,
@@ -51,7 +52,6 @@ from .verification import (
     link_distances,
 )
 
-JOINT_COUNT = 14
 SUBDIVISIONS = 8
 """Pieces each uncertified interval of an edge is cut into."""
 MAX_SUBDIVISION_DEPTH = 4

@@ -15,6 +15,7 @@ other intervals are cut into :data:`SUBDIVISIONS` pieces and checked again, down
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from .distance import segment_distance
 from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, PlanningError
 from .geometry import dot, norm
 from .kinematics import ELBOW, HAND, WRIST, points
+from .layout import ARMS, JOINT_COUNT
 from .model import RobotModel
 from .result import LINK_NAMES
 
@@ -51,7 +53,7 @@ class ClosestApproach:
 def arm_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
     """Characteristic points (N, 2, 5, 3) of configurations q (N, 14)."""
     return np.stack(
-        [points(arm, q[:, 7 * i : 7 * i + 7]) for i, arm in enumerate(model.arms)], axis=1
+        [points(arm, q[:, own]) for own, arm in zip(ARMS, model.arms, strict=True)], axis=1
     )
 
 
@@ -101,7 +103,7 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
         if q.shape[0] < 2:
             return best
         motion = np.abs(np.diff(q, axis=0)) * reach
-        bound = motion[:, :7].sum(axis=1) + motion[:, 7:].sum(axis=1)
+        bound = sum(motion[:, own].sum(axis=1) for own in ARMS)
         uncertain = np.flatnonzero(interval & ((nearest[:-1] + nearest[1:] - bound) / 2 < safety))
         if uncertain.size == 0:
             return best
@@ -120,7 +122,7 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
             )
         fractions = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
         q0, q1 = q[uncertain], q[uncertain + 1]
-        q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, 14)
+        q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
         i0, i1 = index[uncertain], index[uncertain + 1]
         index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
         interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
@@ -220,9 +222,12 @@ def least_hand_cosines(model: RobotModel) -> np.ndarray:
     )
 
 
-def check_hands(model: RobotModel, time: np.ndarray, p: np.ndarray) -> None:
-    """Raise ``OUT_OF_LIMITS`` where a hand-forearm angle drops below its arm's
-    ``min_hand_forearm_angle`` (arms without one are not checked); p (N, 2, 5, 3)."""
+def hand_violation(model: RobotModel, p: np.ndarray) -> dict[str, Any] | None:
+    """The first sample where a hand-forearm angle drops below its arm's
+    ``min_hand_forearm_angle`` (arms without one are not checked), or ``None``; p (N, 2, 5, 3).
+
+    Returned as an error detail: ``arm`` (name), ``sample`` (index), ``angle`` and ``limit`` (deg).
+    """
     cosines = hand_direction_cosines(p)
     least = least_hand_cosines(model)
     for i, arm in enumerate(model.arms):
@@ -233,9 +238,32 @@ def check_hands(model: RobotModel, time: np.ndarray, p: np.ndarray) -> None:
             k = int(bad[0])
             angle = float(np.degrees(np.pi - np.arccos(np.clip(cosines[k, i], -1, 1))))
             limit = float(np.degrees(arm.min_hand_forearm_angle))
-            raise PlanningError(
-                OUT_OF_LIMITS,
-                f"arm {arm.name!r}: hand-forearm angle {angle:.3f} deg at t = {time[k]:.3f} s "
-                f"is below {limit:.6g} deg",
-                {"arm": arm.name, "time": float(time[k]), "angle": angle, "limit": limit},
-            )
+            return {"arm": arm.name, "sample": k, "angle": angle, "limit": limit}
+    return None
+
+
+def hand_message(violation: dict[str, Any], where: str = "") -> str:
+    """The words of a :func:`hand_violation`; ``where`` (e.g. ``" at t = 1.000 s"``) follows
+    the angle."""
+    return (
+        f"arm {violation['arm']!r}: hand-forearm angle {violation['angle']:.3f} deg{where} "
+        f"is below {violation['limit']:.6g} deg"
+    )
+
+
+def check_hands(model: RobotModel, time: np.ndarray, p: np.ndarray) -> None:
+    """Raise ``OUT_OF_LIMITS`` at the first :func:`hand_violation` of samples at ``time`` (N,) s;
+    p (N, 2, 5, 3)."""
+    violation = hand_violation(model, p)
+    if violation is not None:
+        at = float(time[violation.pop("sample")])
+        raise PlanningError(
+            OUT_OF_LIMITS,
+            hand_message(violation, f" at t = {at:.3f} s"),
+            {
+                "arm": violation["arm"],
+                "time": at,
+                "angle": violation["angle"],
+                "limit": violation["limit"],
+            },
+        )

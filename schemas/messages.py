@@ -21,10 +21,11 @@ from msgspec import Meta
 SCHEMA_VERSION = 1
 """Version of this contract; a request may name it, every reply and error carries it."""
 
-JOINT_COUNT = 14
-"""Joints of both arms: the first arm's 7, then the second's."""
-ARM_JOINTS = 7
 ARM_COUNT = 2
+ARM_JOINTS = 7
+JOINT_COUNT = ARM_COUNT * ARM_JOINTS
+"""Joints of both arms: the first arm's 7, then the second's. The wire contract's own statement
+of the layout (the planner's is ``twinarm.planner.layout``; the contract imports no planner)."""
 
 JOINT_POSITION_BOUND = 100.0
 """Largest |joint position| (rad) the contract admits; the model's limits are checked later."""

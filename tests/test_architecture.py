@@ -1,0 +1,65 @@
+"""The packages keep their layers: the SDK loads no server side, the planner imports no other
+package of twinarm, and the log format needs neither service nor command line."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def loaded_packages(statement: str) -> set[str]:
+    """The ``twinarm.*`` packages and third-party top-level modules loaded by ``statement``."""
+    code = (
+        f"import sys; {statement}; "
+        "print(' '.join(sorted({'.'.join(m.split('.')[:2]) if m.startswith('twinarm.') "
+        "else m.split('.')[0] for m in sys.modules})))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    return set(done.stdout.split())
+
+
+def twinarm_imports(package: str) -> set[str]:
+    """The ``twinarm.<package>`` names imported anywhere in a source package (statically)."""
+    found = set()
+    for file in (ROOT / package).glob("*.py"):
+        for node in ast.walk(ast.parse(file.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            found |= {".".join(n.split(".")[:2]) for n in names if n.startswith("twinarm.")}
+    return found
+
+
+def test_the_sdk_loads_neither_planner_service_log_nor_mcap() -> None:
+    loaded = loaded_packages("import twinarm.clients")
+    assert "twinarm.clients" in loaded
+    server_side = {"twinarm.planner", "twinarm.service", "twinarm.log", "twinarm.evaluation"}
+    assert not loaded & (server_side | {"twinarm.cli", "mcap"})
+
+
+@pytest.mark.parametrize(
+    ("package", "allowed"),
+    [
+        ("planner", set()),
+        ("schemas", set()),
+        ("clients", {"twinarm.schemas"}),
+        ("log", {"twinarm.schemas", "twinarm.planner"}),
+        ("service", {"twinarm.planner", "twinarm.schemas", "twinarm.log", "twinarm.clients"}),
+    ],
+)
+def test_a_package_imports_only_the_layers_below_it(package: str, allowed: set[str]) -> None:
+    assert twinarm_imports(package) - {f"twinarm.{package}"} <= allowed
+
+
+def test_importing_the_planner_loads_no_other_twinarm_package() -> None:
+    loaded = loaded_packages("import twinarm.planner")
+    assert {m for m in loaded if m.startswith("twinarm.")} == {"twinarm.planner"}

@@ -241,12 +241,12 @@ def add_render_parser(commands: Any) -> None:
 
 def run_render(args: argparse.Namespace) -> int:
     """Draw the plan described by ``args``; returns the exit status."""
-    from twinarm.evaluation import plots, render
+    from twinarm.evaluation import extras, plots, render
 
     if (args.plan is None) == (args.log is None):
         return _usage("give PLAN.json or --log LOG.mcap (one of them)", "render")
     if not plots.available():
-        return _usage("matplotlib is not installed: pip install 'twinarm[eval]'", "render")
+        return _usage(f"matplotlib is not installed: {extras.install_hint(extras.PLOT)}", "render")
     try:
         if args.log is not None:
             reply, model_doc = render.load_logged_reply(args.log, args.index)

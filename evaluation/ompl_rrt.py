@@ -16,7 +16,7 @@ stdout): OMPL's seed can be set once per process only, a crash of the native cod
 the evaluation down, and the bindings' exit-time messages stay out of the report. The batch is
 run twice with the same seed; a query is *repeatable* when both runs return the same path.
 
-OMPL is the ``eval`` extra (``pip install ompl``, wheels for CPython on manylinux); without it
+OMPL is in the ``eval`` extra (``pip install ompl``, wheels for CPython on manylinux); without it
 :func:`evaluate` returns ``{"skipped": reason}``.
 """
 
@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from . import baseline, checker
+from .extras import EVAL, install_hint
 
 RESOLUTION = 0.002
 """Edge checking step, as a fraction of the state space's maximum extent (dimensionless):
@@ -70,7 +71,7 @@ def available() -> str | None:
         import ompl.base
         import ompl.geometric  # noqa: F401
     except ImportError as error:
-        return f"OMPL is not installed ({error}); pip install 'twinarm[eval]' or pip install ompl"
+        return f"OMPL is not installed ({error}); {install_hint(EVAL)}"
     return None
 
 

@@ -1,7 +1,7 @@
 """PNG histograms of an evaluation: min clearance, duration, planning time (matplotlib, lazily).
 
-matplotlib is the ``eval`` extra; :func:`available` tells whether it can be imported, and
-:func:`write_figures` returns a note instead of files when it cannot.
+matplotlib is the ``plot`` extra (also in ``eval``); :func:`available` tells whether it can be
+imported, and :func:`write_figures` returns a note instead of files when it cannot.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from .extras import PLOT, install_hint
 from .runner import Outcome
 
 BINS = 40
@@ -41,7 +42,7 @@ def write_figures(
     """Write the three histograms into ``folder``; returns their file names, or a one-item list
     with a note when matplotlib is missing."""
     if not available():
-        return ["matplotlib is not installed (pip install 'twinarm[eval]'): no PNG figures."]
+        return [f"matplotlib is not installed ({install_hint(PLOT)}): no PNG figures."]
     plt = pyplot()
     ok = [o for o in outcomes if o.ok]
     specs = [

@@ -8,7 +8,7 @@ independent :mod:`.checker` at every sample) against the safety distance.
 
 The input is a plan reply as a plain JSON mapping (``twinarm plan --json``, or a ``plan/reply``
 of a service log) and a model document; the reply does not carry the model. matplotlib is the
-``eval`` extra and is imported when drawing.
+``plot`` extra (also in ``eval``) and is imported when drawing.
 """
 
 from __future__ import annotations

@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from .extras import EVAL, install_hint
+
 WAYPOINT_STRIDE = 5
 """Every this-many-th sample of a piece is a TOPP-RA waypoint (plus the piece's last)."""
 GRIDPOINTS = 200
@@ -51,7 +53,7 @@ def load() -> Any:
         import toppra.constraint
     except ImportError as error:
         raise ToppraUnavailableError(
-            "toppra is not installed (pip install 'twinarm[eval]'): TOPP-RA ratios skipped"
+            f"toppra is not installed ({install_hint(EVAL)}): TOPP-RA ratios skipped"
         ) from error
     logging.getLogger("toppra").setLevel(logging.ERROR)
     warnings.filterwarnings("ignore", module="toppra")

@@ -25,6 +25,18 @@ EXIT_TIMEOUT_S = 5.0
 """Longest wait (s) for a service subprocess to exit after a signal."""
 
 
+NETWORK_FIXTURES = frozenset({"endpoint", "start_service", "client_factory", "service_process"})
+"""Fixtures through which a test opens real Zenoh sessions: such a test is marked ``network``."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test that uses one of :data:`NETWORK_FIXTURES` (directly or through another
+    fixture) with ``network``, so that ``-m 'not network'`` leaves out the real sessions."""
+    for item in items:
+        if NETWORK_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.network)
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that was free a moment ago."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:

@@ -17,6 +17,8 @@ from node_packages import node_with
 from twinarm.log.reader import LogContents, read_log
 from twinarm.schemas.codec import JSON, MSGPACK, encode
 
+pytestmark = pytest.mark.node
+
 READER = Path(__file__).parent / "ts_reader"
 NODE_TIMEOUT_S = 60
 

@@ -24,6 +24,8 @@ from twinarm.log import scene
 from twinarm.log.reader import read_log
 from twinarm.planner import preset
 
+pytestmark = pytest.mark.node
+
 PACKAGE = Path(__file__).parent / "foxglove_schemas"
 NODE_TIMEOUT_S = 60
 

@@ -263,20 +263,31 @@ def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(
     assert [e.kind for e in exchanges(contents)] == ["model"]
 
 
-def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
-    service_process, tmp_path: Path
-) -> None:
-    from twinarm.clients.session import DEFAULT_ENDPOINT
+def test_the_default_session_listens_on_loopback_only_without_scouting() -> None:
+    """What ``twinarm serve`` without flags opens, read from its Zenoh configuration rather than
+    by binding the fixed default port, which another program may hold."""
+    from twinarm.clients.session import DEFAULT_ENDPOINT, service_config
+    from twinarm.service.config import ServiceConfig
 
-    try:
-        service = service_process()
-    except AssertionError as error:
-        if "Address already in use" in str(error):
-            pytest.skip(f"{DEFAULT_ENDPOINT} is taken on this machine")
-        raise
+    defaults = ServiceConfig().validated()
+    assert (defaults.listen, defaults.zenoh_config, defaults.multicast_scouting) == (
+        None,
+        None,
+        False,
+    )
+    config = service_config(defaults.zenoh_config, defaults.listen, (), False)
+    assert DEFAULT_ENDPOINT.startswith("tcp/127.0.0.1:")
+    assert json.loads(config.get_json("listen/endpoints")) == [DEFAULT_ENDPOINT]
+    assert json.loads(config.get_json("scouting/multicast/enabled")) is False
+
+
+def test_serve_with_only_an_endpoint_serves_the_default_model_and_logs(
+    service_process, endpoint, tmp_path: Path
+) -> None:
+    service = service_process("--listen", endpoint)
     assert "serving model 'dual-iiwa14'" in service.ready_line
-    assert f"listening on {DEFAULT_ENDPOINT}" in service.ready_line
-    with PlannerClient(timeout=5) as client:
+    assert f"listening on {endpoint}" in service.ready_line
+    with PlannerClient(connect=[endpoint], timeout=5) as client:
         assert client.model().name == "dual-iiwa14"
     status, _, _ = service.stop()
     assert status == 0

@@ -137,12 +137,17 @@ def compare(
     """
     differences: list[Difference] = []
     if logged_encoding != replayed_encoding:
-        differences.append(Difference("encoding", logged_encoding, replayed_encoding))
+        differences.append(
+            Difference(path="encoding", logged=logged_encoding, replayed=replayed_encoding)
+        )
     try:
         left = codec(_wire(logged_encoding, logged)).decode_untyped(logged)
         right = codec(_wire(replayed_encoding, replayed)).decode_untyped(replayed)
     except (msgspec.DecodeError, ValueError) as error:
-        return [*differences, Difference("$", f"undecodable: {error}", None)], math.inf
+        return [
+            *differences,
+            Difference(path="$", logged=f"undecodable: {error}", replayed=None),
+        ], math.inf
     largest = _walk("$", left, right, tolerance, differences)
     return differences, largest
 
@@ -164,14 +169,18 @@ def _walk(path: str, left: Any, right: Any, tolerance: float, out: list[Differen
             if key not in left or key not in right:
                 if sub not in EXCLUDED_PATHS:
                     out.append(
-                        Difference(sub, left.get(key, "<absent>"), right.get(key, "<absent>"))
+                        Difference(
+                            path=sub,
+                            logged=left.get(key, "<absent>"),
+                            replayed=right.get(key, "<absent>"),
+                        )
                     )
                 continue
             largest = max(largest, _walk(sub, left[key], right[key], tolerance, out))
         return largest
     if isinstance(left, list) and isinstance(right, list):
         if len(left) != len(right):
-            out.append(Difference(f"{path} (length)", len(left), len(right)))
+            out.append(Difference(path=f"{path} (length)", logged=len(left), replayed=len(right)))
             return math.inf
         return max(
             (
@@ -183,7 +192,7 @@ def _walk(path: str, left: Any, right: Any, tolerance: float, out: list[Differen
     if _is_number(left) and _is_number(right):
         return _compare_numbers(path, left, right, tolerance, out)
     if type(left) is not type(right) or left != right:
-        out.append(Difference(path, left, right))
+        out.append(Difference(path=path, logged=left, replayed=right))
     return 0.0
 
 
@@ -200,7 +209,7 @@ def _compare_numbers(
     else:
         equal = struct.pack("<d", float(left)) == struct.pack("<d", float(right))
     if not equal:
-        out.append(Difference(path, left, right))
+        out.append(Difference(path=path, logged=left, replayed=right))
     return gap
 
 
@@ -220,7 +229,13 @@ class ReplayCase:
     @property
     def name(self) -> str:
         """``plan-0003`` or ``plan-0003-<id>``."""
-        return CaseResult(self.exchange.kind, self.exchange.sequence, self.request_id, (), 0.0).name
+        return CaseResult(
+            kind=self.exchange.kind,
+            sequence=self.exchange.sequence,
+            request_id=self.request_id,
+            differences=(),
+            max_abs_difference=0.0,
+        ).name
 
     @property
     def request_id(self) -> str | None:
@@ -253,7 +268,15 @@ def load_cases(path: str | Path) -> tuple[list[ReplayCase], dict[str, int]]:
         if reason:
             skipped[reason] = skipped.get(reason, 0) + 1
             continue
-        cases.append(ReplayCase(exchange, document, max_payload, Path(path), max_reply))
+        cases.append(
+            ReplayCase(
+                exchange=exchange,
+                model_document=document,
+                max_payload=max_payload,
+                path=Path(path),
+                max_reply=max_reply,
+            )
+        )
     return cases, skipped
 
 
@@ -284,7 +307,7 @@ def replay(
     """Replay each log file, locally or (with ``client``) remotely; one report per file."""
     for path in paths:
         cases, skipped = load_cases(path)
-        report = ReplayReport(Path(path), skipped=skipped)
+        report = ReplayReport(path=Path(path), skipped=skipped)
         for case in cases:
             if client is None:
                 report.cases.append(replay_case_local(case, tolerance))
@@ -304,14 +327,18 @@ def _result(
     if ok != exchange.ok:
         differences.insert(
             0,
-            Difference("outcome", "reply" if exchange.ok else "error", "reply" if ok else "error"),
+            Difference(
+                path="outcome",
+                logged="reply" if exchange.ok else "error",
+                replayed="reply" if ok else "error",
+            ),
         )
     return CaseResult(
-        exchange.kind,
-        exchange.sequence,
-        case.request_id,
-        tuple(differences),
-        largest if differences else 0.0,
+        kind=exchange.kind,
+        sequence=exchange.sequence,
+        request_id=case.request_id,
+        differences=tuple(differences),
+        max_abs_difference=largest if differences else 0.0,
     )
 
 

@@ -298,7 +298,9 @@ class PlannerClient:
         for reply in replies:
             if reply.ok is not None:
                 sample = reply.ok
-                return RawReply(True, sample.payload.to_bytes(), str(sample.encoding))
+                return RawReply(
+                    ok=True, payload=sample.payload.to_bytes(), encoding=str(sample.encoding)
+                )
             error = reply.err
             error_payload = error.payload.to_bytes()
             if _is_zenoh_timeout(error_payload, str(error.encoding)):
@@ -307,7 +309,7 @@ class PlannerClient:
                     "serves this key but did not answer in time (it is stalled, overloaded, or "
                     "planning for longer than the timeout)"
                 )
-            return RawReply(False, error_payload, str(error.encoding))
+            return RawReply(ok=False, payload=error_payload, encoding=str(error.encoding))
         if self._instances_up():
             raise ServiceUnavailable(
                 f"no reply from {key}: a twinarm service is up under {self.namespace!r} (its "

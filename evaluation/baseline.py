@@ -99,7 +99,12 @@ def straight_line(
     if duration == 0.0:
         times = np.array([0.0, period])
         still = np.zeros((2, len(start)))
-        return Motion(times, np.stack([start, goal]), still, still.copy())
+        return Motion(
+            time_from_start=times,
+            positions=np.stack([start, goal]),
+            velocities=still,
+            accelerations=still.copy(),
+        )
     times = sample_times(duration, period)
     u = times / duration
     s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
@@ -107,4 +112,9 @@ def straight_line(
     dds = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / duration**2
     positions = start + s[:, None] * delta
     positions[0], positions[-1] = start, goal
-    return Motion(times, positions, ds[:, None] * delta, dds[:, None] * delta)
+    return Motion(
+        time_from_start=times,
+        positions=positions,
+        velocities=ds[:, None] * delta,
+        accelerations=dds[:, None] * delta,
+    )

@@ -191,7 +191,12 @@ def time_parameterise(
     accelerations = np.asarray(trajectory(times, 2))
     velocities[[0, -1]] = 0.0
     accelerations[[0, -1]] = 0.0
-    return baseline.Motion(times, positions, velocities, accelerations)
+    return baseline.Motion(
+        time_from_start=times,
+        positions=positions,
+        velocities=velocities,
+        accelerations=accelerations,
+    )
 
 
 def evaluate(

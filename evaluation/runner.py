@@ -95,7 +95,10 @@ def evaluate_scenario(
 ) -> Outcome:
     """Plan, check, time one scenario and run the baseline (see the module docstring)."""
     outcome = Outcome(
-        scenario.name, family(scenario), scenario.start.tolist(), scenario.goal.tolist()
+        scenario=scenario.name,
+        family=family(scenario),
+        start=scenario.start.tolist(),
+        goal=scenario.goal.tolist(),
     )
     began = time.perf_counter()
     try:

@@ -232,7 +232,9 @@ def random_scenarios(
     for k in range(count):
         start = sampler.configuration()
         goal = sampler.configuration()
-        scenarios.append(Scenario(f"{model.name}-random-s{seed}-{k:04d}", start, goal))
+        scenarios.append(
+            Scenario(name=f"{model.name}-random-s{seed}-{k:04d}", start=start, goal=goal)
+        )
     return scenarios
 
 
@@ -261,7 +263,7 @@ def crossing_scenarios(
             sampler.reject("wrists do not come closer than the safety distance")
             continue
         name = f"{model.name}-crossing-s{seed}-{len(scenarios):04d}"
-        scenarios.append(Scenario(name, start, goal))
+        scenarios.append(Scenario(name=name, start=start, goal=goal))
     return scenarios
 
 
@@ -301,7 +303,9 @@ def uniform_scenarios(
     for k in range(count):
         start = sampler.configuration()
         goal = sampler.configuration()
-        scenarios.append(Scenario(f"{model.name}-uniform-s{seed}-{k:04d}", start, goal))
+        scenarios.append(
+            Scenario(name=f"{model.name}-uniform-s{seed}-{k:04d}", start=start, goal=goal)
+        )
     return scenarios
 
 

@@ -89,7 +89,7 @@ def generate(preset_name: str, count: int, seed: int) -> Suite:
     scenarios = random_scenarios(model, counts["random"], seed)
     scenarios += crossing_scenarios(model, counts["crossing"], seed)
     scenarios += uniform_scenarios(model, counts["uniform"], seed)
-    return Suite(model, scenarios, preset_name, seed)
+    return Suite(model=model, scenarios=scenarios, preset=preset_name, seed=seed)
 
 
 def load(path: str | Path, preset_name: str = "default") -> Suite:
@@ -99,14 +99,24 @@ def load(path: str | Path, preset_name: str = "default") -> Suite:
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON: {error}") from error
     if isinstance(document, list):
-        return Suite(preset(preset_name), suite_from_document(document), preset_name, None)
+        return Suite(
+            model=preset(preset_name),
+            scenarios=suite_from_document(document),
+            preset=preset_name,
+            seed=None,
+        )
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} file (nor a list of scenarios)")
     if document.get("version") != VERSION:
         raise ValueError(f"{path}: {FORMAT} version {document.get('version')!r}, expected 1")
     model = RobotModel.from_document(document.get("model"))
     scenarios = suite_from_document(document.get("scenarios"))
-    return Suite(model, scenarios, str(document.get("preset", "file")), document.get("seed"))
+    return Suite(
+        model=model,
+        scenarios=scenarios,
+        preset=str(document.get("preset", "file")),
+        seed=document.get("seed"),
+    )
 
 
 def store(suite: Suite, path: str | Path) -> None:

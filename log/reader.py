@@ -134,45 +134,45 @@ def exchanges(contents: LogContents) -> list[LoggedExchange]:
         encoding = WIRE_ENCODINGS.get(channel.message_encoding, channel.message_encoding)
         if role == "request":
             pending[key] = LoggedExchange(
-                kind,
-                message.sequence,
-                bytes(message.data),
-                encoding,
-                message.publish_time,
-                None,
-                None,
-                None,
-                None,
+                kind=kind,
+                sequence=message.sequence,
+                request=bytes(message.data),
+                request_encoding=encoding,
+                received_ns=message.publish_time,
+                reply=None,
+                reply_encoding=None,
+                ok=None,
+                sent_ns=None,
             )
             order.append(key)
         elif role == DIGEST_ROLE:
             digest = _digest(bytes(message.data))
             pending[key] = LoggedExchange(
-                kind,
-                message.sequence,
-                b"",
-                str(digest.get("encoding", "")),
-                message.publish_time,
-                None,
-                None,
-                None,
-                None,
-                digest,
+                kind=kind,
+                sequence=message.sequence,
+                request=b"",
+                request_encoding=str(digest.get("encoding", "")),
+                received_ns=message.publish_time,
+                reply=None,
+                reply_encoding=None,
+                ok=None,
+                sent_ns=None,
+                request_digest=digest,
             )
             order.append(key)
         elif key in pending and role in ("reply", "error"):
             request = pending[key]
             pending[key] = LoggedExchange(
-                request.kind,
-                request.sequence,
-                request.request,
-                request.request_encoding,
-                request.received_ns,
-                bytes(message.data),
-                encoding,
-                role == "reply",
-                message.publish_time,
-                request.request_digest,
+                kind=request.kind,
+                sequence=request.sequence,
+                request=request.request,
+                request_encoding=request.request_encoding,
+                received_ns=request.received_ns,
+                reply=bytes(message.data),
+                reply_encoding=encoding,
+                ok=role == "reply",
+                sent_ns=message.publish_time,
+                request_digest=request.request_digest,
             )
     return [pending[key] for key in order]
 
@@ -298,7 +298,11 @@ def recover(source: str | Path, target: str | Path) -> Recovery:
     """
     contents = read_log(source)
     write_log(contents, target)
-    return Recovery(len(contents.messages), contents.complete, contents.error)
+    return Recovery(
+        messages=len(contents.messages),
+        source_complete=contents.complete,
+        source_error=contents.error,
+    )
 
 
 def write_log(contents: LogContents, target: str | Path) -> None:

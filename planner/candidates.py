@@ -166,7 +166,12 @@ def direct(request: Request) -> Motion:
         request.start, request.goal, request.velocity, request.acceleration, request.period
     )
     approach = verify(request, samples)
-    return Motion("direct", samples, approach, stages={"direct": time.perf_counter() - tick})
+    return Motion(
+        method="direct",
+        samples=samples,
+        approach=approach,
+        stages={"direct": time.perf_counter() - tick},
+    )
 
 
 # --- joint-space polylines ----------------------------------------------------------------------
@@ -203,9 +208,9 @@ def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motio
             error = refused
             continue
         return Motion(
-            method,
-            samples,
-            approach,
+            method=method,
+            samples=samples,
+            approach=approach,
             waypoints=_joint_waypoints(request, line, samples),
         )
     assert error is not None
@@ -227,11 +232,11 @@ def _joint_waypoints(request: Request, line: Polyline, samples: Samples) -> Wayp
     return tuple(
         tuple(
             Waypoint(
-                float(t[k]),
-                float(when[k]),
-                _xyz(p[k, i, WRIST]),
-                _xyz(p[k, i, ELBOW]),
-                _xyz(p[k, i, HAND]),
+                path_parameter=float(t[k]),
+                time=float(when[k]),
+                wrist=_xyz(p[k, i, WRIST]),
+                elbow=_xyz(p[k, i, ELBOW]),
+                hand=_xyz(p[k, i, HAND]),
             )
             for k in range(len(interior))
         )
@@ -369,9 +374,9 @@ def _paper_attempt(
     approach = verify(request, samples)
     stages["verification"] = time.perf_counter() - tick
     return Motion(
-        method,
-        samples,
-        approach,
+        method=method,
+        samples=samples,
+        approach=approach,
         waypoints=_wrist_waypoints(model, path, samples),
         pushes=wrists.pushes,
         push_distance=push if wrists.pushes else 0.0,
@@ -389,11 +394,11 @@ def _wrist_waypoints(model: RobotModel, path: ArmPath, samples: Samples) -> Wayp
     return tuple(
         tuple(
             Waypoint(
-                float(t),
-                float(when[k]),
-                _xyz(wrists[k, i]),
-                _xyz(elbows[k, i]),
-                _xyz(wrists[k, i] + arm.hand * hands[k, i]),
+                path_parameter=float(t),
+                time=float(when[k]),
+                wrist=_xyz(wrists[k, i]),
+                elbow=_xyz(elbows[k, i]),
+                hand=_xyz(wrists[k, i] + arm.hand * hands[k, i]),
             )
             for k, t in enumerate(interior)
         )

@@ -135,26 +135,48 @@ def search(
     corners = np.array([[0.0, 0.0], [1.0, 1.0]])
     if bool(validity.edges(start[None], goal[None])[0]):
         return Coordination(
-            np.stack([start, goal]), corners, 0, 0, 0, 1, segment_duration(corners, times)
+            waypoints=np.stack([start, goal]),
+            parameters=corners,
+            grid=0,
+            blocked_nodes=0,
+            refused_moves=0,
+            checked_edges=1,
+            duration=segment_duration(corners, times),
         )
     if any(np.array_equal(start[arm], goal[arm]) for arm in ARMS):
-        return Coordination(None, None, 0, 0, 0, 1, math.inf)
+        return Coordination(
+            waypoints=None,
+            parameters=None,
+            grid=0,
+            blocked_nodes=0,
+            refused_moves=0,
+            checked_edges=1,
+            duration=math.inf,
+        )
     nodes, free = _grid_nodes(start, goal, validity, grid)
     blocked = int(free.size - np.count_nonzero(free))
     path, refused, checked = _cheapest_valid_path(nodes, free, validity, step_costs(times, grid))
     if path is None:
-        return Coordination(None, None, grid, blocked, refused, 1 + checked, math.inf)
+        return Coordination(
+            waypoints=None,
+            parameters=None,
+            grid=grid,
+            blocked_nodes=blocked,
+            refused_moves=refused,
+            checked_edges=1 + checked,
+            duration=math.inf,
+        )
     points = path / grid
     kept, shortcut_checks = shortcut(points, corner_indices(path), start, goal, validity)
     parameters = points[kept]
     return Coordination(
-        configurations_at(start, goal, parameters),
-        parameters,
-        grid,
-        blocked,
-        refused,
-        1 + checked + shortcut_checks,
-        segment_duration(parameters, times),
+        waypoints=configurations_at(start, goal, parameters),
+        parameters=parameters,
+        grid=grid,
+        blocked_nodes=blocked,
+        refused_moves=refused,
+        checked_edges=1 + checked + shortcut_checks,
+        duration=segment_duration(parameters, times),
     )
 
 

@@ -78,7 +78,14 @@ def line_samples(
     speed, accel = _path_limits(delta, velocity_limits, acceleration_limits)
     if speed == np.inf:
         zero = np.zeros((1, delta.size))
-        return Samples(np.zeros(1), start[None].copy(), zero, zero.copy(), np.zeros(1), np.zeros(2))
+        return Samples(
+            time=np.zeros(1),
+            positions=start[None].copy(),
+            velocities=zero,
+            accelerations=zero.copy(),
+            path_parameter=np.zeros(1),
+            breakpoint_times=np.zeros(2),
+        )
     if speed <= np.sqrt(accel):  # the cruise speed is reached
         ramp_up, cruise = speed / accel, 1.0 / speed - speed / accel
     else:
@@ -108,10 +115,10 @@ def line_samples(
     positions = start + s[:, None] * delta
     positions[0], positions[-1] = start, goal
     return Samples(
-        clock,
-        positions,
-        s_dot[:, None] * delta,
-        s_ddot[:, None] * delta,
-        s,
-        np.array([0.0, total]),
+        time=clock,
+        positions=positions,
+        velocities=s_dot[:, None] * delta,
+        accelerations=s_ddot[:, None] * delta,
+        path_parameter=s,
+        breakpoint_times=np.array([0.0, total]),
     )

@@ -230,7 +230,9 @@ def _parse_model(document: Any) -> RobotModel:
         raise invalid_model("$.joint_names must be unique", path="$.joint_names")
     if arms[0].name == arms[1].name:
         raise invalid_model("the two arms must have different names", path="$.arms")
-    return RobotModel(name, units, safety, tuple(names), arms)  # type: ignore[arg-type]
+    return RobotModel(
+        name=name, units=units, safety_distance=safety, joint_names=tuple(names), arms=arms
+    )  # type: ignore[arg-type]
 
 
 def _parse_arm(document: Any, index: int) -> ArmModel:
@@ -295,7 +297,17 @@ def _parse_arm(document: Any, index: int) -> ArmModel:
         f"{where}.link_radius",
     )
     hand_limit = _hand_forearm_limit(document, label, where)
-    return ArmModel(name, xyz, rpy, dh, limits, velocity, acceleration, radius, hand_limit)
+    return ArmModel(
+        name=name,
+        base_xyz=xyz,
+        base_rpy=rpy,
+        dh=dh,
+        position_limits=limits,
+        velocity_limits=velocity,
+        acceleration_limits=acceleration,
+        link_radius=radius,
+        min_hand_forearm_angle=hand_limit,
+    )
 
 
 def _hand_forearm_limit(document: dict[str, Any], label: str, where: str) -> float | None:

@@ -85,14 +85,14 @@ def plan(
     if np.array_equal(q_start, q_goal):
         return _rest(model, q_start, safety, time.perf_counter() - clock)
     request = Request(
-        model,
-        q_start,
-        q_goal,
-        safety,
-        model.velocity_limits * options.velocity_scale,
-        model.acceleration_limits * options.acceleration_scale,
-        options.sample_period,
-        options.budget,
+        model=model,
+        start=q_start,
+        goal=q_goal,
+        safety=safety,
+        velocity=model.velocity_limits * options.velocity_scale,
+        acceleration=model.acceleration_limits * options.acceleration_scale,
+        period=options.sample_period,
+        budget=options.budget,
     )
     rounds = AUTO_ORDER if options.strategy == "auto" else ((options.strategy,),)
     attempts: list[Attempt] = []
@@ -108,16 +108,16 @@ def plan(
                 if error.code not in RETRIED_CODES:
                     raise
                 stages[method] = time.perf_counter() - tick
-                attempts.append(Attempt(method, error.code, error.message))
+                attempts.append(Attempt(method=method, outcome=error.code, message=error.message))
                 last_error = error
                 continue
             stages.update(motion.stages)  # the candidate's own parts, e.g. "paper.path"
             stages[method] = time.perf_counter() - tick
-            attempts.append(Attempt(method, VERIFIED, duration=motion.duration))
+            attempts.append(Attempt(method=method, outcome=VERIFIED, duration=motion.duration))
             if best is None or motion.duration < best.duration:
                 best = motion
         if best is not None:
-            timing = Timing(time.perf_counter() - clock, stages)
+            timing = Timing(total=time.perf_counter() - clock, stages=stages)
             return _plan(model, best, safety, tuple(attempts), timing)
     assert last_error is not None
     raise PlanningError(
@@ -142,11 +142,11 @@ def _plan(
     """The plan of a verified candidate motion."""
     samples = motion.samples
     trajectory = Trajectory(
-        model.joint_names,
-        samples.time,
-        samples.positions,
-        samples.velocities,
-        samples.accelerations,
+        joint_names=model.joint_names,
+        time_from_start=samples.time,
+        positions=samples.positions,
+        velocities=samples.velocities,
+        accelerations=samples.accelerations,
     )
     report = Report(
         clearance=_clearance(motion.approach, samples.time),
@@ -162,13 +162,19 @@ def _plan(
         method=motion.method,
         tried=tried,
     )
-    return Plan(trajectory, report)
+    return Plan(trajectory=trajectory, report=report)
 
 
 def _rest(model: RobotModel, q: np.ndarray, safety: float, elapsed: float) -> Plan:
     """The plan for start == goal: one sample at rest."""
     zero = np.zeros((1, JOINT_COUNT))
-    trajectory = Trajectory(model.joint_names, np.zeros(1), q[None, :].copy(), zero, zero.copy())
+    trajectory = Trajectory(
+        joint_names=model.joint_names,
+        time_from_start=np.zeros(1),
+        positions=q[None, :].copy(),
+        velocities=zero,
+        accelerations=zero.copy(),
+    )
     clearance = _clearance(closest_approach(model, q[None, :], safety), trajectory.time_from_start)
     report = Report(
         clearance=clearance,
@@ -180,11 +186,11 @@ def _rest(model: RobotModel, q: np.ndarray, safety: float, elapsed: float) -> Pl
         goal_transition=(False, False),
         arm_angle_adjusted=(False, False),
         planner_version=PLANNER_VERSION,
-        timing=Timing(elapsed, {}),
+        timing=Timing(total=elapsed, stages={}),
         method="direct",
-        tried=(Attempt("direct", VERIFIED, duration=0.0),),
+        tried=(Attempt(method="direct", outcome=VERIFIED, duration=0.0),),
     )
-    return Plan(trajectory, report)
+    return Plan(trajectory=trajectory, report=report)
 
 
 def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
@@ -195,10 +201,10 @@ def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
     high = min(low + 1, len(time) - 1)
     when = float(time[low] + (index - low) * (time[high] - time[low]))
     return Clearance(
-        approach.distance,
-        when,
-        (LINK_NAMES[approach.links[0]], LINK_NAMES[approach.links[1]]),
-        (_xyz(approach.points[0]), _xyz(approach.points[1])),
+        distance=approach.distance,
+        time=when,
+        links=(LINK_NAMES[approach.links[0]], LINK_NAMES[approach.links[1]]),
+        points=(_xyz(approach.points[0]), _xyz(approach.points[1])),
     )
 
 

@@ -193,7 +193,7 @@ def parameterise(
             splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period, resolution, caps
         )
         segments = [
-            _Segment(spline, profile, width, 1.0)
+            _Segment(spline=spline, profile=profile, width=width, scale=1.0)
             for spline, profile in zip(splines, profiles, strict=True)
         ]
         first = first or segments
@@ -524,7 +524,9 @@ class _Segment:
         return (self.profile.duration + 2.0 * self.width) * self.scale
 
     def scaled(self, factor: float) -> _Segment:
-        return _Segment(self.spline, self.profile, self.width, self.scale * factor)
+        return _Segment(
+            spline=self.spline, profile=self.profile, width=self.width, scale=self.scale * factor
+        )
 
 
 def _sample(
@@ -644,7 +646,14 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
     moving = [i for i, s in enumerate(segments) if s.duration > 0.0]
     if not moving:
         q, v, a, t = _sample(segments[0], np.zeros(1))
-        return Samples(np.zeros(1), q, v, a, t, ends), np.zeros(1, int)
+        return Samples(
+            time=np.zeros(1),
+            positions=q,
+            velocities=v,
+            accelerations=a,
+            path_parameter=t,
+            breakpoint_times=ends,
+        ), np.zeros(1, int)
     owner = np.searchsorted(ends[1:], clock, side="right")
     owner = np.minimum(owner, len(segments) - 1)
     last = moving[-1]
@@ -658,4 +667,11 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
             q[inside], v[inside], a[inside], t[inside] = _sample(
                 segments[i], clock[inside] - ends[i]
             )
-    return Samples(clock, q, v, a, t, ends), owner
+    return Samples(
+        time=clock,
+        positions=q,
+        velocities=v,
+        accelerations=a,
+        path_parameter=t,
+        breakpoint_times=ends,
+    ), owner

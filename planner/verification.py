@@ -97,7 +97,9 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
             i, j = divmod(int(flat[k].argmin()), 4)
             pa = p[k, 0, i] + s[k, i, j] * (p[k, 0, i + 1] - p[k, 0, i])
             pb = p[k, 1, j] + t[k, i, j] * (p[k, 1, j + 1] - p[k, 1, j])
-            best = ClosestApproach(float(nearest[k]), float(index[k]), (i, j), (pa, pb))
+            best = ClosestApproach(
+                distance=float(nearest[k]), index=float(index[k]), links=(i, j), points=(pa, pb)
+            )
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
@@ -112,10 +114,10 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
             raise _collision(
                 model,
                 ClosestApproach(
-                    float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
-                    float(index[worst]),
-                    best.links,
-                    best.points,
+                    distance=float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
+                    index=float(index[worst]),
+                    links=best.links,
+                    points=best.points,
                 ),
                 safety,
                 certified=False,

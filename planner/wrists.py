@@ -197,4 +197,6 @@ def plan_wrists(
     nodes.append((0.0, start))
     refine(0.0, start, 1.0, goal, 0)
     nodes.append((1.0, goal))
-    return WristPath(np.array([t for t, _ in nodes]), np.array([w for _, w in nodes]), pushes)
+    return WristPath(
+        times=np.array([t for t, _ in nodes]), points=np.array([w for _, w in nodes]), pushes=pushes
+    )

@@ -177,7 +177,7 @@ class Handler:
                 f"internal error: {type(error).__name__}: {error}",
                 {},
             )
-        return Outcome(True, reply, encoding, request.id)
+        return Outcome(ok=True, payload=reply, encoding=encoding, request_id=request.id)
 
     def _reply_too_large(
         self, encoding: str, request: messages.PlanRequest, plan: Plan, options: PlanOptions
@@ -243,7 +243,7 @@ class Handler:
             return error_outcome(
                 JSON, None, codes.UNSUPPORTED_ENCODING, str(error), {"encoding": error.declared}
             )
-        return Outcome(True, self._model_payloads[encoding], encoding)
+        return Outcome(ok=True, payload=self._model_payloads[encoding], encoding=encoding)
 
 
 def reply_bytes(samples: int, encoding: str) -> int:
@@ -350,4 +350,4 @@ def error_outcome(
             detail={"unencodable_detail": repr(detail)},
         )
         payload = codec(encoding).encode(reply)
-    return Outcome(False, payload, encoding, request_id, code)
+    return Outcome(ok=False, payload=payload, encoding=encoding, request_id=request_id, code=code)

@@ -344,15 +344,15 @@ class PlanningService:
         try:
             written = self._recorder.record(
                 Exchange(
-                    kind,
-                    sequence,
-                    payload,
-                    request_encoding,
-                    received,
-                    outcome.payload,
-                    outcome.encoding,
-                    outcome.ok,
-                    sent,
+                    kind=kind,
+                    sequence=sequence,
+                    request=payload,
+                    request_encoding=request_encoding,
+                    received_ns=received,
+                    reply=outcome.payload,
+                    reply_encoding=outcome.encoding,
+                    ok=outcome.ok,
+                    sent_ns=sent,
                 )
             )
             if written and self.config.scene and kind == "plan" and outcome.ok:

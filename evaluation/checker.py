@@ -3,8 +3,8 @@
 Everything here is written from first principles and works from the plain model *document*
 (design section 3, ``RobotModel.to_document()``); it imports nothing from ``twinarm.planner``
 (only numpy), so a bug in the planner's kinematics or verification cannot hide a bad plan.
-``tests/oracle.py`` re-exports it for the test suite; ``twinarm evaluate`` checks every plan with
-:func:`check_trajectory`.
+The test suite checks the planner with it (``from twinarm.evaluation import checker as
+oracle``); ``twinarm evaluate`` checks every plan with :func:`check_trajectory`.
 
 Conventions (design section 3):
 
@@ -673,3 +673,22 @@ def check_trajectory(
             ),
         )
     return v
+
+
+def plan_violations(
+    model_doc: Mapping[str, Any], start: Any, goal: Any, plan: Any, **options: Any
+) -> list[str]:
+    """:func:`check_trajectory` of a plan: anything with a ``trajectory`` holding
+    ``time_from_start`` (N,) s, ``positions``, ``velocities`` and ``accelerations`` (N, 14)
+    in rad, rad/s and rad/s^2; ``options`` as for :func:`check_trajectory`."""
+    t = plan.trajectory
+    return check_trajectory(
+        model_doc,
+        start,
+        goal,
+        t.time_from_start,
+        t.positions,
+        t.velocities,
+        t.accelerations,
+        **options,
+    )

@@ -11,8 +11,8 @@ import math
 from typing import Any
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import preset
 
 EXACT = 1e-12

@@ -10,8 +10,8 @@ import json
 import math
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import (
     READY_POSTURES,
     Scenario,

@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation import suite
 from twinarm.evaluation.scenarios import READY_POSTURES
 

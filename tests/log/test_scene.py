@@ -14,9 +14,9 @@ from typing import Any
 
 import jsonschema
 import numpy as np
-import oracle
 import pytest
 from twinarm.evaluation import baseline
+from twinarm.evaluation import checker as oracle
 from twinarm.log import scene
 from twinarm.log.reader import read_log
 from twinarm.planner import preset

@@ -4,9 +4,9 @@ tried, and the contract of the strategy and budget options. Every plan is judged
 from __future__ import annotations
 
 import numpy as np
-import oracle
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH

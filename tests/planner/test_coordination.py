@@ -12,8 +12,8 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import RobotModel, coordination, preset
 from twinarm.planner.coordination import (

@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import preset
 from twinarm.planner.elbows import (
     COINCIDENT_CENTRES,

@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import oracle
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import PlanningError, RobotModel, preset
 from twinarm.planner.errors import UNREACHABLE
 from twinarm.planner.inverse_kinematics import (

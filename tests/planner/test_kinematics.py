@@ -1,4 +1,4 @@
-"""Forward kinematics of the planner against the independent oracle (tests/oracle.py).
+"""Forward kinematics of the planner against the independent oracle (twinarm.evaluation.checker).
 
 The oracle composes elementary rotations and translations from the model *document*; the planner
 uses the closed-form DH matrix on the parsed model. They must agree on every frame.
@@ -7,8 +7,8 @@ uses the closed-form DH matrix on the parsed model. They must agree on every fra
 from __future__ import annotations
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import RobotModel, preset
 from twinarm.planner.kinematics import (
     BASE,

@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import preset
 from twinarm.planner.line_profile import bang_bang_duration, line_samples

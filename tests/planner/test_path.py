@@ -4,8 +4,8 @@ checked with the independent oracle on the path itself (before any time law)."""
 from __future__ import annotations
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows

@@ -8,9 +8,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import oracle
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import READY_POSTURES
 from twinarm.planner import Plan, PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH, OUT_OF_LIMITS

@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import PRESETS, PlanningError, RobotModel, preset
 from twinarm.planner.errors import INVALID_MODEL
 from twinarm.planner.presets import dual_iiwa14_document, paper_document

@@ -19,10 +19,10 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 import numpy as np
-import oracle
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import CODES, PlanningError, PlanOptions, RobotModel, plan, preset
 from twinarm.planner.result import MAX_BUDGET_S
 

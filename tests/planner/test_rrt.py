@@ -10,8 +10,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import Scenario, crossing_scenarios, uniform_scenarios
 from twinarm.planner import preset
 from twinarm.planner.errors import INVALID_INPUT, PlanningError

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections import Counter
 
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.result import MAX_BUDGET_S

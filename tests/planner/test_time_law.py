@@ -6,8 +6,8 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import PlanningError, preset
 from twinarm.planner.time_law import MAX_SAMPLES, parameterise
 

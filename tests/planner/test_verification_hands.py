@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import PlanningError, RobotModel, preset
 from twinarm.planner.errors import OUT_OF_LIMITS
 from twinarm.planner.verification import arm_points, check_hands

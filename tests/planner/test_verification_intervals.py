@@ -10,7 +10,7 @@ checked as if the path jumped between them.
 from __future__ import annotations
 
 import numpy as np
-import oracle
+from twinarm.evaluation import checker as oracle
 from twinarm.planner import preset
 from twinarm.planner.polyline import Polyline
 from twinarm.planner.time_law import parameterise

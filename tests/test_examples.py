@@ -1,51 +1,168 @@
-"""Every script in examples/ runs to completion (exit code 0) and prints what it promises."""
+"""Every example in examples/ runs and does what its docstring promises, one test or more each.
+
+The examples are numbered, one feature each: a first plan through a running service, a log
+replayed as pytest cases, a secured service, a model of one's own robot, the paper's scenario.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
+import json
+import os
 import re
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
-import oracle
 import pytest
-from twinarm.planner import plan, preset
+from twinarm.cli.replay import load_cases
+from twinarm.evaluation import checker as oracle
+from twinarm.log.reader import read_log, write_log
+from twinarm.planner import PlanOptions, load_model, plan, preset
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-SCRIPTS = sorted(EXAMPLES.glob("*.py"))
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+FIRST_PLAN = EXAMPLES / "01_first_plan.py"
+REPLAY_AS_TESTS = EXAMPLES / "02_replay_as_tests.py"
+SECURED_SERVICE = EXAMPLES / "03_secured_service" / "serve_with_a_password.py"
+OWN_ROBOT = EXAMPLES / "04_own_robot_model.py"
+PAPER = EXAMPLES / "05_paper_scenario.py"
+TESTED = (FIRST_PLAN, REPLAY_AS_TESTS, SECURED_SERVICE.parent, OWN_ROBOT, PAPER)
+"""Every example, in its order; each has its tests below."""
+GOLDEN = ROOT / "tests" / "cli" / "golden" / "golden.mcap"
 TIMEOUT_S = 120.0
 """Longest a script may run (s)."""
 TABLE = 0.01
 """Model units: Table II is printed to 2 decimals."""
 ROW = re.compile(r"^\s+(P_\w,\w) arm ([12]): \(([^)]*)\) \| \(([^)]*)\)$")
+CLEARANCE_BETWEEN_SAMPLES = 1e-3
+"""m: how much closer than at any sample the arms may come between two samples of 10 ms."""
+NUMBERED = re.compile(r"^\d\d_[a-z0-9_]+(\.py)?$")
+"""An example's name: two digits, an underscore, what it shows."""
 
 
-def run(script: Path) -> subprocess.CompletedProcess[str]:
+def run(script: Path, *args: str, **env: str) -> subprocess.CompletedProcess[str]:
+    """Run ``script`` with ``args`` from the repository's root, ``env`` added to the
+    environment; its exit status and output."""
     return subprocess.run(
-        [sys.executable, str(script)],
+        [sys.executable, str(script), *args],
         capture_output=True,
         text=True,
         timeout=TIMEOUT_S,
-        cwd=EXAMPLES.parent,
+        cwd=ROOT,
+        env={**os.environ, **env},
         check=False,
     )
 
 
-def test_there_are_examples() -> None:
-    assert EXAMPLES / "paper_scenario.py" in SCRIPTS
+def load(script: Path) -> ModuleType:
+    """``script`` imported as a module (its ``main`` not run)."""
+    spec = importlib.util.spec_from_file_location(script.stem, script)
+    assert spec and spec.loader
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=[s.name for s in SCRIPTS])
-def test_example_exits_cleanly(script: Path) -> None:
-    result = run(script)
+def test_the_examples_are_numbered_in_order_and_each_is_tested() -> None:
+    found = sorted(
+        p for p in EXAMPLES.iterdir() if p.name != "__pycache__" and not p.name.startswith(".")
+    )
+    assert [p.name for p in found] == [p.name for p in TESTED]
+    assert all(NUMBERED.match(p.name) for p in found)
+    assert [int(p.name[:2]) for p in found] == list(range(1, len(found) + 1))
+
+
+def test_the_first_plan_is_the_services_plan(service_process, endpoint: str) -> None:
+    service_process("--listen", endpoint, "--no-log")
+    result = run(FIRST_PLAN, endpoint)
+    assert result.returncode == 0, result.stdout + result.stderr
+    example = load(FIRST_PLAN)
+    local = plan(preset(), example.START, example.GOAL, PlanOptions(velocity_scale=0.5))
+    samples = len(local.trajectory.time_from_start)
+    lines = result.stdout.splitlines()
+    assert lines[0] == f"{samples} samples over {local.report.duration:.3f} s"
+    assert lines[1] == f"positions ({samples}, 14) rad, method {local.report.method}"
+    assert f"least clearance {local.report.clearance.distance:.3f} m" in lines[2]
+
+
+def test_the_first_plan_without_a_service_says_to_start_one(endpoint: str) -> None:
+    result = run(FIRST_PLAN, endpoint)  # nothing listens there
+    assert result.returncode == 3
+    assert f"nothing listens at {endpoint}" in result.stdout
+    assert result.stdout.endswith("(start the service first: twinarm serve)\n")
+
+
+def test_a_log_replays_as_one_passing_test_per_query() -> None:
+    result = run(REPLAY_AS_TESTS, TWINARM_LOGS=str(GOLDEN))
+    assert result.returncode == 0, result.stdout
+    cases, _ = load_cases(GOLDEN)
+    assert f" {len(cases)} passed" in result.stdout.splitlines()[-1]
+
+
+def changed_reply_copy(target: Path) -> Path:
+    """The golden log written to ``target`` with its first JSON plan reply's id changed."""
+    contents = read_log(GOLDEN)
+    for index, (channel, message) in enumerate(contents.messages):
+        if channel.topic == "plan/reply" and channel.message_encoding == "json":
+            reply = json.loads(bytes(message.data))
+            data = json.dumps({**reply, "id": "changed"}).encode()
+            contents.messages[index] = (channel, dataclasses.replace(message, data=data))
+            break
+    write_log(contents, target)
+    return target
+
+
+def test_a_log_whose_reply_changed_fails_that_case(tmp_path: Path) -> None:
+    result = run(REPLAY_AS_TESTS, TWINARM_LOGS=str(changed_reply_copy(tmp_path / "changed.mcap")))
+    assert result.returncode == 1
+    cases, _ = load_cases(GOLDEN)
+    assert f"1 failed, {len(cases) - 1} passed" in result.stdout.splitlines()[-1]
+    assert "$.id: logged 'changed', replayed 'json'" in result.stdout
+
+
+@pytest.mark.network
+def test_the_secured_service_serves_the_password_and_refuses_a_wrong_one() -> None:
+    result = run(SECURED_SERVICE)
+    assert result.returncode == 0, result.stdout + result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("twinarm serve --zenoh-config usrpwd-service.json5 --listen ")
+    assert lines[1:] == [
+        "operator with the password: model 'dual-iiwa14'",
+        "operator with a wrong password: refused (UNAVAILABLE)",
+    ]
+
+
+def test_an_own_robot_model_is_written_loaded_and_planned_within_the_contract(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "my_robot.json"
+    result = run(OWN_ROBOT, str(path))
     assert result.returncode == 0, result.stderr
-    assert result.stdout.strip()
+    document = json.loads(path.read_text())
+    model = load_model(path)
+    assert model.to_document() == document
+    assert document["name"] == "my-humanoid" != preset().name
+    example = load(OWN_ROBOT)
+    planned = plan(model, example.START, example.GOAL)
+    assert oracle.plan_violations(document, example.START, example.GOAL, planned) == []
+    report = planned.report
+    assert result.stdout.splitlines()[1] == (
+        f"plan: {report.method}, {report.duration:.3f} s, "
+        f"{len(planned.trajectory.time_from_start)} samples"
+    )
+    assert f"least clearance {report.clearance.distance:.3f} m" in result.stdout
+    # The checker measures the model as written: its least link distance over the samples is
+    # the reported clearance (which also counts the instants between samples).
+    distances, _ = oracle.link_distance(document, planned.trajectory.positions)
+    assert 0 <= float(distances.min()) - report.clearance.distance <= CLEARANCE_BETWEEN_SAMPLES
 
 
 def paper_scenario_output() -> tuple[str, list[str]]:
     """Run the paper example; its stdout and lines."""
-    result = run(EXAMPLES / "paper_scenario.py")
+    result = run(PAPER)
     assert result.returncode == 0, result.stderr
     return result.stdout, result.stdout.splitlines()
 
@@ -84,7 +201,7 @@ def test_paper_scenario_plans_the_goal_with_the_planners_elbows() -> None:
 def test_paper_scenario_plan_passes_the_independent_checker() -> None:
     """The example's start and goal (Table I's wrists and hands, the planner's goal elbows) give
     a plan that the oracle accepts: limits, hands, and all link pairs at and between samples."""
-    spec = importlib.util.spec_from_file_location("paper_scenario", EXAMPLES / "paper_scenario.py")
+    spec = importlib.util.spec_from_file_location("paper_scenario", PAPER)
     assert spec and spec.loader
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)

@@ -1,5 +1,5 @@
 """The security set-ups of docs/security.md, each with `twinarm serve --zenoh-config FILE`: the
-example files of examples/security/ as they are (only the endpoint's port is changed, by
+example files of examples/03_secured_service/ as they are (only the endpoint's port is changed, by
 ``--listen`` and ``--connect``), an allowed client served, a denied one refused with an error
 that says what most likely happened.
 
@@ -20,7 +20,7 @@ import zenoh
 from twinarm.clients import PlannerClient, ServiceUnavailable
 from twinarm.clients.session import client_config
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "security"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "03_secured_service"
 CA_SCRIPT_TIMEOUT_S = 60
 
 
@@ -28,7 +28,7 @@ CA_SCRIPT_TIMEOUT_S = 60
 def workdir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """The examples copied into the service's working directory (also this test's: Zenoh takes
     relative paths from the working directory)."""
-    for path in EXAMPLES.iterdir():
+    for path in filter(Path.is_file, EXAMPLES.iterdir()):
         shutil.copy2(path, tmp_path / path.name)
     monkeypatch.chdir(tmp_path)
     return tmp_path

@@ -1,6 +1,6 @@
 """The paper's example (Table I -> Table II), then the full planner on the same scenario.
 
-Run: ``python examples/paper_scenario.py``. Prints the reproduced Table II next to the paper's,
+Run: ``python examples/05_paper_scenario.py``. Prints the reproduced Table II next to the paper's,
 then what ``plan()`` makes of the scenario.
 
 Table I, with two corrections (design section 1 and tests/planner/test_table2.py): the second

@@ -3,7 +3,7 @@
 # with twinarm (docs/security.md). Not for production: the CA's key lies beside its
 # certificate, and both expire after DAYS days.
 #
-#   sh examples/security/make_throwaway_ca.sh [FOLDER] [HOST]
+#   sh examples/03_secured_service/make_throwaway_ca.sh [FOLDER] [HOST]
 #
 # writes into FOLDER (default ./tls): ca.pem and ca.key (the CA), service.pem and service.key
 # (the service's certificate, for DNS name "localhost", IP 127.0.0.1 and HOST if given).

@@ -1,0 +1,42 @@
+"""A first plan: ask a running twinarm service to move both arms.
+
+Start the service in one terminal (``twinarm serve``: loopback, the default dual-iiwa14 model),
+then run ``python examples/01_first_plan.py`` in another. Give endpoints to reach a service
+elsewhere: ``python examples/01_first_plan.py tcp/10.0.0.2:7447``.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from twinarm.clients import PlannerClient, PlannerError, ServiceUnavailable
+
+START = [0.0, 0.4, 0.0, -1.6, 0.0, 1.0, 0.0] * 2
+"""Both arms bent forward and up (rad): the left arm's 7 joints, then the right arm's."""
+GOAL = [0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0, -0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0]
+"""Each arm swung outward a little (rad)."""
+
+
+def main(endpoints: list[str]) -> int:
+    try:
+        with PlannerClient(connect=endpoints or None) as client:
+            result = client.plan(START, GOAL, velocity_scale=0.5)
+    except ServiceUnavailable as error:
+        print(f"{error.message}\n(start the service first: twinarm serve)")
+        return 3
+    except PlannerError as error:
+        print(f"refused: {error.code}: {error.message}")
+        return 1
+    report = result.report
+    print(f"{len(result.time_from_start)} samples over {report.duration:.3f} s")
+    print(f"positions {result.positions.shape} rad, method {report.method}")
+    print(
+        f"least clearance {report.clearance.distance:.3f} m between "
+        f"{report.clearance.links[0]} and {report.clearance.links[1]} "
+        f"(safety distance {report.safety_distance} m)"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

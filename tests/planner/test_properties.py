@@ -141,6 +141,7 @@ CROSSING_METHODS = {
 fallback's search is seeded from the request and its budget is never reached here)."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(CROSSING_METHODS))
 def test_crossing_requests_all_plan_and_pass_the_oracle(name: str) -> None:
     """Every one plans (once the paper preset's were a strict xfail: a joint crossed its limit

@@ -35,6 +35,7 @@ EXPECTED = {
 """Plans per candidate on each suite of SUITE_SIZE requests (all of them plan)."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "family"), sorted(EXPECTED))
 def test_every_request_of_the_seeded_suite_plans(name: str, family: str) -> None:
     model = preset(name)

@@ -1,8 +1,8 @@
-"""Make the README's figures: ``python docs/make_figures.py`` (needs the ``eval`` extra).
+"""Make the README's figures: ``python docs/make_figures.py`` (needs the ``plot`` extra).
 
 - ``docs/plan_default.png``: the first crossing scenario (seed 0) of the default preset that
   the planner plans, as a service reply, drawn by ``twinarm render``'s code.
-- ``docs/paper_scenario.png``: the paper's scenario (``examples/paper_scenario.py``: Table I's
+- ``docs/paper_scenario.png``: the paper's scenario (``examples/05_paper_scenario.py``: Table I's
   wrists and hands, the planner's goal elbows) as a service reply of the paper preset.
 """
 
@@ -32,7 +32,7 @@ def reply_of(model, start: np.ndarray, goal: np.ndarray) -> dict | None:  # type
 
 def paper_start_goal() -> tuple[np.ndarray, np.ndarray]:
     """The example's start and goal."""
-    path = DOCS.parent / "examples" / "paper_scenario.py"
+    path = DOCS.parent / "examples" / "05_paper_scenario.py"
     spec = importlib.util.spec_from_file_location("paper_scenario", path)
     assert spec and spec.loader
     example = importlib.util.module_from_spec(spec)

@@ -5,12 +5,14 @@ On the line ``q(s) = start + s (goal - start)``, ``s`` in [0, 1], joint ``j`` mo
 ``|s_dot| <= V = min_j v_j / |delta_j|`` and ``|s_ddot| <= A = min_j a_j / |delta_j|``. The
 time-optimal motion is the bang-bang profile of ``s`` (accelerate at ``A``, cruise at ``V`` if it
 is reached, decelerate at ``A``). Its acceleration jumps; one box filter of width ``w``
-(:func:`~.time_law.filter_width`, the general law's width) turns each jump into a linear ramp of
-duration ``w``, so the filtered ``s`` is C2 in time with bounded jerk, lasts ``w`` longer than the
-bang-bang profile, and, as a window average of feasible speeds and accelerations, keeps every
-joint within its limits exactly. Everything is closed form: each jump of the acceleration at
-``tau_k`` by ``c_k`` contributes ``c_k g(tau - tau_k)`` with the filtered step's second integral
-``g`` (:func:`_ramp_integrals`).
+(:data:`REVERSAL_S`) turns each jump into a linear ramp of duration ``w``, so the filtered ``s``
+is C2 in time with bounded jerk, lasts ``w`` longer than the bang-bang profile, and, as a window
+average of feasible speeds and accelerations, keeps every joint within its limits exactly, at
+every instant and not only at the samples. The width is therefore set by the jerk it allows,
+not by the sample period (the general law's filters, :func:`~.time_law.filter_width`, are wider
+because its limits hold only up to how the path's derivatives vary over a window). Everything
+is closed form: each jump of the acceleration at ``tau_k`` by ``c_k`` contributes
+``c_k g(tau - tau_k)`` with the filtered step's second integral ``g`` (:func:`_ramp_integrals`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,15 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import OUT_OF_LIMITS, PlanningError
-from .time_law import MAX_SAMPLES, Samples, filter_width
+from .time_law import MAX_SAMPLES, Samples
+
+REVERSAL_S = 0.01
+"""Width of the line's box filter, s: the least time in which a joint's acceleration swings from
+its negative to its positive limit, the line's jerk bound (joint j's jerk is at most
+``2 a_j / REVERSAL_S``: 590-940 rad/s^3 for the dual-iiwa14's assumed accelerations). KUKA
+publishes no jerk limit for the iiwa; Franka's FCI (libfranka ``rate_limiting.h``) allows a joint
+to reach its acceleration limit from zero in 2 ms (e.g. 15 rad/s^2 and 7500 rad/s^3), a reversal
+in 4 ms, 2.5 times steeper than this."""
 
 
 def bang_bang_duration(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> float:
@@ -83,7 +93,7 @@ def line_samples(
         ramp_up, cruise = speed / accel, 1.0 / speed - speed / accel
     else:
         ramp_up, cruise = float(np.sqrt(1.0 / accel)), 0.0
-    width = filter_width(period)
+    width = REVERSAL_S
     bang = 2.0 * ramp_up + cruise
     total = bang + width
     if not np.isfinite(total) or total / period > MAX_SAMPLES:

@@ -10,8 +10,7 @@ import oracle
 import pytest
 from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import preset
-from twinarm.planner.line_profile import bang_bang_duration, line_samples
-from twinarm.planner.time_law import filter_width
+from twinarm.planner.line_profile import REVERSAL_S, bang_bang_duration, line_samples
 
 PERIOD = 0.01
 ONES = np.ones(14)
@@ -32,11 +31,11 @@ def one_joint(delta: float) -> tuple[np.ndarray, np.ndarray]:
         (-1.0, 1.5),
     ],
 )
-def test_durations_are_bang_bang_plus_one_filter_width(delta: float, expected: float) -> None:
+def test_durations_are_bang_bang_plus_one_reversal_time(delta: float, expected: float) -> None:
     start, goal = one_joint(delta)
     assert bang_bang_duration(goal - start, ONES, 2.0 * ONES) == pytest.approx(expected)
     samples = line_samples(start, goal, ONES, 2.0 * ONES, PERIOD)
-    assert samples.time[-1] == pytest.approx(expected + filter_width(PERIOD), rel=1e-12)
+    assert samples.time[-1] == pytest.approx(expected + REVERSAL_S, rel=1e-12)
 
 
 def test_the_slowest_joint_sets_the_pace_and_all_joints_stay_in_step() -> None:
@@ -55,20 +54,21 @@ def test_limits_hold_at_every_sample_and_the_acceleration_has_no_jumps() -> None
     samples = line_samples(start, goal, velocity, acceleration, PERIOD)
     assert np.all(np.abs(samples.velocities) <= velocity * (1 + 1e-12))
     assert np.all(np.abs(samples.accelerations) <= acceleration * (1 + 1e-12))
-    jerk = 2.0 * acceleration[3] / filter_width(PERIOD)  # a ramp from -A to A takes one width
+    jerk = 2.0 * acceleration[3] / REVERSAL_S  # a ramp from -A to A takes one width
     steps = np.abs(np.diff(samples.accelerations[:, 3]))
     assert steps.max() <= jerk * PERIOD * (1 + 1e-9)
     np.testing.assert_array_equal(samples.positions[[0, -1]], np.stack([start, goal]))
     assert not samples.velocities[[0, -1]].any() and not samples.accelerations[[0, -1]].any()
 
 
-def test_a_collision_free_line_passes_the_oracle() -> None:
+@pytest.mark.parametrize("period", [0.001, PERIOD, 0.1])
+def test_a_collision_free_line_passes_the_oracle(period: float) -> None:
     model = preset("dual-iiwa14")
     document = model.to_document()
     checked = 0
     for scenario in random_scenarios(model, 12, 3):
         samples = line_samples(
-            scenario.start, scenario.goal, model.velocity_limits, model.acceleration_limits, PERIOD
+            scenario.start, scenario.goal, model.velocity_limits, model.acceleration_limits, period
         )
         violations = oracle.check_trajectory(
             document,
@@ -78,6 +78,7 @@ def test_a_collision_free_line_passes_the_oracle() -> None:
             samples.positions,
             samples.velocities,
             samples.accelerations,
+            sample_period=period,
         )
         if any(v.startswith("clearance") for v in violations):
             continue

@@ -91,7 +91,7 @@ MAX_SAMPLES = 200_000
 rather than sampled, which bounds memory (about 70 MB of float64 arrays)."""
 MAX_SCALINGS = 6
 """Rounds of check-and-scale over the output samples."""
-LOCAL_ROUNDS = 4
+LOCAL_ROUNDS = 8
 """Rounds of local slowing (profiles recomputed with the speed capped around the samples that
 exceed a limit, :func:`_cap_where_needed`) before the check-and-scale rounds slow whole
 segments uniformly."""
@@ -395,10 +395,12 @@ def _kink_caps(
     """Cap (GRID_INTERVALS + 1,) of x = t_dot^2 at the grid points next to the spline's knots.
 
     The spline is C2, so its third derivative jumps at a knot by some d_j (rad per unit t^3),
-    and the joint's jerk by ``d_j t_dot^3``: a kink of the acceleration, which between two
-    samples (h apart) leaves the range of the sampled accelerations by up to
-    ``|d_j| t_dot^3 h / 4``. Keeping that under :data:`KINK_SHARE` of ``a_j`` gives
-    ``t_dot^3 <= 4 KINK_SHARE a_j / (h |d_j|)``, with ``h = min(period, KINK_PERIOD_S)``.
+    and the joint's jerk by ``d_j t_dot^3``: a kink of the acceleration. With the kink at ``c``
+    between two samples ``h`` apart, the interval's mean acceleration differs from the mean of
+    its two sampled accelerations by ``|d_j| t_dot^3 c (h - c) / (2 h)``, so it leaves their
+    range by at most ``|d_j| t_dot^3 h / 8`` (kink halfway). Keeping that under
+    :data:`KINK_SHARE` of ``a_j`` gives ``t_dot^3 <= 8 KINK_SHARE a_j / (h |d_j|)``, with
+    ``h = min(period, KINK_PERIOD_S)``.
     """
     c = spline.coefficients
     h = np.diff(spline.knots)[:, None]
@@ -407,7 +409,7 @@ def _kink_caps(
     jump = np.abs(right - left)  # (K - 2, 14)
     step = min(period, KINK_PERIOD_S)
     with np.errstate(divide="ignore"):
-        cap = ((4.0 * KINK_SHARE * amax / (step * jump)) ** (2.0 / 3.0)).min(axis=1)
+        cap = ((8.0 * KINK_SHARE * amax / (step * jump)) ** (2.0 / 3.0)).min(axis=1)
     where = np.searchsorted(grid, spline.knots[1:-1] - spline.knots[0])
     caps = np.full(grid.shape, np.inf)
     np.minimum.at(caps, where, cap)

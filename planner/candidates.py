@@ -6,7 +6,8 @@ passed :func:`verify`) or raises a :class:`~.errors.PlanningError` saying why it
 * :func:`direct`: both arms on the straight joint-space line, closed-form time law.
 * :func:`coordinated`: each arm on its own straight line, timing from the coordination diagram.
 * :func:`paper`: the paper's stage 1 with the arms' own redundancy, turned towards stages 2 and 3
-  where the arms come close (``least_intervention`` paths of :mod:`.path`).
+  where the arms come close (``least_intervention`` paths of :mod:`.path`), then shortened in
+  joint space where that verifies and is faster (:func:`shortened`).
 * :func:`paper_strategy`: the paper's full strategy (today's ``ArmPath``).
 * :func:`fallback`: RRT-Connect and shortcutting within the request's budget.
 
@@ -55,6 +56,10 @@ RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE)
 SEARCH_MARGIN = 1.05
 """The searches (coordination diagram, fallback) keep this times the safety distance, so that
 blending their corners and sampling their motion leave the verified distance above it."""
+SHORTENING_WAYPOINTS = 48
+"""Configurations taken from a verified motion, evenly spaced in time (ends included), as the
+polyline that :func:`shortened` shortcuts (more follow the path more closely and cost more
+validity checks)."""
 
 Waypoints = tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]
 
@@ -402,8 +407,50 @@ def _wrist_waypoints(model: RobotModel, path: ArmPath, samples: Samples) -> Wayp
 
 
 def paper(request: Request) -> Motion:
-    """The paper's method with least intervention (see :mod:`.path`)."""
-    return _paper_motion(request, "paper", least_intervention=True)
+    """The paper's method with least intervention (see :mod:`.path`), shortened where that
+    verifies and is faster (:func:`shortened`)."""
+    return shortened(request, _paper_motion(request, "paper", least_intervention=True))
+
+
+def shortened(request: Request, motion: Motion) -> Motion:
+    """``motion``, or a faster verified motion through shortcuts of its path.
+
+    :data:`SHORTENING_WAYPOINTS` configurations of ``motion`` (evenly in time) form a polyline
+    that :func:`~.rrt.shortcut` shortens with the searches' validity (seeded from the request);
+    when that drops waypoints, the shorter polyline is blended, timed and verified like the
+    other polylines (:func:`_polyline_motion`). The result is returned only if it verifies and
+    takes less time; its waypoints are then the polyline's corners, and pushes, goal
+    transitions and arm-angle adjustments stay those of the motion it was made from.
+    """
+    tick = time.perf_counter()
+    positions = motion.samples.positions
+    picked = np.unique(np.round(np.linspace(0, len(positions) - 1, SHORTENING_WAYPOINTS)))
+    points = positions[picked.astype(int)]
+    shorter_points = shortcut(
+        points, request.validity(), request.seed, request.velocity, request.acceleration
+    )
+    stages = {**motion.stages}
+    key = f"{motion.method}.shortcut"
+    if len(shorter_points) >= len(points):
+        stages[key] = time.perf_counter() - tick
+        return replace(motion, stages=stages)
+    try:
+        shorter = _polyline_motion(request, motion.method, shorter_points)
+    except PlanningError as error:
+        if error.code not in RETRIED_CODES:
+            raise
+        shorter = None
+    stages[key] = time.perf_counter() - tick
+    if shorter is None or shorter.duration >= motion.duration:
+        return replace(motion, stages=stages)
+    return replace(
+        shorter,
+        pushes=motion.pushes,
+        push_distance=motion.push_distance,
+        goal_transition=motion.goal_transition,
+        arm_angle_adjusted=motion.arm_angle_adjusted,
+        stages=stages,
+    )
 
 
 def paper_strategy(request: Request) -> Motion:

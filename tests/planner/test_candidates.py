@@ -8,7 +8,7 @@ import oracle
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
-from twinarm.planner import PlanningError, PlanOptions, plan, preset
+from twinarm.planner import PlanningError, PlanOptions, candidates, plan, preset
 from twinarm.planner.errors import INVALID_INPUT, NO_COLLISION_FREE_PATH
 from twinarm.planner.line_profile import bang_bang_duration
 from twinarm.planner.result import STRATEGIES, VERIFIED
@@ -115,3 +115,27 @@ def test_direct_plans_stay_within_ten_percent_of_the_bang_bang_line() -> None:
         assert result.report.duration <= DIRECT_OVERHEAD * line
         count += 1
     assert count >= 20
+
+
+def test_the_paper_motion_is_shortened_where_that_verifies_and_saves_time() -> None:
+    """On the seeded crossing, shortcutting the paper path's configurations gives a faster
+    motion than the paper path itself, and that is what the paper candidate returns."""
+    start, goal = crossing()
+    request = candidates.Request(
+        MODEL,
+        start,
+        goal,
+        MODEL.safety_distance,
+        MODEL.velocity_limits,
+        MODEL.acceleration_limits,
+        0.01,
+        2.0,
+    )
+    own = candidates._paper_motion(request, "paper", least_intervention=True)
+    shorter = candidates.shortened(request, own)
+    assert shorter.duration < 0.9 * own.duration
+    assert "paper.shortcut" in shorter.stages
+    result = plan(MODEL, start, goal, PlanOptions(strategy="paper"))
+    assert result.report.method == "paper"
+    assert result.report.duration == shorter.duration
+    assert oracle.plan_violations(DOCUMENT, start, goal, result) == []

@@ -70,9 +70,12 @@ def test_two_processes_give_bit_identical_plans() -> None:
 
 
 def test_different_requests_give_different_fingerprints() -> None:
-    """The fingerprint can tell plans apart (so the equality above means something)."""
-    a, b, *by_candidate = run_child()
+    """The fingerprint can tell plans apart (so the equality above means something). The paper
+    candidate is left out: on the sample request its path shortens to the straight joint line,
+    which is also the fallback's path, timed alike."""
+    a, b, paper, paper_strategy, fallback = run_child()
     assert a["arrays"] != b["arrays"]
     assert a["report"] != b["report"]
-    fingerprints = [a, *by_candidate]
+    assert paper["report"] != fallback["report"]
+    fingerprints = [a, paper_strategy, fallback]
     assert len({json.dumps(f["arrays"], sort_keys=True) for f in fingerprints}) == len(fingerprints)

@@ -178,12 +178,15 @@ def test_a_motion_that_needs_too_many_samples_is_refused_not_sampled() -> None:
 
 
 def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) -> None:
-    """A paper plan of crossing-s1-0001 (seven pushes, blended): the first profile breaks the
-    samples' consistency in a few places; slowing there (local rounds) gives a shorter motion
-    than slowing the whole segment uniformly (one round), and both pass the oracle."""
+    """A paper plan of crossing-s1-0001 (seven pushes, blended; the paper's path as timed, not
+    shortened): the first profile breaks the samples' consistency in a few places; slowing
+    there (local rounds) gives a shorter motion than slowing the whole segment uniformly (one
+    round), and both pass the oracle."""
     from twinarm.evaluation.scenarios import crossing_scenarios
-    from twinarm.planner import PlanOptions, plan
+    from twinarm.planner import PlanOptions, candidates, plan
     from twinarm.planner import time_law as law
+
+    monkeypatch.setattr(candidates, "shortened", lambda request, motion: motion)
 
     model = preset("dual-iiwa14")
     scenario = crossing_scenarios(model, 2, 1)[1]

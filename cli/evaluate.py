@@ -198,10 +198,11 @@ def _command(args: argparse.Namespace) -> str:
 
 def spread(total: int, count: int) -> list[int]:
     """``count`` indices (at most ``total``) spread evenly over ``range(total)``, first and
-    last included, so that every family of a generated suite is among them."""
-    if count >= total:
-        return list(range(total))
-    return sorted({round(i * (total - 1) / max(count - 1, 1)) for i in range(count)})
+    last included, so that every family of a generated suite is among them (the evaluation's
+    :func:`twinarm.evaluation.suite.spread`, imported when called)."""
+    from twinarm.evaluation.suite import spread as evenly
+
+    return evenly(total, count)
 
 
 def _usage(message: str, command: str = "evaluate") -> int:

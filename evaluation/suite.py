@@ -79,6 +79,14 @@ def family_counts(count: int) -> dict[str, int]:
     return {"random": count - 2 * third, "crossing": third, "uniform": third}
 
 
+def spread(total: int, count: int) -> list[int]:
+    """``count`` indices (at most ``total``) spread evenly over ``range(total)``, first and
+    last included, so that every family of a generated suite is among them."""
+    if count >= total:
+        return list(range(total))
+    return sorted({round(i * (total - 1) / max(count - 1, 1)) for i in range(count)})
+
+
 def generate(preset_name: str, count: int, seed: int) -> Suite:
     """``count`` scenarios of a preset, split by :func:`family_counts`: random, then crossing,
     then uniform."""

@@ -231,7 +231,12 @@ def _serve_parser(commands: Any) -> None:
         metavar="MIB",
         help="largest plan reply (default 8); a longer motion is refused with REPLY_TOO_LARGE",
     )
-    p.add_argument("--workers", type=int, help="worker threads (default 4)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="planner processes (default: one per core; 0 plans on a thread of the service)",
+    )
     p.add_argument("--verbose", "-v", action="store_true", help="log every refused query")
     p.set_defaults(run=_run_serve)
 

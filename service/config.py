@@ -13,13 +13,14 @@ A configuration file holds the same settings as the ``twinarm serve`` flags, wit
     rotate_mb = 64
     log_max_mb = 1024                     # cap of the log folder; at it logging stops
     max_reply_mb = 8                      # largest plan reply
-    workers = 4
+    workers = 2                           # planner processes (0: a thread of the service)
 
 Relative paths in a file are taken from the file's folder. Unknown keys are refused.
 """
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -30,7 +31,8 @@ from msgspec import Meta
 
 DEFAULT_NAMESPACE = "twinarm"
 DEFAULT_LOG_DIR = Path("twinarm-logs")
-DEFAULT_WORKERS = 4
+DEFAULT_WORKERS = os.cpu_count() or 1
+"""Planner processes by default: one per core."""
 DEFAULT_MAX_PENDING = 256
 """Queries that may wait for a worker before new ones get a ``BUSY`` error."""
 DEFAULT_ROTATE_MB = 64.0
@@ -71,7 +73,8 @@ class ServiceConfig:
             serving (``twinarm.service.server``).
         max_reply_mb: largest plan reply (MiB); a longer motion is refused with
             ``REPLY_TOO_LARGE``.
-        workers: worker threads answering queries.
+        workers: planner processes (``twinarm.service.workers``); ``0`` plans on one thread
+            of the service's own process.
         max_pending: queries waiting for a worker beyond which new ones get ``BUSY``.
         max_payload: largest request payload, bytes.
     """
@@ -95,7 +98,9 @@ class ServiceConfig:
     def validated(self) -> ServiceConfig:
         """This configuration, or a :class:`ConfigError` naming the bad setting."""
         check_namespace(self.namespace)
-        for name in ("workers", "max_pending", "max_payload"):
+        if self.workers < 0:
+            raise ConfigError(f"workers must be at least 0, got {self.workers}")
+        for name in ("max_pending", "max_payload"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be at least 1, got {getattr(self, name)}")
         for name in ("rotate_mb", "log_max_mb", "max_reply_mb"):
@@ -134,7 +139,7 @@ class _File(msgspec.Struct, forbid_unknown_fields=True, kw_only=True):
     rotate_mb: Annotated[float, Meta(gt=0, le=1e6)] | None = None
     log_max_mb: Annotated[float, Meta(gt=0, le=1e9)] | None = None
     max_reply_mb: Annotated[float, Meta(gt=0, le=1e4)] | None = None
-    workers: Annotated[int, Meta(ge=1, le=256)] | None = None
+    workers: Annotated[int, Meta(ge=0, le=256)] | None = None
     max_pending: Annotated[int, Meta(ge=1)] | None = None
     max_payload: Annotated[int, Meta(ge=1)] | None = None
 

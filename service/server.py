@@ -1,14 +1,28 @@
-"""The Zenoh planning service: queryables, worker pool, liveliness token, lifecycle.
+"""The Zenoh planning service: queryables, planner processes, log writer, liveliness, lifecycle.
 
-``<ns>/plan`` and ``<ns>/model`` are callback queryables. The Zenoh callback thread only
-stamps the query (arrival time, sequence number) and hands it to a worker thread, so a slow
-plan never blocks other queries; the worker decodes, plans, records and replies (a Zenoh reply
-is held back until the query is dropped, hence ``with query:``). A liveliness token
-``<ns>/instances/<session id>`` says the instance is up.
+One query's path through an instance:
 
-Shutdown (:meth:`PlanningService.stop`) undeclares the queryables, lets the workers finish the
-queries in flight, closes the session (a declared queryable would otherwise keep the process
-alive) and finishes the log.
+1. Zenoh's callback thread stamps the query (arrival time, sequence number), copies its payload
+   and hands ``(payload, encoding)`` to the planner (``twinarm.service.workers``: ``workers``
+   processes, by default one per core; ``0``: one thread of this process). A model query, and
+   a payload over the size limit, are answered on the spot (nothing to plan).
+2. The answers come back in the order they are finished and go to one log writer thread,
+   which records request and reply, flushes them to the file, and only then sends the reply
+   (a Zenoh reply is held back until the query is dropped, hence ``with query:``). The log
+   stays one writer, in order of the replies sent.
+
+Several instances may serve one namespace, on one machine or several, as peers or behind a
+Zenoh router. Each declares a liveliness token ``<ns>/instances/<zid>`` (its Zenoh session id)
+and, besides the shared keys ``<ns>/plan`` and ``<ns>/model``, queryables on keys of its own,
+``<ns>/plan/<zid>`` and ``<ns>/model/<zid>``. The SDK (``twinarm.clients.client``) watches the
+tokens and spreads its queries over the instances' own keys. Every queryable is declared
+*complete*, so a query on a shared key with Zenoh's default target (``BEST_MATCHING``) goes to
+one instance only, the nearest: a client that knows nothing of instances still gets each query
+planned once and one reply.
+
+Shutdown (:meth:`PlanningService.stop`) undeclares the queryables, lets the planner finish the
+queries in flight and the writer send their replies, closes the session (a declared queryable
+would otherwise keep the process alive) and finishes the log.
 
 Every query gets an answer: a failure anywhere in a worker becomes an ``INTERNAL`` error reply.
 When the log stops (the folder's cap, or a failed write such as a full disk; see
@@ -22,12 +36,14 @@ from __future__ import annotations
 
 import itertools
 import logging
+import queue
 import re
 import signal
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future
+from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -44,6 +60,7 @@ from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
 from .handler import Handler, Outcome, PlanFunction, error_outcome
 from .memory import bound_retained_memory, release_freed_memory
+from .workers import Planner, planner_for
 
 LOG = logging.getLogger("twinarm.service")
 
@@ -56,6 +73,31 @@ operating system (the allocator would otherwise keep the pages of its copies).""
 _ENCODINGS = {JSON: zenoh.Encoding(JSON), MSGPACK: zenoh.Encoding(MSGPACK)}
 _ZENOH_MESSAGE = re.compile(r'msg: "([^"]*)"?')
 """The message inside a Zenoh configuration error (``Json5Err(Message { msg: "..." ...``)."""
+
+
+@dataclass(frozen=True)
+class _Pending:
+    """A query taken in, waiting for its answer to be recorded and sent.
+
+    Attributes:
+        kind: ``plan`` or ``model``.
+        query: the Zenoh query (replied to and dropped by the writer).
+        reply_key: the key of the queryable that took it (the reply's key).
+        sequence: the instance's count of queries, from 1.
+        received: arrival time, ns since the epoch.
+        payload: the request's bytes.
+        declared: the request's declared encoding, ``None`` if none.
+        holds_slot: whether it holds one of the ``max_pending`` slots.
+    """
+
+    kind: str
+    query: zenoh.Query
+    reply_key: str
+    sequence: int
+    received: int
+    payload: bytes
+    declared: str | None
+    holds_slot: bool
 
 
 def load_service_model(spec: str) -> RobotModel:
@@ -99,7 +141,10 @@ class PlanningService:
         self._given_session = session
         self._session: zenoh.Session | None = None
         self._recorder: Recorder | None = None
-        self._pool: ThreadPoolExecutor | None = None
+        self._planner_function = planner
+        self._planner: Planner | None = None
+        self._answers: queue.SimpleQueue[tuple[_Pending, Outcome] | None] = queue.SimpleQueue()
+        self._writer: threading.Thread | None = None
         self._slots = threading.BoundedSemaphore(config.max_pending)
         self._sequence = itertools.count(1)
         self._entities: list[Any] = []
@@ -134,15 +179,24 @@ class PlanningService:
             if self._recorder.stopped:
                 self._announce_log_stop()
         try:
-            self._session = self._given_session or self._open_session()
-            self._pool = ThreadPoolExecutor(
-                self.config.workers, thread_name_prefix="twinarm-worker"
+            self._planner = planner_for(self.handler, self.config.workers, self._planner_function)
+            self._writer = threading.Thread(
+                target=self._write_answers, name="twinarm-log-writer", daemon=True
             )
-            self._entities = [
-                self._session.declare_queryable(self.plan_key, self._on_plan),
-                self._session.declare_queryable(self.model_key, self._on_model),
-                self._session.liveliness().declare_token(self.token_key),
+            self._writer.start()
+            self._session = self._given_session or self._open_session()
+            zid = str(self._session.zid())
+            keys = [
+                ("plan", self.plan_key),
+                ("model", self.model_key),
+                ("plan", f"{self.plan_key}/{zid}"),
+                ("model", f"{self.model_key}/{zid}"),
             ]
+            self._entities = [
+                self._session.declare_queryable(key, self._taker(kind, key), complete=True)
+                for kind, key in keys
+            ]
+            self._entities.append(self._session.liveliness().declare_token(self.token_key))
         except BaseException:
             self.stop()
             raise
@@ -170,8 +224,11 @@ class PlanningService:
         for entity in self._entities:
             entity.undeclare()
         self._entities = []
-        if self._pool is not None:
-            self._pool.shutdown(wait=True)
+        if self._planner is not None:
+            self._planner.shutdown()  # the answers of the queries in flight reach the writer
+        if self._writer is not None:
+            self._answers.put(None)
+            self._writer.join()
         if self._session is not None and self._given_session is None:
             self._session.close()
         if self._recorder is not None:
@@ -192,9 +249,18 @@ class PlanningService:
     @property
     def token_key(self) -> str:
         """The instance's liveliness token key."""
+        return f"{self.config.namespace}/instances/{self.zid}"
+
+    @property
+    def zid(self) -> str:
+        """The instance's Zenoh session id (hex), which names its own keys."""
         session = self._session or self._given_session
-        zid = str(session.zid()) if session is not None else "unknown"
-        return f"{self.config.namespace}/instances/{zid}"
+        return str(session.zid()) if session is not None else "unknown"
+
+    @property
+    def instance_plan_key(self) -> str:
+        """The instance's own plan key ``<ns>/plan/<zid>``."""
+        return f"{self.plan_key}/{self.zid}"
 
     @property
     def log_paths(self) -> list[Path]:
@@ -213,76 +279,82 @@ class PlanningService:
 
     # --- queries ------------------------------------------------------------------------------
 
-    def _on_plan(self, query: zenoh.Query) -> None:
-        self._dispatch("plan", query)
+    def _taker(self, kind: str, key: str) -> Any:
+        """The callback of the queryable on ``key`` answering ``kind`` queries."""
 
-    def _on_model(self, query: zenoh.Query) -> None:
-        self._dispatch("model", query)
+        def take(query: zenoh.Query) -> None:
+            self._take(kind, key, query)
 
-    def _dispatch(self, kind: str, query: zenoh.Query) -> None:
-        """Zenoh's callback thread: stamp the query and hand it to a worker."""
+        return take
+
+    def _take(self, kind: str, reply_key: str, query: zenoh.Query) -> None:
+        """Zenoh's callback thread: stamp the query, then answer it or hand it to the planner."""
         received = time.time_ns()
         sequence = next(self._sequence)
-        if not self._slots.acquire(blocking=False):
-            try:
-                self._answer_busy(kind, query, sequence, received)
-            except Exception:
-                LOG.exception(
-                    "query %d on %s/%s could not be answered BUSY",
-                    sequence,
-                    self.config.namespace,
-                    kind,
-                )
+        try:
+            holds_slot = self._slots.acquire(blocking=False)
+            payload, declared = _read(query)
+            pending = _Pending(
+                kind, query, reply_key, sequence, received, payload, declared, holds_slot
+            )
+        except Exception:
+            LOG.exception("query %d on %s could not be read", sequence, reply_key)
+            query.drop()
             return
         try:
-            assert self._pool is not None
-            self._pool.submit(self._serve, kind, query, sequence, received)
+            if not holds_slot:
+                self._answers.put((pending, self._busy()))
+            elif kind == "model":
+                self._answers.put((pending, self.handler.model_document(declared)))
+            elif len(payload) > self.handler.max_payload:  # refused without planning
+                self._answers.put((pending, self.handler.plan(payload, declared)))
+            else:
+                assert self._planner is not None
+                future = self._planner.submit(payload, declared)
+                future.add_done_callback(lambda done: self._planned(pending, done))
         except RuntimeError:  # shutting down: the query gets no reply
-            self._slots.release()
+            if holds_slot:
+                self._slots.release()
             query.drop()
+        except Exception as error:  # a bug: answer INTERNAL, keep serving
+            LOG.exception("query %d on %s failed", sequence, reply_key)
+            self._answers.put((pending, _internal(error)))
 
-    def _serve(self, kind: str, query: zenoh.Query, sequence: int, received: int) -> None:
-        """A worker: answer, record, reply; whatever fails, the query gets an answer."""
-        payload, declared = b"", None
+    def _planned(self, pending: _Pending, done: Future[Outcome]) -> None:
+        """A plan's answer is ready (in a worker, or failed there): queue it for the writer."""
         try:
-            with query:
-                try:
-                    payload, declared = _read(query)
-                    if kind == "plan":
-                        outcome = self.handler.plan(payload, declared)
-                    else:
-                        outcome = self.handler.model_document(declared)
-                except Exception as error:  # a bug: answer INTERNAL, keep serving
-                    LOG.exception("query %d on %s/%s failed", sequence, self.config.namespace, kind)
-                    outcome = error_outcome(
-                        JSON,
-                        None,
-                        codes.INTERNAL,
-                        f"internal error: {type(error).__name__}: {error}",
-                        {},
-                    )
-                self._finish(kind, query, sequence, received, payload, declared, outcome)
-        except Exception:
-            LOG.exception(
-                "query %d on %s/%s could not be answered", sequence, self.config.namespace, kind
-            )
-        finally:
-            self._slots.release()
-            if len(payload) >= LARGE_PAYLOAD_BYTES:
-                del payload
-                release_freed_memory()
+            outcome = done.result()
+        except Exception as error:  # a worker process died, or a bug
+            LOG.error("query %d on %s failed: %s", pending.sequence, pending.reply_key, error)
+            outcome = _internal(error)
+        self._answers.put((pending, outcome))
 
-    def _answer_busy(self, kind: str, query: zenoh.Query, sequence: int, received: int) -> None:
-        outcome = error_outcome(
+    def _busy(self) -> Outcome:
+        return error_outcome(
             JSON,
             None,
             codes.BUSY,
             f"more than {self.config.max_pending} queries are waiting; retry later",
             {"max_pending": self.config.max_pending},
         )
-        with query:
-            payload, declared = _read(query)
-            self._finish(kind, query, sequence, received, payload, declared, outcome)
+
+    def _write_answers(self) -> None:
+        """The log writer thread: record each answer (flushed), then reply, in one order."""
+        while (item := self._answers.get()) is not None:
+            pending, outcome = item
+            try:
+                with pending.query:
+                    self._finish(pending, outcome)
+            except Exception:
+                LOG.exception(
+                    "query %d on %s could not be answered", pending.sequence, pending.reply_key
+                )
+            finally:
+                if pending.holds_slot:
+                    self._slots.release()
+                if len(pending.payload) >= LARGE_PAYLOAD_BYTES:
+                    del pending, item
+                    release_freed_memory()
 
     def _record_scene(self, outcome: Outcome, sent_ns: int) -> None:
         """The ``foxglove.SceneUpdate`` messages of a plan reply; a failure is logged only (the
@@ -302,29 +374,26 @@ class PlanningService:
         except (KeyError, TypeError, ValueError) as error:
             LOG.warning("no scene for a plan reply: %s: %s", type(error).__name__, error)
 
-    def _finish(
-        self,
-        kind: str,
-        query: zenoh.Query,
-        sequence: int,
-        received: int,
-        payload: bytes,
-        declared: str | None,
-        outcome: Outcome,
-    ) -> None:
+    def _finish(self, pending: _Pending, outcome: Outcome) -> None:
         """Record the exchange (flushed), then send the reply or the error."""
         if not outcome.ok:
             LOG.warning(
-                "query %d on %s/%s refused: %s", sequence, self.config.namespace, kind, outcome.code
+                "query %d on %s refused: %s", pending.sequence, pending.reply_key, outcome.code
             )
         if self._recorder is not None:
-            self._record(kind, sequence, received, payload, declared, outcome)
+            self._record(
+                pending.kind,
+                pending.sequence,
+                pending.received,
+                pending.payload,
+                pending.declared,
+                outcome,
+            )
         encoding = _ENCODINGS[outcome.encoding]
         if outcome.ok:
-            key = self.plan_key if kind == "plan" else self.model_key
-            query.reply(key, outcome.payload, encoding=encoding)
+            pending.query.reply(pending.reply_key, outcome.payload, encoding=encoding)
         else:
-            query.reply_err(outcome.payload, encoding=encoding)
+            pending.query.reply_err(outcome.payload, encoding=encoding)
 
     def _record(
         self,
@@ -397,6 +466,13 @@ def session_failure(reason: str, config: ServiceConfig) -> str:
         )
     hint = f" (check {config.zenoh_config})" if config.zenoh_config else ""
     return f"cannot open the Zenoh session on {endpoints}: {reason}{hint}"
+
+
+def _internal(error: BaseException) -> Outcome:
+    """The ``INTERNAL`` error answer for a failure that is not the query's fault."""
+    return error_outcome(
+        JSON, None, codes.INTERNAL, f"internal error: {type(error).__name__}: {error}", {}
+    )
 
 
 def _read(query: zenoh.Query) -> tuple[bytes, str | None]:

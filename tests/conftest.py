@@ -50,7 +50,10 @@ def planner() -> Callable[..., Any]:
 
 @pytest.fixture
 def start_service(tmp_path: Path, endpoint: str) -> Iterator[Callable[..., Any]]:
-    """Start in-process services (``PlanningService``) on ``endpoint``; all stopped after."""
+    """Start in-process services (``PlanningService``) on ``endpoint``; all stopped after.
+
+    They plan on a thread of the test's process (``workers=0``) unless ``workers`` is given:
+    starting planner processes takes a second or two."""
     from twinarm.service.config import ServiceConfig
     from twinarm.service.server import PlanningService
 
@@ -59,6 +62,7 @@ def start_service(tmp_path: Path, endpoint: str) -> Iterator[Callable[..., Any]]
     def start(planner: Callable[..., Any] | None = None, **settings: Any) -> PlanningService:
         settings.setdefault("listen", (endpoint,))
         settings.setdefault("log_dir", tmp_path / "logs")
+        settings.setdefault("workers", 0)
         service = PlanningService(ServiceConfig(**settings), planner=planner).start()
         started.append(service)
         return service

@@ -15,6 +15,8 @@ from twinarm.planner import PlanningError, preset
 from twinarm.planner.errors import OUT_OF_LIMITS
 from twinarm.schemas import messages
 
+pytestmark = pytest.mark.network
+
 ZEROS = [0.0] * 14
 
 

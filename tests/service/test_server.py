@@ -21,6 +21,8 @@ from twinarm.planner.errors import NO_COLLISION_FREE_PATH
 from twinarm.schemas import messages
 from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
 
+pytestmark = pytest.mark.network
+
 ZEROS = [0.0] * 14
 SLOW_PLAN_S = 0.8
 
@@ -206,8 +208,11 @@ def test_a_full_queue_answers_busy(start_service, client_factory) -> None:
     )
 
 
-def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service, client_factory) -> None:
-    service = start_service(planner=slow_planner)
+@pytest.mark.parametrize("workers", [0, 1])
+def test_stop_finishes_queries_in_flight_and_closes_the_log(
+    start_service, client_factory, workers
+) -> None:
+    service = start_service(planner=slow_planner, workers=workers)
     client = client_factory()
     errors: list[PlannerError] = []
     thread = threading.Thread(target=plan_error, args=(client, errors))
@@ -318,7 +323,7 @@ def test_serve_reads_a_config_file_and_flags_override_it(
             "of letters, digits, '_', '-' or '.', without wildcards, e.g. "
             "'robots/r1/twinarm'",
         ),
-        (["--workers", "0"], "twinarm serve: workers must be at least 1, got 0"),
+        (["--workers", "-1"], "twinarm serve: workers must be at least 0, got -1"),
     ],
 )
 def test_serve_refuses_bad_settings_with_exit_2(args, message, tmp_path: Path) -> None:

@@ -1,0 +1,137 @@
+"""Planner worker processes: the same bytes as in-process, a dying worker, the service's end."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import pytest
+from twinarm.clients import PlannerClient, PlannerError
+from twinarm.log.reader import error_code, exchanges, read_log
+from twinarm.planner import PlanningError, preset
+from twinarm.planner.errors import NO_COLLISION_FREE_PATH
+from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.service.handler import Handler
+from twinarm.service.workers import PlannerPool
+
+pytestmark = pytest.mark.network
+
+DYING_START = 1.0
+"""``start[0]`` (rad) at which :func:`dying_planner` kills its own process."""
+EXIT_WAIT_S = 10.0
+"""Longest wait (s) for worker processes to end after the service did."""
+
+
+def dying_planner(_model: object, start: list[float], *_args: object) -> None:
+    """Kills the worker process that runs it for one start; refuses every other plan."""
+    if start[0] == DYING_START:
+        os._exit(3)
+    raise PlanningError(NO_COLLISION_FREE_PATH, "found nothing")
+
+
+def sample_payload(encoding: str, **fields: object) -> bytes:
+    from sample_requests import SAMPLE_GOAL, SAMPLE_START
+
+    return encode({"start": SAMPLE_START, "goal": SAMPLE_GOAL, **fields}, encoding)
+
+
+def child_pids(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    children = set()
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == pid:
+            children.add(int(stat.parent.name))
+    return children
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def test_worker_processes_answer_with_the_bytes_of_the_local_handler(planner) -> None:
+    from twinarm.cli.replay import compare
+
+    pool = PlannerPool(preset(), 2, max_payload=64 * 1024, max_reply=8 * 1024 * 1024)
+    try:
+        pids = pool.wait_ready()
+        assert len(set(pids)) == 2 and os.getpid() not in pids
+        local = Handler(preset())
+        for encoding in (JSON, MSGPACK):
+            data = sample_payload(encoding, id="w")
+            expected = local.plan(data, encoding)
+            futures = [pool.submit(data, encoding) for _ in range(6)]
+            outcomes = [future.result(timeout=60) for future in futures]
+            assert expected.ok and all(outcome.ok for outcome in outcomes)
+            for outcome in outcomes:  # bit-identical apart from the measured timing
+                assert compare(expected.payload, encoding, outcome.payload, encoding) == ([], 0.0)
+    finally:
+        pool.shutdown()
+
+
+def test_a_worker_that_dies_costs_its_query_an_internal_error_and_the_next_is_served(
+    start_service, client_factory
+) -> None:
+    service = start_service(planner=dying_planner, workers=1)
+    client = client_factory(timeout=30)
+    with pytest.raises(PlannerError) as died:
+        client.plan([DYING_START] + [0.0] * 13, [0.0] * 14)
+    for _ in range(2):
+        with pytest.raises(PlannerError) as refused:
+            client.plan([0.0] * 14, [0.0] * 14)
+        assert refused.value.code == NO_COLLISION_FREE_PATH
+    assert died.value.code == "INTERNAL"
+    assert "terminated abruptly" in died.value.message
+    service.stop()
+    logged = [error_code(e) for e in exchanges(read_log(service.log_paths[0]))]
+    assert logged == ["INTERNAL", NO_COLLISION_FREE_PATH, NO_COLLISION_FREE_PATH]
+
+
+def serve_with_workers(service_process, endpoint: str, tmp_path: Path):
+    service = service_process(
+        "--listen", endpoint, "--log-dir", str(tmp_path / "logs"), "--workers", "2"
+    )
+    workers = child_pids(service.process.pid)
+    assert len(workers) >= 2  # the two planners (and spawn's resource tracker)
+    with PlannerClient(connect=[endpoint], timeout=30, encoding=JSON) as client:
+        raw = client.request("plan", sample_payload(JSON, id="before-stop"), JSON)
+        assert raw.ok
+    return service, workers
+
+
+def wait_gone(pids: set[int]) -> set[int]:
+    """The processes of ``pids`` still alive after up to :data:`EXIT_WAIT_S`."""
+    deadline = time.monotonic() + EXIT_WAIT_S
+    while (left := {pid for pid in pids if alive(pid)}) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return left
+
+
+def test_sigterm_with_worker_processes_exits_0_and_ends_them(
+    service_process, endpoint, tmp_path: Path, planner
+) -> None:
+    service, workers = serve_with_workers(service_process, endpoint, tmp_path)
+    status, _, err = service.stop(signal.SIGTERM)
+    assert (status, err) == (0, "")
+    assert wait_gone(workers) == set()
+    (path,) = (tmp_path / "logs").glob("*.mcap")
+    contents = read_log(path)
+    assert contents.complete and len(exchanges(contents)) == 1
+
+
+def test_worker_processes_end_when_the_service_is_killed(
+    service_process, endpoint, tmp_path: Path, planner
+) -> None:
+    service, workers = serve_with_workers(service_process, endpoint, tmp_path)
+    service.process.kill()
+    service.process.communicate(timeout=10)
+    assert wait_gone(workers) == set()

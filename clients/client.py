@@ -4,6 +4,15 @@
         result = client.plan(start, goal, velocity_scale=0.5)
         result.positions                                 # shape (N, 14), rad
 
+Several service instances may serve one namespace (``twinarm.service.server``). The client
+watches their liveliness tokens (``twinarm.clients.instances``) and sends each query to the
+own key of one of them, in turn (round robin over their session ids, sorted). If that instance
+goes (its token is dropped, or Zenoh ends the query unanswered: within milliseconds when its
+process dies) or does not answer within the timeout, the query is sent to the next one not
+tried yet: a plan is deterministic and has no side effect but a log record, so asking twice is
+safe. With no instance seen (yet), the query goes to the shared key ``<ns>/<kind>``, which one
+instance answers.
+
 Errors come back as :class:`PlannerError` carrying the service's stable ``code``; no reply
 (Zenoh returns none at all, at once, when nobody serves the key or when access control denies
 the query) or no reply within the timeout (a stalled or overloaded service) raises
@@ -14,6 +23,8 @@ certificate). numpy is imported only when a plan is returned, and the planner ne
 
 from __future__ import annotations
 
+import itertools
+import queue
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import msgspec
 import zenoh
+from twinarm.clients.instances import GONE, Instances
 from twinarm.clients.session import client_config
 from twinarm.schemas import codes, messages
 from twinarm.schemas.codec import (
@@ -42,6 +54,13 @@ DEFAULT_TIMEOUT_S = 5.0
 ZENOH_TIMEOUT_PAYLOAD = b"Timeout"
 """Payload of the error reply Zenoh itself gives a query whose timeout passed (without a JSON
 or MessagePack encoding, unlike every error reply of the service)."""
+REPLY_WAIT_MARGIN_S = 1.0
+"""Seconds a query waits for Zenoh's own timeout reply beyond the timeout before it gives up
+on the instance by itself."""
+_FINAL = object()
+"""Put into a query's queue when Zenoh ends the query (after its replies, if any)."""
+_TIMED_OUT = object()
+"""An attempt at one instance that got no reply within the timeout."""
 
 
 class PlannerError(Exception):
@@ -232,6 +251,17 @@ class PlannerClient:
                 ) from error
         self._session = session
         self._zenoh_encoding = zenoh.Encoding(encoding)
+        self._turn = itertools.count()
+        try:
+            self._instances = Instances(session, namespace)
+        except BaseException:
+            self.close()
+            raise
+
+    @property
+    def instances(self) -> list[str]:
+        """The session ids of the service instances seen up under the namespace, sorted."""
+        return self._instances.up()
 
     # --- the two queries ----------------------------------------------------------------------
 
@@ -285,29 +315,74 @@ class PlannerClient:
         return decode_reply(self.request("model", b""), messages.ModelDocument)
 
     def request(self, kind: str, payload: bytes, encoding: str | None = None) -> RawReply:
-        """Send ``payload`` to ``<ns>/<kind>`` as is and return the first reply undecoded.
+        """Send ``payload`` as is to ``<ns>/<kind>`` (to one instance's own key
+        ``<ns>/<kind>/<zid>`` when instances are seen) and return the first reply undecoded.
 
-        ``encoding`` is a MIME type (default: the client's). Raises
-        :class:`ServiceUnavailable` when no reply comes within the timeout.
+        ``encoding`` is a MIME type (default: the client's). An instance that goes or does not
+        answer within the timeout is replaced by the next one. Raises
+        :class:`ServiceUnavailable` when no instance answers.
         """
-        key = f"{self.namespace}/{kind}"
         zenoh_encoding = self._zenoh_encoding if encoding is None else zenoh.Encoding(encoding)
+        tried: set[str] = set()
+        while (zid := self._next_instance(tried)) is not None:
+            tried.add(zid)
+            answer = self._ask_instance(kind, zid, payload, zenoh_encoding)
+            if isinstance(answer, RawReply):
+                return answer
+            if answer is _TIMED_OUT and self._next_instance(tried) is None:
+                raise self._timeout(f"{self.namespace}/{kind}")
+        return self._ask_shared(kind, payload, zenoh_encoding)
+
+    def _next_instance(self, tried: set[str]) -> str | None:
+        """The instance to ask next, in turn among those up and not tried; ``None``: none."""
+        left = [zid for zid in self._instances.up() if zid not in tried]
+        return left[next(self._turn) % len(left)] if left else None
+
+    def _ask_instance(
+        self, kind: str, zid: str, payload: bytes, zenoh_encoding: zenoh.Encoding
+    ) -> RawReply | object:
+        """Ask instance ``zid``: its reply, :data:`GONE` if it went before answering, or
+        :data:`_TIMED_OUT`."""
+        answers: queue.SimpleQueue[Any] = queue.SimpleQueue()
+        if not self._instances.watch(zid, answers):
+            return GONE
+        try:
+            self._session.get(
+                f"{self.namespace}/{kind}/{zid}",
+                zenoh.handlers.Callback(answers.put, lambda: answers.put(_FINAL)),
+                payload=payload or None,
+                encoding=zenoh_encoding,
+                timeout=self.timeout,
+            )
+            try:
+                answer = answers.get(timeout=self.timeout + REPLY_WAIT_MARGIN_S)
+            except queue.Empty:
+                return _TIMED_OUT
+            if answer is _FINAL or answer is GONE:
+                return GONE
+            raw = _raw(answer)
+            return _TIMED_OUT if raw is None else raw
+        finally:
+            self._instances.unwatch(zid, answers)
+
+    def _timeout(self, key: str) -> ServiceUnavailable:
+        return ServiceUnavailable(
+            f"no reply from {key} within the timeout of {self.timeout:g} s: a service "
+            "serves this key but did not answer in time (it is stalled, overloaded, or "
+            "planning for longer than the timeout)"
+        )
+
+    def _ask_shared(self, kind: str, payload: bytes, zenoh_encoding: zenoh.Encoding) -> RawReply:
+        """Ask the shared key ``<ns>/<kind>``, which one instance answers."""
+        key = f"{self.namespace}/{kind}"
         replies = self._session.get(
             key, payload=payload or None, encoding=zenoh_encoding, timeout=self.timeout
         )
         for reply in replies:
-            if reply.ok is not None:
-                sample = reply.ok
-                return RawReply(True, sample.payload.to_bytes(), str(sample.encoding))
-            error = reply.err
-            error_payload = error.payload.to_bytes()
-            if _is_zenoh_timeout(error_payload, str(error.encoding)):
-                raise ServiceUnavailable(
-                    f"no reply from {key} within the timeout of {self.timeout:g} s: a service "
-                    "serves this key but did not answer in time (it is stalled, overloaded, or "
-                    "planning for longer than the timeout)"
-                )
-            return RawReply(False, error_payload, str(error.encoding))
+            raw = _raw(reply)
+            if raw is None:
+                raise self._timeout(key)
+            return raw
         if self._instances_up():
             raise ServiceUnavailable(
                 f"no reply from {key}: a twinarm service is up under {self.namespace!r} (its "
@@ -333,7 +408,13 @@ class PlannerClient:
 
     def close(self) -> None:
         """Close the session if this client opened it. Idempotent."""
-        if self._owns_session and not self._session.is_closed():
+        if self._session.is_closed():
+            return
+        instances = getattr(self, "_instances", None)
+        if instances is not None:
+            instances.close()
+            self._instances = None
+        if self._owns_session:
             self._session.close()
 
     def __enter__(self) -> PlannerClient:
@@ -341,6 +422,18 @@ class PlannerClient:
 
     def __exit__(self, *_: object) -> None:
         self.close()
+
+
+def _raw(reply: zenoh.Reply) -> RawReply | None:
+    """A Zenoh reply as a :class:`RawReply`; ``None`` for Zenoh's own timeout."""
+    if reply.ok is not None:
+        sample = reply.ok
+        return RawReply(True, sample.payload.to_bytes(), str(sample.encoding))
+    error = reply.err
+    payload = error.payload.to_bytes()
+    if _is_zenoh_timeout(payload, str(error.encoding)):
+        return None
+    return RawReply(False, payload, str(error.encoding))
 
 
 def _is_zenoh_timeout(payload: bytes, encoding: str) -> bool:

@@ -15,10 +15,10 @@ Several instances may serve one namespace, on one machine or several, as peers o
 Zenoh router. Each declares a liveliness token ``<ns>/instances/<zid>`` (its Zenoh session id)
 and, besides the shared keys ``<ns>/plan`` and ``<ns>/model``, queryables on keys of its own,
 ``<ns>/plan/<zid>`` and ``<ns>/model/<zid>``. The SDK (``twinarm.clients.client``) watches the
-tokens and spreads its queries over the instances' own keys. Every queryable is declared
-*complete*, so a query on a shared key with Zenoh's default target (``BEST_MATCHING``) goes to
-one instance only, the nearest: a client that knows nothing of instances still gets each query
-planned once and one reply.
+tokens and spreads its queries over the instances' own keys. Only one instance at a time
+serves the shared keys, the one with the smallest session id up (``.shared_keys``), and every
+queryable is declared *complete*: a client that knows nothing of instances still gets each
+query planned once and one reply.
 
 Shutdown (:meth:`PlanningService.stop`) undeclares the queryables, lets the planner finish the
 queries in flight and the writer send their replies, closes the session (a declared queryable
@@ -60,6 +60,7 @@ from . import SERVICE_VERSION
 from .config import ConfigError, ServiceConfig
 from .handler import Handler, Outcome, PlanFunction, error_outcome
 from .memory import bound_retained_memory, release_freed_memory
+from .shared_keys import SharedKeys
 from .workers import Planner, planner_for
 
 LOG = logging.getLogger("twinarm.service")
@@ -145,6 +146,7 @@ class PlanningService:
         self._planner: Planner | None = None
         self._answers: queue.SimpleQueue[tuple[_Pending, Outcome] | None] = queue.SimpleQueue()
         self._writer: threading.Thread | None = None
+        self._shared: SharedKeys | None = None
         self._slots = threading.BoundedSemaphore(config.max_pending)
         self._sequence = itertools.count(1)
         self._entities: list[Any] = []
@@ -185,22 +187,29 @@ class PlanningService:
             )
             self._writer.start()
             self._session = self._given_session or self._open_session()
-            zid = str(self._session.zid())
-            keys = [
-                ("plan", self.plan_key),
-                ("model", self.model_key),
-                ("plan", f"{self.plan_key}/{zid}"),
-                ("model", f"{self.model_key}/{zid}"),
-            ]
-            self._entities = [
-                self._session.declare_queryable(key, self._taker(kind, key), complete=True)
-                for kind, key in keys
-            ]
+            zid = self.zid
+            self._entities = self._declare(
+                [("plan", f"{self.plan_key}/{zid}"), ("model", f"{self.model_key}/{zid}")]
+            )
             self._entities.append(self._session.liveliness().declare_token(self.token_key))
+            self._shared = SharedKeys(
+                self._session,
+                self.config.namespace,
+                zid,
+                lambda: self._declare([("plan", self.plan_key), ("model", self.model_key)]),
+            )
         except BaseException:
             self.stop()
             raise
         return self
+
+    def _declare(self, keys: list[tuple[str, str]]) -> list[Any]:
+        """Complete queryables on ``(kind, key)`` pairs (see the module's docstring)."""
+        assert self._session is not None
+        return [
+            self._session.declare_queryable(key, self._taker(kind, key), complete=True)
+            for kind, key in keys
+        ]
 
     def _open_session(self) -> zenoh.Session:
         """The service's Zenoh session; :class:`ConfigError` with a hint if it cannot open."""
@@ -221,14 +230,19 @@ class PlanningService:
         if self._stopped.is_set():
             return
         self._stopped.set()
-        for entity in self._entities:
+        if self._shared is not None:
+            self._shared.close()
+        queryables, token = self._entities[:-1], self._entities[-1:]
+        for entity in queryables:
             entity.undeclare()
-        self._entities = []
         if self._planner is not None:
             self._planner.shutdown()  # the answers of the queries in flight reach the writer
         if self._writer is not None:
             self._answers.put(None)
             self._writer.join()
+        for entity in token:  # up until the last reply is sent: clients wait for it
+            entity.undeclare()
+        self._entities = []
         if self._session is not None and self._given_session is None:
             self._session.close()
         if self._recorder is not None:
@@ -261,6 +275,11 @@ class PlanningService:
     def instance_plan_key(self) -> str:
         """The instance's own plan key ``<ns>/plan/<zid>``."""
         return f"{self.plan_key}/{self.zid}"
+
+    @property
+    def serves_shared_keys(self) -> bool:
+        """Whether this instance answers the shared keys now (one instance of a namespace)."""
+        return self._shared is not None and self._shared.held
 
     @property
     def log_paths(self) -> list[Path]:

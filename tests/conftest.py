@@ -164,3 +164,20 @@ def service_process(tmp_path: Path) -> Iterator[Callable[..., ServiceProcess]]:
         if service.process.poll() is None:
             service.process.kill()
             service.process.communicate(timeout=EXIT_TIMEOUT_S)
+
+
+@pytest.fixture
+def zenoh_router() -> Iterator[str]:
+    """A Zenoh router (zenoh-python in ``router`` mode) listening on a free loopback port;
+    yields its endpoint."""
+    import json
+
+    import zenoh
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("router"))
+    config.insert_json5("listen/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(config):
+        yield endpoint

@@ -1,0 +1,75 @@
+"""The service instances up under a namespace, from their liveliness tokens.
+
+Every twinarm service instance declares the liveliness token ``<ns>/instances/<zid>`` (its
+Zenoh session id) and serves ``<ns>/plan/<zid>`` and ``<ns>/model/<zid>``.
+:class:`Instances` subscribes to the tokens (with their history: the instances already up are
+announced at once) and tells who is up, and who has just gone: Zenoh drops the token of an
+instance whose session ends, closed or killed, or whose link stays silent past its lease.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from typing import Any
+
+import zenoh
+
+GONE = object()
+"""Put into a watcher's queue when the instance it watches drops its token."""
+
+
+class Instances:
+    """The set of instances up under ``namespace``, kept current by a liveliness subscriber.
+
+    Args:
+        session: an open Zenoh session.
+        namespace: the service's namespace.
+    """
+
+    def __init__(self, session: zenoh.Session, namespace: str) -> None:
+        self._prefix = f"{namespace}/instances/"
+        self._lock = threading.Lock()
+        self._up: set[str] = set()
+        self._watchers: dict[str, set[queue.SimpleQueue[Any]]] = {}
+        self._subscriber = session.liveliness().declare_subscriber(
+            f"{self._prefix}*", zenoh.handlers.Callback(self._on_token), history=True
+        )
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        zid = str(sample.key_expr)[len(self._prefix) :]
+        with self._lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self._up.add(zid)
+                return
+            self._up.discard(zid)
+            watchers = list(self._watchers.get(zid, ()))
+        for watcher in watchers:
+            watcher.put(GONE)
+
+    def up(self) -> list[str]:
+        """The session ids of the instances up, sorted (the same order in every client)."""
+        with self._lock:
+            return sorted(self._up)
+
+    def watch(self, zid: str, watcher: queue.SimpleQueue[Any]) -> bool:
+        """Put :data:`GONE` into ``watcher`` when instance ``zid`` goes; False if it is gone
+        already."""
+        with self._lock:
+            if zid not in self._up:
+                return False
+            self._watchers.setdefault(zid, set()).add(watcher)
+            return True
+
+    def unwatch(self, zid: str, watcher: queue.SimpleQueue[Any]) -> None:
+        """Stop watching ``zid`` for ``watcher``."""
+        with self._lock:
+            watchers = self._watchers.get(zid)
+            if watchers is not None:
+                watchers.discard(watcher)
+                if not watchers:
+                    del self._watchers[zid]
+
+    def close(self) -> None:
+        """Undeclare the subscriber."""
+        self._subscriber.undeclare()

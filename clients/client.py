@@ -349,7 +349,7 @@ class PlannerClient:
         try:
             self._session.get(
                 f"{self.namespace}/{kind}/{zid}",
-                zenoh.handlers.Callback(answers.put, lambda: answers.put(_FINAL)),
+                zenoh.handlers.Callback(answers.put, lambda: answers.put(_FINAL), indirect=False),
                 payload=payload or None,
                 encoding=zenoh_encoding,
                 timeout=self.timeout,

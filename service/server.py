@@ -310,16 +310,18 @@ class PlanningService:
         """Zenoh's callback thread: stamp the query, then answer it or hand it to the planner."""
         received = time.time_ns()
         sequence = next(self._sequence)
+        holds_slot = self._slots.acquire(blocking=False)
         try:
-            holds_slot = self._slots.acquire(blocking=False)
             payload, declared = _read(query)
-            pending = _Pending(
-                kind, query, reply_key, sequence, received, payload, declared, holds_slot
-            )
         except Exception:
             LOG.exception("query %d on %s could not be read", sequence, reply_key)
+            if holds_slot:
+                self._slots.release()
             query.drop()
             return
+        pending = _Pending(
+            kind, query, reply_key, sequence, received, payload, declared, holds_slot
+        )
         try:
             if not holds_slot:
                 self._answers.put((pending, self._busy()))
@@ -487,6 +489,13 @@ def session_failure(reason: str, config: ServiceConfig) -> str:
     return f"cannot open the Zenoh session on {endpoints}: {reason}{hint}"
 
 
+def _planners(workers: int) -> str:
+    """How the instance plans, for its ready line."""
+    if workers == 0:
+        return "planning on a thread of this process"
+    return f"{workers} planner process{'es' if workers > 1 else ''}"
+
+
 def _internal(error: BaseException) -> Outcome:
     """The ``INTERNAL`` error answer for a failure that is not the query's fault."""
     return error_outcome(
@@ -525,7 +534,7 @@ def serve(config: ServiceConfig, ready: Any = None) -> int:
             print(
                 f"twinarm {SERVICE_VERSION} serving model {service.model.name!r} on "
                 f"{service.plan_key} and {service.model_key}; listening on {where}; "
-                f"log {log}",
+                f"log {log}; instance {service.zid}, {_planners(config.workers)}",
                 file=ready or sys.stderr,
                 flush=True,
             )

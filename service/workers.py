@@ -10,8 +10,8 @@ so the reply bytes are the same (determinism), whichever process planned.
 
 A worker process ignores SIGINT and SIGTERM (the service drains and then stops its pool; Ctrl-C
 in a terminal signals the whole process group) and exits when the service process dies, even
-by SIGKILL. If a worker dies anyway, the queries it held are answered ``INTERNAL`` and the pool
-is started afresh for the next query.
+by SIGKILL (its end of the pipe closes). If a worker dies anyway, the query it held is answered
+``INTERNAL`` and another process takes its place.
 
 ``workers = 0`` plans on one thread of the service's process instead (:class:`ThreadPlanner`):
 no process start-up, for tests and small machines.
@@ -19,13 +19,18 @@ no process start-up, for tests and small machines.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
 import signal
 import threading
-from concurrent.futures import Future, ProcessPoolExecutor, ThreadPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+import time
+from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Protocol
 
 from twinarm.planner import RobotModel
@@ -39,10 +44,6 @@ START_TIMEOUT_S = 120.0
 """Longest wait (s) for every worker process to have loaded the model and the planner."""
 START_METHOD = "spawn"
 """How worker processes start: a fresh interpreter (never ``fork`` a process holding Zenoh)."""
-
-_handler: Handler | None = None
-"""The worker process's handler (set by :func:`_start_worker`)."""
-_ready: threading.Barrier | None = None
 
 
 class Planner(Protocol):
@@ -71,8 +72,28 @@ class ThreadPlanner:
         self._executor.shutdown(wait=True)
 
 
+class WorkerDiedError(RuntimeError):
+    """A planner worker process ended while it held a query."""
+
+
+@dataclass(eq=False)
+class _Worker:
+    """One planner process, the service's end of its pipe, and the query it holds."""
+
+    process: BaseProcess
+    connection: Connection
+    ready: threading.Event = field(default_factory=threading.Event)
+    pid: int = 0
+    holding: Future[Outcome] | None = None
+
+
 class PlannerPool:
     """``workers`` planner processes, each with its own handler for ``model``.
+
+    Each process has a pipe of its own: a query is sent to an idle process, or waits in a
+    queue (first in, first out) until one is idle; one thread per process reads its answers
+    and hands it the next query. (``concurrent.futures.ProcessPoolExecutor`` passes every
+    query through two more threads: ~0.25 ms of the service's time a query.)
 
     Args:
         model: the robot model served.
@@ -96,48 +117,132 @@ class PlannerPool:
         self.workers = workers
         self._settings = (model, max_payload, max_reply, planner)
         self._context = multiprocessing.get_context(START_METHOD)
-        self._lock = threading.Lock()
-        self._executor = self._new_executor()
+        self._changed = threading.Condition()
+        self._idle: deque[_Worker] = deque()
+        self._waiting: deque[tuple[bytes, str | None, Future[Outcome]]] = deque()
+        self._closing = False
         self.restarts = 0
-        """Times the pool was started afresh after a worker process died."""
+        """Worker processes started afresh after one died."""
+        self._pool = [self._start_worker() for _ in range(workers)]
 
-    def _new_executor(self) -> ProcessPoolExecutor:
-        barrier = self._context.Barrier(self.workers)
-        return ProcessPoolExecutor(
-            self.workers,
-            mp_context=self._context,
-            initializer=_start_worker,
-            initargs=(*self._settings, logging.getLogger().getEffectiveLevel(), barrier),
+    def _start_worker(self) -> _Worker:
+        ours, theirs = self._context.Pipe()
+        process = self._context.Process(
+            target=_serve,
+            args=(theirs, *self._settings, logging.getLogger().getEffectiveLevel()),
+            name="twinarm-planner",
+            daemon=True,
         )
+        process.start()
+        theirs.close()  # the worker sees the end of the pipe when this process ends
+        worker = _Worker(process, ours)
+        threading.Thread(
+            target=self._read_answers, args=(worker,), name="twinarm-planner-reader", daemon=True
+        ).start()
+        return worker
 
     def wait_ready(self) -> list[int]:
-        """Start every worker process and wait until each has loaded the planner; returns
-        their process ids. Raises :class:`RuntimeError` if they do not come up in
-        :data:`START_TIMEOUT_S`."""
-        futures = [self._executor.submit(_wait_ready) for _ in range(self.workers)]
-        try:
-            return sorted(future.result(timeout=START_TIMEOUT_S) for future in futures)
-        except Exception as error:
-            raise RuntimeError(
-                f"the {self.workers} planner worker processes did not start: "
-                f"{type(error).__name__}: {error}"
-            ) from error
+        """Wait until every worker process has loaded the planner; returns their process ids.
+        Raises :class:`RuntimeError` if one does not come up within :data:`START_TIMEOUT_S`."""
+        deadline = time.monotonic() + START_TIMEOUT_S
+        for worker in list(self._pool):
+            if not worker.ready.wait(max(deadline - time.monotonic(), 0.0)) or not worker.pid:
+                raise RuntimeError(
+                    f"the {self.workers} planner worker processes did not start within "
+                    f"{START_TIMEOUT_S:g} s (exit code {worker.process.exitcode})"
+                )
+        return sorted(worker.pid for worker in self._pool)
 
     def submit(self, payload: bytes, declared: str | None) -> Future[Outcome]:
         """Plan one query in a worker process."""
-        with self._lock:
+        future: Future[Outcome] = Future()
+        with self._changed:
+            if self._closing:
+                raise RuntimeError("the planner pool is shut down")
+            if not self._idle:
+                self._waiting.append((payload, declared, future))
+                return future
+            worker = self._idle.popleft()
+            worker.holding = future
+        _send(worker, (payload, declared))
+        return future
+
+    def _read_answers(self, worker: _Worker) -> None:
+        """A worker's reader thread: its readiness, then each answer; replaces it if it dies."""
+        try:
+            worker.pid = worker.connection.recv()
+        except (EOFError, OSError):
+            worker.ready.set()
+            self._lost(worker)
+            return
+        worker.ready.set()
+        self._idle_or_next(worker)
+        while True:
             try:
-                return self._executor.submit(_answer, payload, declared)
-            except BrokenProcessPool:
-                LOG.error("a planner worker process died; starting the pool afresh")
-                self._executor.shutdown(wait=False, cancel_futures=True)
-                self._executor = self._new_executor()
+                outcome = worker.connection.recv()
+            except (EOFError, OSError):
+                self._lost(worker)
+                return
+            future = worker.holding
+            self._idle_or_next(worker)
+            if future is not None:
+                future.set_result(outcome)
+
+    def _idle_or_next(self, worker: _Worker) -> None:
+        """Give ``worker`` the query waiting longest, or mark it idle."""
+        with self._changed:
+            if not self._waiting:
+                worker.holding = None
+                self._idle.append(worker)
+                self._changed.notify_all()
+                return
+            payload, declared, worker.holding = self._waiting.popleft()
+        _send(worker, (payload, declared))
+
+    def _lost(self, worker: _Worker) -> None:
+        """``worker`` ended: fail the query it held, start another (unless shutting down)."""
+        worker.connection.close()
+        worker.process.join(timeout=START_TIMEOUT_S)
+        with self._changed:
+            held, worker.holding = worker.holding, None
+            if worker in self._idle:
+                self._idle.remove(worker)
+            if not self._closing:
+                LOG.error(
+                    "a planner worker process (pid %s) ended with exit code %s; starting another",
+                    worker.pid,
+                    worker.process.exitcode,
+                )
+                self._pool.remove(worker)
+                self._pool.append(self._start_worker())
                 self.restarts += 1
-                return self._executor.submit(_answer, payload, declared)
+            self._changed.notify_all()
+        if held is not None:
+            held.set_exception(
+                WorkerDiedError(
+                    "the planner worker process terminated abruptly while planning this "
+                    f"query (exit code {worker.process.exitcode})"
+                )
+            )
 
     def shutdown(self) -> None:
-        with self._lock:
-            self._executor.shutdown(wait=True)
+        """Let the workers finish every query submitted, then stop them."""
+        with self._changed:
+            self._closing = True
+            self._changed.wait_for(
+                lambda: not self._waiting and all(w.holding is None for w in self._pool)
+            )
+            workers = list(self._pool)
+        for worker in workers:
+            _send(worker, None)
+        for worker in workers:
+            worker.process.join(timeout=START_TIMEOUT_S)
+
+
+def _send(worker: _Worker, message: object) -> None:
+    """Send ``message`` to ``worker``; if it has died, its reader thread deals with that."""
+    with contextlib.suppress(OSError):
+        worker.connection.send(message)
 
 
 def planner_for(
@@ -158,45 +263,32 @@ def planner_for(
 # --- in the worker process ----------------------------------------------------------------------
 
 
-def _start_worker(
+def _serve(
+    connection: Connection,
     model: RobotModel,
     max_payload: int,
     max_reply: int,
     planner: PlanFunction | None,
     log_level: int,
-    ready: threading.Barrier,
 ) -> None:
-    """Initialise a worker process: signals, parent watch, logging, the handler."""
-    global _handler, _ready
+    """A worker process: load the handler, say so, then answer queries until told to stop
+    (``None``) or until the service's end of the pipe closes (the service ended)."""
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, name="twinarm-parent-watch", daemon=True).start()
     logging.basicConfig(level=log_level, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     logging.captureWarnings(True)  # as the service: numpy's warnings become log records
     bound_retained_memory()
-    _handler = Handler(model, max_payload=max_payload, max_reply=max_reply, planner=planner)
-    _handler.planner()  # import the planner now, not on the first query
-    _ready = ready
+    handler = Handler(model, max_payload=max_payload, max_reply=max_reply, planner=planner)
+    handler.planner()  # import the planner now, not on the first query
+    connection.send(os.getpid())
+    while True:
+        try:
+            query = connection.recv()
+        except (EOFError, OSError):
+            return
+        if query is None:
+            return
+        connection.send(handler.plan(*query))
 
 
-def _exit_with_parent() -> None:
-    """Wait for the service process to end (however it ends), then end this one."""
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        parent.join()
-        os._exit(0)
-
-
-def _wait_ready() -> int:
-    """Block until every worker process of the pool runs this; returns this one's id."""
-    assert _ready is not None
-    _ready.wait(timeout=START_TIMEOUT_S)
-    return os.getpid()
-
-
-def _answer(payload: bytes, declared: str | None) -> Outcome:
-    assert _handler is not None, "the worker process was not initialised"
-    return _handler.plan(payload, declared)
-
-
-__all__ = ["Planner", "PlannerPool", "ThreadPlanner", "planner_for"]
+__all__ = ["Planner", "PlannerPool", "ThreadPlanner", "WorkerDiedError", "planner_for"]

@@ -383,7 +383,7 @@ class PlannerClient:
             if raw is None:
                 raise self._timeout(key)
             return raw
-        if self._instances_up():
+        if self._instances.up() or self._instances_up():
             raise ServiceUnavailable(
                 f"no reply from {key}: a twinarm service is up under {self.namespace!r} (its "
                 f"liveliness token is seen) but this query got no reply: access control most "

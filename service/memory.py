@@ -3,7 +3,8 @@
 glibc's allocator keeps freed memory for reuse. Two patterns made the service's RSS grow and
 stay: a 100 MB query payload copied out of Zenoh into Python bytes (RSS 206 MB afterwards),
 and the planner's arrays for long motions (up to 200,000 samples, tens of MB each), which
-worker threads allocate in arenas of their own. :func:`bound_retained_memory` fixes glibc's
+planner threads allocate in arenas of their own. The service process and every planner
+process (``twinarm.service.workers``) call :func:`bound_retained_memory`, which fixes glibc's
 mmap threshold at :data:`MMAP_THRESHOLD_BYTES`, so that every larger block is mapped on its own
 and unmapped when freed (by default the threshold grows after each such block is freed, up to
 32 MiB, after which blocks of that size fragment the arenas instead);

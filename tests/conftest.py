@@ -62,7 +62,10 @@ def planner() -> Callable[..., Any]:
 
 @pytest.fixture
 def start_service(tmp_path: Path, endpoint: str) -> Iterator[Callable[..., Any]]:
-    """Start in-process services (``PlanningService``) on ``endpoint``; all stopped after."""
+    """Start in-process services (``PlanningService``) on ``endpoint``; all stopped after.
+
+    They plan on a thread of the test's process (``workers=0``) unless ``workers`` is given:
+    starting planner processes takes a second or two."""
     from twinarm.service.config import ServiceConfig
     from twinarm.service.server import PlanningService
 
@@ -71,6 +74,7 @@ def start_service(tmp_path: Path, endpoint: str) -> Iterator[Callable[..., Any]]
     def start(planner: Callable[..., Any] | None = None, **settings: Any) -> PlanningService:
         settings.setdefault("listen", (endpoint,))
         settings.setdefault("log_dir", tmp_path / "logs")
+        settings.setdefault("workers", 0)
         service = PlanningService(ServiceConfig(**settings), planner=planner).start()
         started.append(service)
         return service
@@ -172,3 +176,20 @@ def service_process(tmp_path: Path) -> Iterator[Callable[..., ServiceProcess]]:
         if service.process.poll() is None:
             service.process.kill()
             service.process.communicate(timeout=EXIT_TIMEOUT_S)
+
+
+@pytest.fixture
+def zenoh_router() -> Iterator[str]:
+    """A Zenoh router (zenoh-python in ``router`` mode) listening on a free loopback port;
+    yields its endpoint."""
+    import json
+
+    import zenoh
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    config = zenoh.Config()
+    config.insert_json5("mode", json.dumps("router"))
+    config.insert_json5("listen/endpoints", json.dumps([endpoint]))
+    config.insert_json5("scouting/multicast/enabled", "false")
+    with zenoh.open(config):
+        yield endpoint

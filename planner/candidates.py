@@ -146,8 +146,9 @@ def verify(request: Request, samples: Samples) -> ClosestApproach:
         request.velocity,
         request.acceleration,
     )
-    check_hands(model, samples.time, arm_points(model, samples.positions))
-    return closest_approach(model, samples.positions, request.safety)
+    p = arm_points(model, samples.positions)  # computed once, for both checks
+    check_hands(model, samples.time, p)
+    return closest_approach(model, samples.positions, request.safety, p)
 
 
 def _pin_ends(request: Request, samples: Samples) -> Samples:

@@ -8,9 +8,13 @@ The characteristic points of an arm are the base origin, the shoulder (frame 2),
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from weakref import WeakKeyDictionary
+
 import numpy as np
 
-from .model import ArmModel
+from .layout import ARM_COUNT, JOINTS_PER_ARM
+from .model import ArmModel, RobotModel
 
 BASE, SHOULDER, ELBOW, WRIST, HAND = range(5)
 POINT_FRAMES = (0, 2, 4, 6, 7)
@@ -94,6 +98,80 @@ def points(arm: ArmModel, q: np.ndarray) -> np.ndarray:
         shape (N, 5, 3), world frame, model units.
     """
     return frames(arm, q)[:, POINT_FRAMES][..., :3, 3]
+
+
+@dataclass(frozen=True, eq=False)
+class _Chains:
+    """Per-model constants of :func:`pair_points`, computed once per model.
+
+    Attributes:
+        offsets, a, cos_alpha, sin_alpha: shape (2, 7), the DH fields (rad, model units).
+        template: shape (2, 7, 4, 4): the DH transforms' entries that do not depend on theta.
+        bases: shape (2, 4, 4): both base frames.
+    """
+
+    offsets: np.ndarray
+    a: np.ndarray
+    cos_alpha: np.ndarray
+    sin_alpha: np.ndarray
+    template: np.ndarray
+    bases: np.ndarray
+
+
+_CHAINS: WeakKeyDictionary[RobotModel, _Chains] = WeakKeyDictionary()
+
+
+def _chains(model: RobotModel) -> _Chains:
+    """The model's :class:`_Chains` (cached: a model is immutable)."""
+    chains = _CHAINS.get(model)
+    if chains is None:
+        a, alpha, d, offsets = np.moveaxis(model.dh_rows, -1, 0)
+        cos_alpha, sin_alpha = np.cos(alpha), np.sin(alpha)
+        template = np.zeros((ARM_COUNT, JOINTS_PER_ARM, 4, 4))
+        template[..., 2, 1] = sin_alpha
+        template[..., 2, 2] = cos_alpha
+        template[..., 2, 3] = d
+        template[..., 3, 3] = 1.0
+        chains = _Chains(offsets, a, cos_alpha, sin_alpha, template, model.base_frames)
+        _CHAINS[model] = chains
+    return chains
+
+
+def pair_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Characteristic points of both arms in one batch.
+
+    The same standard DH chain, in the same order of operations, as :func:`points` of each arm
+    (bit-identical results) with the arms stacked, so that every numpy call serves both.
+
+    Args:
+        q: shape (N, 14), rad, the model's joint order.
+
+    Returns:
+        shape (N, 2, 5, 3), world frame, model units.
+    """
+    chains = _chains(model)
+    count = q.shape[0]
+    theta = q.reshape(count, ARM_COUNT, JOINTS_PER_ARM) + chains.offsets
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa, a = chains.cos_alpha, chains.sin_alpha, chains.a
+    T = np.empty((count, ARM_COUNT, JOINTS_PER_ARM, 4, 4))
+    T[...] = chains.template
+    T[..., 0, 0] = ct
+    T[..., 0, 1] = -st * ca
+    T[..., 0, 2] = st * sa
+    T[..., 0, 3] = a * ct
+    T[..., 1, 0] = st
+    T[..., 1, 1] = ct * ca
+    T[..., 1, 2] = -ct * sa
+    T[..., 1, 3] = a * st
+    out = np.empty((count, ARM_COUNT, len(POINT_FRAMES), 3))
+    out[:, :, BASE] = chains.bases[:, :3, 3]
+    frame = chains.bases
+    for joint in range(JOINTS_PER_ARM):
+        frame = frame @ T[:, :, joint]
+        if joint + 1 in POINT_FRAMES:
+            out[:, :, POINT_FRAMES.index(joint + 1)] = frame[..., :3, 3]
+    return out
 
 
 SHELL_SAMPLES = 721

@@ -139,20 +139,45 @@ class RobotModel:
     joint_names: tuple[str, ...]
     arms: tuple[ArmModel, ArmModel]
 
-    @property
+    @cached_property
     def position_limits(self) -> np.ndarray:
-        """Shape (14, 2), rad."""
-        return np.vstack([arm.position_limits for arm in self.arms])
+        """Shape (14, 2), rad (read-only, computed once)."""
+        return _read_only(np.vstack([arm.position_limits for arm in self.arms]))
 
-    @property
+    @cached_property
     def velocity_limits(self) -> np.ndarray:
-        """Shape (14,), rad/s."""
-        return np.concatenate([arm.velocity_limits for arm in self.arms])
+        """Shape (14,), rad/s (read-only, computed once)."""
+        return _read_only(np.concatenate([arm.velocity_limits for arm in self.arms]))
 
-    @property
+    @cached_property
     def acceleration_limits(self) -> np.ndarray:
-        """Shape (14,), rad/s^2."""
-        return np.concatenate([arm.acceleration_limits for arm in self.arms])
+        """Shape (14,), rad/s^2 (read-only, computed once)."""
+        return _read_only(np.concatenate([arm.acceleration_limits for arm in self.arms]))
+
+    @cached_property
+    def dh_rows(self) -> np.ndarray:
+        """Shape (2, 7, 4): both arms' DH rows ``[a, alpha, d, theta_offset]`` (read-only)."""
+        return _read_only(np.stack([arm.dh for arm in self.arms]))
+
+    @cached_property
+    def base_frames(self) -> np.ndarray:
+        """Shape (2, 4, 4): both arms' base frames in the world frame (read-only)."""
+        frames = np.zeros((ARM_COUNT, 4, 4))
+        for frame, arm in zip(frames, self.arms, strict=True):
+            frame[:3, :3] = arm.base_rotation
+            frame[:3, 3] = arm.base_xyz
+            frame[3, 3] = 1.0
+        return _read_only(frames)
+
+    @cached_property
+    def joint_reach(self) -> np.ndarray:
+        """Shape (14,), model units: the chain length (sum of ``|d|``) beyond each joint's frame
+        origin, the farthest any point of the arm is from that joint's axis (read-only)."""
+        reach = []
+        for arm in self.arms:
+            d = np.abs(arm.dh[:, 2])
+            reach.extend(float(d[j:].sum()) for j in range(JOINTS_PER_ARM))
+        return _read_only(np.array(reach))
 
     def to_document(self) -> dict[str, Any]:
         """The model document of design section 3."""
@@ -168,6 +193,12 @@ class RobotModel:
     def from_document(cls, document: Any) -> RobotModel:
         """Validate a model document and build the model; raises ``INVALID_MODEL``."""
         return _parse_model(document)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, marked read-only: a model's cached arrays are shared by every caller."""
+    array.setflags(write=False)
+    return array
 
 
 def load_model(path: str | Path) -> RobotModel:

@@ -79,10 +79,8 @@ def plan(
     q_start = _joints(model, "start", start)
     q_goal = _joints(model, "goal", goal)
     safety = model.safety_distance if options.safety_distance is None else options.safety_distance
-    ends = arm_points(model, np.stack([q_start, q_goal]))
-    for name, k in (("start", 0), ("goal", 1)):
-        _check_endpoint(model, name, ends[k : k + 1], safety)
     if np.array_equal(q_start, q_goal):
+        _check_endpoints(model, q_start, q_goal, safety)
         return _rest(model, q_start, safety, time.perf_counter() - clock)
     request = Request(
         model,
@@ -98,7 +96,11 @@ def plan(
     attempts: list[Attempt] = []
     stages: dict[str, float] = {}
     last_error: PlanningError | None = None
+    ends_checked = False
     for methods in rounds:
+        if methods != ("direct",) and not ends_checked:
+            _check_endpoints(model, q_start, q_goal, safety)
+            ends_checked = True
         best: Motion | None = None
         for method in methods:
             tick = time.perf_counter()
@@ -106,6 +108,8 @@ def plan(
                 motion = CANDIDATES[method](request)
             except PlanningError as error:
                 if error.code not in RETRIED_CODES:
+                    if not ends_checked:  # a refused start or goal is the better answer
+                        _check_endpoints(model, q_start, q_goal, safety)
                     raise
                 stages[method] = time.perf_counter() - tick
                 attempts.append(Attempt(method, error.code, error.message))
@@ -117,8 +121,12 @@ def plan(
             if best is None or motion.duration < best.duration:
                 best = motion
         if best is not None:
+            if not (ends_checked or _ends_covered(best, q_start, q_goal)):
+                _check_endpoints(model, q_start, q_goal, safety)
             timing = Timing(time.perf_counter() - clock, stages)
             return _plan(model, best, safety, tuple(attempts), timing)
+    if not ends_checked:
+        _check_endpoints(model, q_start, q_goal, safety)
     assert last_error is not None
     raise PlanningError(
         last_error.code,
@@ -261,6 +269,8 @@ def _joints(model: RobotModel, name: str, values: Sequence[float] | np.ndarray) 
             {"field": name},
         )
     limits = model.position_limits
+    if bool((np.isfinite(q) & (q >= limits[:, 0]) & (q <= limits[:, 1])).all()):
+        return q  # the common case at once; else the first bad joint, named, below
     for j, value in enumerate(q):
         joint = model.joint_names[j]
         if not math.isfinite(value):
@@ -285,15 +295,36 @@ def _joints(model: RobotModel, name: str, values: Sequence[float] | np.ndarray) 
     return q
 
 
-def _check_endpoint(model: RobotModel, name: str, p: np.ndarray, safety: float) -> None:
-    """Refuse a start or goal (points (1, 2, 5, 3)) that is itself in collision or bent."""
+def _ends_covered(motion: Motion, q_start: np.ndarray, q_goal: np.ndarray) -> bool:
+    """Whether the verification of ``motion`` also checked the start and the goal as
+    :func:`_check_endpoints` would: its first and last samples are exactly them, and the
+    verification holds every sample to the same hand limits and safety distance."""
+    positions = motion.samples.positions
+    return bool(np.array_equal(positions[0], q_start) and np.array_equal(positions[-1], q_goal))
+
+
+def _check_endpoints(
+    model: RobotModel, q_start: np.ndarray, q_goal: np.ndarray, safety: float
+) -> None:
+    """Refuse a start or a goal (each (14,), rad) that is itself in collision or bent: both in
+    one batch, the start's error first."""
+    ends = arm_points(model, np.stack([q_start, q_goal]))
+    distances = link_distances(ends)[0]
+    for k, name in enumerate(("start", "goal")):
+        _check_endpoint(model, name, ends[k : k + 1], distances[k], safety)
+
+
+def _check_endpoint(
+    model: RobotModel, name: str, p: np.ndarray, distances: np.ndarray, safety: float
+) -> None:
+    """Refuse a start or goal (points (1, 2, 5, 3), link distances (4, 4)) that is itself in
+    collision or bent."""
     violation = hand_violation(model, p)
     if violation is not None:
         del violation["sample"]
         raise PlanningError(
             OUT_OF_LIMITS, f"{name}: {hand_message(violation)}", {**violation, "field": name}
         )
-    distances = link_distances(p)[0][0]
     i, j = divmod(int(distances.argmin()), 4)
     if distances[i, j] < safety:
         arm1, arm2 = (arm.name for arm in model.arms)

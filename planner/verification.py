@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from .distance import segment_distance
+from .distance import segment_parameters
 from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, PlanningError
 from .geometry import dot, norm
-from .kinematics import ELBOW, HAND, WRIST, points
+from .kinematics import ELBOW, HAND, WRIST, pair_points
 from .layout import ARMS, JOINT_COUNT
 from .model import RobotModel
 from .result import LINK_NAMES
@@ -51,30 +51,67 @@ class ClosestApproach:
 
 
 def arm_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    """Characteristic points (N, 2, 5, 3) of configurations q (N, 14)."""
-    return np.stack(
-        [points(arm, q[:, own]) for own, arm in zip(ARMS, model.arms, strict=True)], axis=1
-    )
+    """Characteristic points (N, 2, 5, 3) of configurations q (N, 14), both arms in one batch
+    (:func:`~.kinematics.pair_points`)."""
+    return pair_points(model, q)
 
 
 def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Distances (N, 4, 4) between link i of arm 1 and link j of arm 2, with the s, t params."""
-    a0, a1 = p[:, 0, :-1][:, :, None], p[:, 0, 1:][:, :, None]
-    b0, b1 = p[:, 1, :-1][:, None, :], p[:, 1, 1:][:, None, :]
-    return segment_distance(a0, a1, b0, b1)
+    """Distances (N, 4, 4) between link i of arm 1 and link j of arm 2 of points p
+    (N, 2, 5, 3), with the s, t params (N, 4, 4) (views of :func:`pair_distances`)."""
+    count = p.shape[0]
+    return tuple(  # type: ignore[return-value]
+        x.T.reshape(count, LINK_COUNT, LINK_COUNT) for x in pair_distances(p)
+    )
+
+
+LINK_COUNT = 4
+"""Links per arm (segments between consecutive characteristic points)."""
+_PAIR_FIRST = np.repeat(np.arange(LINK_COUNT), LINK_COUNT)
+"""Shape (16,): pair ``k = 4 i + j`` joins link i of arm 1 (points i, i + 1) ..."""
+_PAIR_SECOND = LINK_COUNT + 1 + np.tile(np.arange(LINK_COUNT), LINK_COUNT)
+"""... and link j of arm 2 (points 5 + j, 6 + j of the 10 points of both arms)."""
+_MINUENDS = np.stack([_PAIR_FIRST + 1, _PAIR_SECOND + 1, _PAIR_FIRST])
+_SUBTRAHENDS = np.stack([_PAIR_FIRST, _PAIR_SECOND, _PAIR_SECOND])
+"""Shapes (3, 16): ``d1 = A1 - A0``, ``d2 = B1 - B0`` and ``r = A0 - B0`` of every pair."""
+_DOT_LEFT, _DOT_RIGHT = np.array([0, 0, 0, 1, 1]), np.array([0, 1, 2, 1, 2])
+"""Factors of the five dot products ``d1.d1, d1.d2, d1.r, d2.d2, d2.r``."""
+
+
+def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 16 link pairs' distances of points p (N, 2, 5, 3), with the s, t params of the
+    closest points: each shape (16, N), pair ``k = 4 i + j`` (link i of arm 1, link j of arm 2).
+
+    The arithmetic of :func:`~.distance.segment_distance`, bit for bit, on arrays laid out
+    with the samples on the last axis and every pair's vectors gathered at once, so that a
+    handful of large numpy calls do the work of many small ones. The three-term dot products
+    are summed in the order ``(x0 + x2) + x1`` that numpy's ``einsum`` (and so
+    :func:`~.geometry.dot`) uses for them.
+    """
+    points = np.ascontiguousarray(p.reshape(p.shape[0], -1, 3).transpose(1, 2, 0))  # (10, 3, N)
+    vectors = points[_MINUENDS] - points[_SUBTRAHENDS]  # (3, 16, 3, N): d1, d2, r
+    products = vectors[_DOT_LEFT] * vectors[_DOT_RIGHT]  # (5, 16, 3, N)
+    a, b, c, e, f = (products[:, :, 0] + products[:, :, 2]) + products[:, :, 1]
+    s, t = segment_parameters(a, b, c, e, f)
+    gap = (points[_PAIR_FIRST] + s[:, None] * vectors[0]) - (
+        points[_PAIR_SECOND] + t[:, None] * vectors[1]
+    )
+    squares = gap * gap
+    return np.sqrt((squares[:, 0] + squares[:, 2]) + squares[:, 1]), s, t
 
 
 def joint_reach(model: RobotModel) -> np.ndarray:
-    """Shape (14,): chain length (model units) beyond each joint's frame origin."""
-    reach = []
-    for arm in model.arms:
-        d = np.abs(arm.dh[:, 2])
-        reach.extend(float(d[j:].sum()) for j in range(7))
-    return np.array(reach)
+    """Shape (14,): chain length (model units) beyond each joint's frame origin (read-only,
+    computed once per model)."""
+    return model.joint_reach
 
 
-def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> ClosestApproach:
-    """Least inter-arm link distance over the joint path through samples q (N, 14).
+def closest_approach(
+    model: RobotModel, q: np.ndarray, safety: float, p: np.ndarray | None = None
+) -> ClosestApproach:
+    """Least inter-arm link distance over the joint path through samples q (N, 14); ``p``
+    (N, 2, 5, 3), if given, are the samples' points (:func:`arm_points` of q), computed once
+    for all the checks.
 
     Raises:
         PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
@@ -85,26 +122,28 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
     index = np.arange(q.shape[0], dtype=float)
     # Whether each pair of consecutive rows of q is an interval of the path: after a
     # subdivision q holds the pieces of several intervals one after another, and the step from
-    # the last point of one to the first of the next is no motion of the path.
-    interval = np.ones(max(q.shape[0] - 1, 0), dtype=bool)
+    # the last point of one to the first of the next is no motion of the path (None: every
+    # pair is, before any subdivision).
+    interval: np.ndarray | None = None
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
-        p = arm_points(model, q)
-        distances, s, t = link_distances(p)
-        flat = distances.reshape(len(q), -1)
-        nearest = flat.min(axis=1)
+        if p is None or depth > 0:
+            p = arm_points(model, q)
+        distances, s, t = pair_distances(p)
+        nearest = distances.min(axis=0)
         k = int(nearest.argmin())
         if best is None or nearest[k] < best.distance:
-            i, j = divmod(int(flat[k].argmin()), 4)
-            pa = p[k, 0, i] + s[k, i, j] * (p[k, 0, i + 1] - p[k, 0, i])
-            pb = p[k, 1, j] + t[k, i, j] * (p[k, 1, j + 1] - p[k, 1, j])
+            pair = int(distances[:, k].argmin())
+            i, j = divmod(pair, LINK_COUNT)
+            pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
+            pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
             best = ClosestApproach(float(nearest[k]), float(index[k]), (i, j), (pa, pb))
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
             return best
-        motion = np.abs(np.diff(q, axis=0)) * reach
-        bound = sum(motion[:, own].sum(axis=1) for own in ARMS)
-        uncertain = np.flatnonzero(interval & ((nearest[:-1] + nearest[1:] - bound) / 2 < safety))
+        bound = _motion_bound(q, reach)
+        unsafe = (nearest[:-1] + nearest[1:] - bound) / 2 < safety
+        uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
         if uncertain.size == 0:
             return best
         if depth == MAX_SUBDIVISION_DEPTH:
@@ -127,6 +166,14 @@ def closest_approach(model: RobotModel, q: np.ndarray, safety: float) -> Closest
         index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
         interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
     raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _motion_bound(q: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Shape (N - 1,), model units: the bound ``B1 + B2`` on how far any point of either arm
+    moves between consecutive samples q (N, 14), ``B = sum_j |dq_j| reach_j`` per arm."""
+    motion = np.abs(np.diff(q, axis=0)) * reach
+    per_arm = motion.reshape(-1, len(ARMS), JOINT_COUNT // len(ARMS)).sum(axis=2)
+    return per_arm[:, 0] + per_arm[:, 1]
 
 
 def _collision(
@@ -157,7 +204,41 @@ def check_limits(
     velocity_limits: np.ndarray,
     acceleration_limits: np.ndarray,
 ) -> None:
-    """Raise ``OUT_OF_LIMITS`` naming the joint and time of the first limit violation."""
+    """Raise ``OUT_OF_LIMITS`` naming the joint and time of the first limit violation.
+
+    The position check compares with the limits widened by :data:`POSITION_TOLERANCE`, the
+    velocity and acceleration checks ``|value|`` with the limits times
+    ``1 +`` :data:`LIMIT_TOLERANCE` (the same as comparing with both signed bounds)."""
+    if (
+        _within(q, *_position_bounds(model))
+        and bool((np.abs(v) <= velocity_limits * (1 + LIMIT_TOLERANCE)).all())
+        and bool((np.abs(a) <= acceleration_limits * (1 + LIMIT_TOLERANCE)).all())
+    ):
+        return
+    _raise_limit(model, time, q, v, a, velocity_limits, acceleration_limits)
+
+
+def _position_bounds(model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    """Shapes (14,), (14,), rad: the position limits widened by :data:`POSITION_TOLERANCE`."""
+    limits = model.position_limits
+    return limits[:, 0] - POSITION_TOLERANCE, limits[:, 1] + POSITION_TOLERANCE
+
+
+def _within(values: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether every row of values (N, 14) lies within [lo, hi] (each (14,))."""
+    return bool(((values >= lo) & (values <= hi)).all())
+
+
+def _raise_limit(
+    model: RobotModel,
+    time: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    velocity_limits: np.ndarray,
+    acceleration_limits: np.ndarray,
+) -> None:
+    """Raise the ``OUT_OF_LIMITS`` error of :func:`check_limits`' first violation."""
     limits = model.position_limits
     checks = (
         (
@@ -228,8 +309,12 @@ def hand_violation(model: RobotModel, p: np.ndarray) -> dict[str, Any] | None:
 
     Returned as an error detail: ``arm`` (name), ``sample`` (index), ``angle`` and ``limit`` (deg).
     """
+    if all(arm.min_hand_forearm_angle is None for arm in model.arms):
+        return None
     cosines = hand_direction_cosines(p)
     least = least_hand_cosines(model)
+    if bool((cosines >= least).all()):
+        return None
     for i, arm in enumerate(model.arms):
         if arm.min_hand_forearm_angle is None:
             continue

@@ -41,7 +41,7 @@ from functools import cached_property
 import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
-from .kinematics import POINT_FRAMES, base_transform, dh_matrices
+from .kinematics import pair_points
 from .layout import JOINT_COUNT, JOINTS_PER_ARM
 from .model import RobotModel
 from .verification import (
@@ -49,7 +49,7 @@ from .verification import (
     hand_direction_cosines,
     joint_reach,
     least_hand_cosines,
-    link_distances,
+    pair_distances,
 )
 
 SUBDIVISIONS = 8
@@ -94,31 +94,10 @@ class Validity:
         safety = model.safety_distance if safety_distance is None else safety_distance
         return cls(model, float(safety) * (1.0 + margin))
 
-    @cached_property
-    def _dh(self) -> np.ndarray:
-        """Shape (2, 7, 4): both arms' DH rows ``[a, alpha, d, theta_offset]``."""
-        return np.stack([arm.dh for arm in self.model.arms])
-
-    @cached_property
-    def _bases(self) -> np.ndarray:
-        """Shape (2, 4, 4): both arms' base frames in the world frame."""
-        return np.stack([base_transform(arm) for arm in self.model.arms])
-
     def _points(self, q: np.ndarray) -> np.ndarray:
-        """Characteristic points (N, 2, 5, 3) of q (N, 14), both arms in one batch: the same
-        standard DH chain, in the same order of operations, as
-        :func:`~twinarm.planner.kinematics.points` (bit-identical results, half the calls)."""
-        a, alpha, d, offsets = np.moveaxis(self._dh, -1, 0)
-        theta = q.reshape(-1, 2, JOINTS_PER_ARM) + offsets
-        T = dh_matrices(theta, a, alpha, d)
-        out = np.empty((theta.shape[0], 2, len(POINT_FRAMES), 3))
-        frame = np.broadcast_to(self._bases, (theta.shape[0], 2, 4, 4))
-        out[:, :, 0] = frame[..., :3, 3]
-        for i in range(JOINTS_PER_ARM):
-            frame = frame @ T[:, :, i]
-            if i + 1 in POINT_FRAMES:
-                out[:, :, POINT_FRAMES.index(i + 1)] = frame[..., :3, 3]
-        return out
+        """Characteristic points (N, 2, 5, 3) of q (N, 14), both arms in one batch
+        (:func:`~twinarm.planner.kinematics.pair_points`)."""
+        return pair_points(self.model, q)
 
     @cached_property
     def _reach(self) -> np.ndarray:
@@ -220,7 +199,7 @@ class Validity:
 
     def _distances(self, p: np.ndarray) -> np.ndarray:
         """Shape (N,): least link distance of points p (N, 2, 5, 3)."""
-        return link_distances(p)[0].reshape(p.shape[0], -1).min(axis=1)
+        return pair_distances(p)[0].min(axis=0)
 
     def _in_limits(self, q: np.ndarray) -> np.ndarray:
         """Shape (N,) bool: q (N, 14) within the position limits."""

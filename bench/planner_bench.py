@@ -1,24 +1,29 @@
 """Benchmark (not a test): wall time, stage breakdown and success rate of ``plan()``.
 
-    python bench/planner_bench.py [--count 200] [--crossing 100] [--uniform 100] [--seed 0]
-                                  [--preset default]
+    python bench/planner_bench.py [--count 60] [--crossing 60] [--uniform 60] [--seed 0]
+                                  [--preset default,paper]
 
-Plans a seeded suite of :mod:`twinarm.evaluation.scenarios` (``--count`` random, ``--crossing``
-crossing and ``--uniform`` uniform scenarios of ``--preset``, the last drawn over the whole
-joint ranges), one plan each after one warm-up plan, in this process, and prints per family
-(random, crossing, uniform):
+For each preset of ``--preset`` (comma-separated; default both), plans a seeded suite of
+:mod:`twinarm.evaluation.scenarios` (``--count`` random, ``--crossing`` crossing and
+``--uniform`` uniform scenarios, the last drawn over the whole joint ranges; by default a third
+each, as the default evaluation splits its suite), one plan each after one warm-up plan, in this
+process, and prints:
 
-- the wall time per plan (``time.perf_counter`` around ``plan()``): median and p99, over the
-  successful plans and over all (failures included);
-- the median of each ``report.timing.stages`` entry (successful plans only: an error carries no
-  timing);
-- the success rate, and the failures by code with their most frequent messages (numbers
-  replaced by ``#``).
+- per family (random, crossing, uniform): the wall time per plan (``time.perf_counter`` around
+  ``plan()``), median and p99, over the successful plans and over all (failures included); the
+  median of each ``report.timing.stages`` entry (successful plans only: an error carries no
+  timing); the success rate, and the failures by code with their most frequent messages
+  (numbers replaced by ``#``);
+- per method returned (``report.method``: direct, coordinated, paper, fallback; and the refused
+  requests): the number of plans, median and p99 of the wall time, against the issue's aims for
+  direct plans (median <= 300 us, p99 <= 1 ms);
+- over all plans of the suite (refusals included): median and p99, against the aim of a median
+  <= 2 ms.
 
-The issue's aims are a median <= 300 us and a p99 <= 1 ms per plan. One run on a possibly shared
-machine: figures are printed, never asserted. Address space is capped (``--memory-gb``) so a plan
-that would exhaust the machine's memory fails with ``MemoryError`` (counted as a failure) instead
-of taking the machine down.
+One run on a possibly shared machine: figures are printed, never asserted; the machine note
+gives the load average before and after. Address space is capped (``--memory-gb``) so a plan
+that would exhaust the machine's memory fails with ``MemoryError`` (counted as a failure)
+instead of taking the machine down.
 """
 
 from __future__ import annotations
@@ -46,9 +51,17 @@ from twinarm.evaluation.scenarios import (
 from twinarm.planner import PLANNER_VERSION, PlanningError, RobotModel, plan, preset
 
 AIM_MEDIAN_S = 300e-6
-"""The issue's aim for the median wall time per plan, s."""
+"""The issue's aim for the median wall time per direct plan, s."""
 AIM_P99_S = 1e-3
-"""The issue's aim for the 99th percentile of the wall time per plan, s."""
+"""The issue's aim for the 99th percentile of the wall time per direct plan, s."""
+AIM_SUITE_MEDIAN_S = 2e-3
+"""The issue's aim for the median wall time over all plans of the default suite, s."""
+METHODS = ("direct", "coordinated", "paper", "paper_strategy", "fallback")
+"""Methods a plan can report, in the order printed (those with no plan are left out)."""
+SHARE = 60
+"""Default scenarios per family (a third each, as the default evaluation splits its suite)."""
+REFUSED = "refused"
+"""The row of the requests no method planned."""
 MESSAGES_SHOWN = 3
 """Most frequent failure messages printed per code."""
 REPO = Path(__file__).resolve().parents[1]
@@ -64,6 +77,7 @@ class Outcome:
     message: str = ""
     stages: dict[str, float] = field(default_factory=dict)
     total: float = 0.0
+    method: str = REFUSED
 
 
 def machine_note() -> str:
@@ -87,8 +101,17 @@ def machine_note() -> str:
     return (
         f"machine: {os.cpu_count()} CPUs ({platform.machine()}, {platform.system()}), "
         f"Python {platform.python_version()}, numpy {np.__version__}; "
-        f"planner {PLANNER_VERSION}, commit {commit}"
+        f"planner {PLANNER_VERSION}, commit {commit}; {load_note()}"
     )
+
+
+def load_note() -> str:
+    """The machine's load average over 1, 5 and 15 minutes (other work slows every figure)."""
+    try:
+        loads = os.getloadavg()
+    except OSError:  # pragma: no cover - platform without it
+        return "load average unknown"
+    return "load average " + ", ".join(f"{x:.2f}" for x in loads)
 
 
 def cap_memory(gigabytes: float) -> None:
@@ -113,7 +136,14 @@ def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
         return Outcome(scenario.name, wall, "MemoryError", "address space cap reached")
     wall = time.perf_counter() - began
     timing = result.report.timing
-    return Outcome(scenario.name, wall, None, stages=dict(timing.stages), total=timing.total)
+    return Outcome(
+        scenario.name,
+        wall,
+        None,
+        stages=dict(timing.stages),
+        total=timing.total,
+        method=result.report.method,
+    )
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -173,7 +203,8 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
                 f"  {name:<14} {fmt_time(value):>10}  ({100.0 * value / median_total:5.1f} % of "
                 f"the median total; p99 {fmt_time(percentile(values, 99))})"
             )
-        rest = [o.total - sum(o.stages.values()) for o in ok]
+        # top-level stages only: "paper.path" and the like are parts of "paper"
+        rest = [o.total - sum(v for k, v in o.stages.items() if "." not in k) for o in ok]
         lines.append(
             f"  {'rest':<14} {fmt_time(statistics.median(rest)):>10}  (total minus the stages: "
             f"input checks, the report, and earlier push distances that failed; p99 "
@@ -200,21 +231,31 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
     return lines
 
 
-def suite_arguments(description: str) -> argparse.ArgumentParser:
-    """The command-line options that choose a seeded suite, shared by the planner benchmarks."""
+def suite_arguments(
+    description: str, count: int = 200, others: int | None = None, presets: str = "default"
+) -> argparse.ArgumentParser:
+    """The command-line options that choose a seeded suite, shared by the planner benchmarks:
+    ``count`` random scenarios by default, ``others`` crossing and uniform ones (``None``:
+    ``--count`` / 2), model ``presets``."""
     parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--count", type=int, default=200, help="random scenarios (default 200)")
     parser.add_argument(
-        "--crossing", type=int, default=None, help="crossing scenarios (default count / 2)"
+        "--count", type=int, default=count, help=f"random scenarios (default {count})"
+    )
+    others_help = "count / 2" if others is None else str(others)
+    parser.add_argument(
+        "--crossing",
+        type=int,
+        default=others,
+        help=f"crossing scenarios (default {others_help})",
     )
     parser.add_argument(
         "--uniform",
         type=int,
-        default=None,
-        help="scenarios drawn over the whole joint ranges (default count / 2)",
+        default=others,
+        help=f"scenarios drawn over the whole joint ranges (default {others_help})",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the suite (default 0)")
-    parser.add_argument("--preset", default="default", help="model preset (default 'default')")
+    parser.add_argument("--preset", default=presets, help=f"model preset (default {presets!r})")
     parser.add_argument(
         "--memory-gb", type=float, default=4.0, help="address-space cap, GiB (default 4)"
     )
@@ -242,15 +283,42 @@ def describe_suites(suites: dict[str, list[Scenario]]) -> str:
     return " + ".join(f"{len(s)} {family}" for family, s in suites.items()) + " scenarios"
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = suite_arguments(__doc__.split("\n\n")[0]).parse_args(argv)
-    cap_memory(args.memory_gb)
-    model = preset(args.preset)
-    print(machine_note())
+def method_lines(outcomes: list[Outcome]) -> list[str]:
+    """Printed lines of the per-method and whole-suite figures of one preset."""
+    lines = ["per method (wall time per plan; refused: the requests no method planned):"]
+    for method in (*METHODS, REFUSED):
+        walls = [o.wall for o in outcomes if o.method == method]
+        if not walls:
+            continue
+        aim = ""
+        if method == "direct":
+            median, p99 = statistics.median(walls), percentile(walls, 99)
+            aim = (
+                f"  (aims: median <= {fmt_time(AIM_MEDIAN_S)} "
+                f"{'met' if median <= AIM_MEDIAN_S else 'missed'}, p99 <= "
+                f"{fmt_time(AIM_P99_S)} {'met' if p99 <= AIM_P99_S else 'missed'})"
+            )
+        lines.append(
+            f"  {method:<14} n={len(walls):<4d} median {fmt_time(statistics.median(walls)):>9}"
+            f"  p99 {fmt_time(percentile(walls, 99)):>9}{aim}"
+        )
+    walls = [o.wall for o in outcomes]
+    median = statistics.median(walls)
+    lines.append(
+        f"all plans (n={len(walls)}, refusals included): median {fmt_time(median)}, p99 "
+        f"{fmt_time(percentile(walls, 99))} (aim: median <= {fmt_time(AIM_SUITE_MEDIAN_S)} "
+        f"{'met' if median <= AIM_SUITE_MEDIAN_S else 'missed'})"
+    )
+    return lines
+
+
+def bench_preset(name: str, args: argparse.Namespace) -> None:
+    """Plan and print the figures of one preset's suite."""
+    model = preset(name)
     began = time.perf_counter()
     suites = seeded_suites(model, args)
     print(
-        f"suite: model {model.name!r} (preset {args.preset!r}), seed {args.seed}, "
+        f"=== suite: model {model.name!r} (preset {name!r}), seed {args.seed}, "
         f"{describe_suites(suites)}, generated in "
         f"{fmt_time(time.perf_counter() - began)} (not timed below)"
     )
@@ -259,11 +327,26 @@ def main(argv: list[str] | None = None) -> int:
         outcome = timed_plan(model, warm)
         print(f"warm-up: {warm.name}: {outcome.code or 'OK'} in {fmt_time(outcome.wall)}")
     print("one run, one plan at a time, time.perf_counter around plan(); p99 = numpy percentile")
-    began = time.perf_counter()
+    everything: list[Outcome] = []
     for family, scenarios in suites.items():
         outcomes = [timed_plan(model, s) for s in scenarios]
+        everything += outcomes
         print("\n".join(summarise(family, outcomes)), flush=True)
-    print(f"benchmark wall time: {fmt_time(time.perf_counter() - began)}")
+    if everything:
+        print("\n".join(method_lines(everything)), flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = suite_arguments(
+        __doc__.split("\n\n")[0], count=SHARE, others=SHARE, presets="default,paper"
+    )
+    args = parser.parse_args(argv)
+    cap_memory(args.memory_gb)
+    print(machine_note())
+    began = time.perf_counter()
+    for name in args.preset.split(","):
+        bench_preset(name.strip(), args)
+    print(f"benchmark wall time: {fmt_time(time.perf_counter() - began)}; {load_note()}")
     return 0
 
 

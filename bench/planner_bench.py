@@ -15,8 +15,9 @@ process, and prints:
   timing); the success rate, and the failures by code with their most frequent messages
   (numbers replaced by ``#``);
 - per method returned (``report.method``: direct, coordinated, paper, fallback; and the refused
-  requests): the number of plans, median and p99 of the wall time, against the issue's aims for
-  direct plans (median <= 300 us, p99 <= 1 ms);
+  requests): the number of plans, median and p99 of the wall time (and of this thread's CPU
+  time, which leaves out what other work on a shared machine adds), against the issue's aims
+  for direct plans (median <= 300 us, p99 <= 1 ms);
 - over all plans of the suite (refusals included): median and p99, against the aim of a median
   <= 2 ms.
 
@@ -78,6 +79,7 @@ class Outcome:
     stages: dict[str, float] = field(default_factory=dict)
     total: float = 0.0
     method: str = REFUSED
+    cpu: float = 0.0
 
 
 def machine_note() -> str:
@@ -124,17 +126,19 @@ def cap_memory(gigabytes: float) -> None:
 
 
 def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
-    """Plan one scenario; the wall time includes everything ``plan()`` does."""
-    began = time.perf_counter()
+    """Plan one scenario; the wall time includes everything ``plan()`` does, and so does the
+    CPU time of this thread (``time.thread_time``: what other work on a shared machine adds
+    to the wall time, it leaves out)."""
+    began, began_cpu = time.perf_counter(), time.thread_time()
     try:
         result = plan(model, scenario.start, scenario.goal)
     except PlanningError as error:
-        wall = time.perf_counter() - began
-        return Outcome(scenario.name, wall, error.code, error.message)
+        wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
+        return Outcome(scenario.name, wall, error.code, error.message, cpu=cpu)
     except MemoryError:
-        wall = time.perf_counter() - began
-        return Outcome(scenario.name, wall, "MemoryError", "address space cap reached")
-    wall = time.perf_counter() - began
+        wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
+        return Outcome(scenario.name, wall, "MemoryError", "address space cap reached", cpu=cpu)
+    wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
     timing = result.report.timing
     return Outcome(
         scenario.name,
@@ -143,6 +147,7 @@ def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
         stages=dict(timing.stages),
         total=timing.total,
         method=result.report.method,
+        cpu=cpu,
     )
 
 
@@ -285,11 +290,15 @@ def describe_suites(suites: dict[str, list[Scenario]]) -> str:
 
 def method_lines(outcomes: list[Outcome]) -> list[str]:
     """Printed lines of the per-method and whole-suite figures of one preset."""
-    lines = ["per method (wall time per plan; refused: the requests no method planned):"]
+    lines = [
+        "per method (wall time per plan, and this thread's CPU time; refused: the requests no "
+        "method planned):"
+    ]
     for method in (*METHODS, REFUSED):
         walls = [o.wall for o in outcomes if o.method == method]
         if not walls:
             continue
+        cpus = [o.cpu for o in outcomes if o.method == method]
         aim = ""
         if method == "direct":
             median, p99 = statistics.median(walls), percentile(walls, 99)
@@ -300,13 +309,17 @@ def method_lines(outcomes: list[Outcome]) -> list[str]:
             )
         lines.append(
             f"  {method:<14} n={len(walls):<4d} median {fmt_time(statistics.median(walls)):>9}"
-            f"  p99 {fmt_time(percentile(walls, 99)):>9}{aim}"
+            f"  p99 {fmt_time(percentile(walls, 99)):>9}  | cpu median "
+            f"{fmt_time(statistics.median(cpus)):>9}  p99 {fmt_time(percentile(cpus, 99)):>9}"
+            f"{aim}"
         )
     walls = [o.wall for o in outcomes]
     median = statistics.median(walls)
+    cpus = [o.cpu for o in outcomes]
     lines.append(
         f"all plans (n={len(walls)}, refusals included): median {fmt_time(median)}, p99 "
-        f"{fmt_time(percentile(walls, 99))} (aim: median <= {fmt_time(AIM_SUITE_MEDIAN_S)} "
+        f"{fmt_time(percentile(walls, 99))} | cpu median {fmt_time(statistics.median(cpus))}, "
+        f"p99 {fmt_time(percentile(cpus, 99))} (aim: median <= {fmt_time(AIM_SUITE_MEDIAN_S)} "
         f"{'met' if median <= AIM_SUITE_MEDIAN_S else 'missed'})"
     )
     return lines

@@ -74,8 +74,6 @@ _PAIR_SECOND = LINK_COUNT + 1 + np.tile(np.arange(LINK_COUNT), LINK_COUNT)
 _MINUENDS = np.stack([_PAIR_FIRST + 1, _PAIR_SECOND + 1, _PAIR_FIRST])
 _SUBTRAHENDS = np.stack([_PAIR_FIRST, _PAIR_SECOND, _PAIR_SECOND])
 """Shapes (3, 16): ``d1 = A1 - A0``, ``d2 = B1 - B0`` and ``r = A0 - B0`` of every pair."""
-_DOT_LEFT, _DOT_RIGHT = np.array([0, 0, 0, 1, 1]), np.array([0, 1, 2, 1, 2])
-"""Factors of the five dot products ``d1.d1, d1.d2, d1.r, d2.d2, d2.r``."""
 
 
 def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -83,21 +81,22 @@ def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     closest points: each shape (16, N), pair ``k = 4 i + j`` (link i of arm 1, link j of arm 2).
 
     The arithmetic of :func:`~.distance.segment_distance`, bit for bit, on arrays laid out
-    with the samples on the last axis and every pair's vectors gathered at once, so that a
-    handful of large numpy calls do the work of many small ones. The three-term dot products
-    are summed in the order ``(x0 + x2) + x1`` that numpy's ``einsum`` (and so
-    :func:`~.geometry.dot`) uses for them.
+    with the samples on the last axis (long inner loops, no broadcast over 3-element axes) and
+    every pair's vectors gathered at once, so that a few dozen numpy calls do the work.
     """
     points = np.ascontiguousarray(p.reshape(p.shape[0], -1, 3).transpose(1, 2, 0))  # (10, 3, N)
-    vectors = points[_MINUENDS] - points[_SUBTRAHENDS]  # (3, 16, 3, N): d1, d2, r
-    products = vectors[_DOT_LEFT] * vectors[_DOT_RIGHT]  # (5, 16, 3, N)
-    a, b, c, e, f = (products[:, :, 0] + products[:, :, 2]) + products[:, :, 1]
-    s, t = segment_parameters(a, b, c, e, f)
-    gap = (points[_PAIR_FIRST] + s[:, None] * vectors[0]) - (
-        points[_PAIR_SECOND] + t[:, None] * vectors[1]
+    d1, d2, r = points[_MINUENDS] - points[_SUBTRAHENDS]  # each (16, 3, N)
+    s, t = segment_parameters(
+        _dot3(d1, d1), _dot3(d1, d2), _dot3(d1, r), _dot3(d2, d2), _dot3(d2, r)
     )
-    squares = gap * gap
-    return np.sqrt((squares[:, 0] + squares[:, 2]) + squares[:, 1]), s, t
+    gap = (points[_PAIR_FIRST] + s[:, None] * d1) - (points[_PAIR_SECOND] + t[:, None] * d2)
+    return np.sqrt(_dot3(gap, gap)), s, t
+
+
+def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Shape (16, N): dot products over axis 1 of u, v (16, 3, N), summed ``(x0 + x2) + x1``,
+    the order numpy's ``einsum`` (and so :func:`~.geometry.dot`) uses for three terms."""
+    return (u[:, 0] * v[:, 0] + u[:, 2] * v[:, 2]) + u[:, 1] * v[:, 1]
 
 
 def joint_reach(model: RobotModel) -> np.ndarray:

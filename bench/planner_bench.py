@@ -134,16 +134,24 @@ def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
         result = plan(model, scenario.start, scenario.goal)
     except PlanningError as error:
         wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
-        return Outcome(scenario.name, wall, error.code, error.message, cpu=cpu)
+        return Outcome(
+            scenario=scenario.name, wall=wall, code=error.code, message=error.message, cpu=cpu
+        )
     except MemoryError:
         wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
-        return Outcome(scenario.name, wall, "MemoryError", "address space cap reached", cpu=cpu)
+        return Outcome(
+            scenario=scenario.name,
+            wall=wall,
+            code="MemoryError",
+            message="address space cap reached",
+            cpu=cpu,
+        )
     wall, cpu = time.perf_counter() - began, time.thread_time() - began_cpu
     timing = result.report.timing
     return Outcome(
-        scenario.name,
-        wall,
-        None,
+        scenario=scenario.name,
+        wall=wall,
+        code=None,
         stages=dict(timing.stages),
         total=timing.total,
         method=result.report.method,

@@ -198,10 +198,11 @@ def _command(args: argparse.Namespace) -> str:
 
 def spread(total: int, count: int) -> list[int]:
     """``count`` indices (at most ``total``) spread evenly over ``range(total)``, first and
-    last included, so that every family of a generated suite is among them."""
-    if count >= total:
-        return list(range(total))
-    return sorted({round(i * (total - 1) / max(count - 1, 1)) for i in range(count)})
+    last included, so that every family of a generated suite is among them (the evaluation's
+    :func:`twinarm.evaluation.suite.spread`, imported when called)."""
+    from twinarm.evaluation.suite import spread as evenly
+
+    return evenly(total, count)
 
 
 def _usage(message: str, command: str = "evaluate") -> int:
@@ -241,12 +242,12 @@ def add_render_parser(commands: Any) -> None:
 
 def run_render(args: argparse.Namespace) -> int:
     """Draw the plan described by ``args``; returns the exit status."""
-    from twinarm.evaluation import plots, render
+    from twinarm.evaluation import extras, plots, render
 
     if (args.plan is None) == (args.log is None):
         return _usage("give PLAN.json or --log LOG.mcap (one of them)", "render")
     if not plots.available():
-        return _usage("matplotlib is not installed: pip install 'twinarm[eval]'", "render")
+        return _usage(f"matplotlib is not installed: {extras.install_hint(extras.PLOT)}", "render")
     try:
         if args.log is not None:
             reply, model_doc = render.load_logged_reply(args.log, args.index)

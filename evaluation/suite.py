@@ -79,6 +79,14 @@ def family_counts(count: int) -> dict[str, int]:
     return {"random": count - 2 * third, "crossing": third, "uniform": third}
 
 
+def spread(total: int, count: int) -> list[int]:
+    """``count`` indices (at most ``total``) spread evenly over ``range(total)``, first and
+    last included, so that every family of a generated suite is among them."""
+    if count >= total:
+        return list(range(total))
+    return sorted({round(i * (total - 1) / max(count - 1, 1)) for i in range(count)})
+
+
 def generate(preset_name: str, count: int, seed: int) -> Suite:
     """``count`` scenarios of a preset, split by :func:`family_counts`: random, then crossing,
     then uniform."""
@@ -89,7 +97,7 @@ def generate(preset_name: str, count: int, seed: int) -> Suite:
     scenarios = random_scenarios(model, counts["random"], seed)
     scenarios += crossing_scenarios(model, counts["crossing"], seed)
     scenarios += uniform_scenarios(model, counts["uniform"], seed)
-    return Suite(model, scenarios, preset_name, seed)
+    return Suite(model=model, scenarios=scenarios, preset=preset_name, seed=seed)
 
 
 def load(path: str | Path, preset_name: str = "default") -> Suite:
@@ -99,14 +107,24 @@ def load(path: str | Path, preset_name: str = "default") -> Suite:
     except json.JSONDecodeError as error:
         raise ValueError(f"{path}: not valid JSON: {error}") from error
     if isinstance(document, list):
-        return Suite(preset(preset_name), suite_from_document(document), preset_name, None)
+        return Suite(
+            model=preset(preset_name),
+            scenarios=suite_from_document(document),
+            preset=preset_name,
+            seed=None,
+        )
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} file (nor a list of scenarios)")
     if document.get("version") != VERSION:
         raise ValueError(f"{path}: {FORMAT} version {document.get('version')!r}, expected 1")
     model = RobotModel.from_document(document.get("model"))
     scenarios = suite_from_document(document.get("scenarios"))
-    return Suite(model, scenarios, str(document.get("preset", "file")), document.get("seed"))
+    return Suite(
+        model=model,
+        scenarios=scenarios,
+        preset=str(document.get("preset", "file")),
+        seed=document.get("seed"),
+    )
 
 
 def store(suite: Suite, path: str | Path) -> None:

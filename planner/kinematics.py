@@ -132,7 +132,14 @@ def _chains(model: RobotModel) -> _Chains:
         template[..., 2, 2] = cos_alpha
         template[..., 2, 3] = d
         template[..., 3, 3] = 1.0
-        chains = _Chains(offsets, a, cos_alpha, sin_alpha, template, model.base_frames)
+        chains = _Chains(
+            offsets=offsets,
+            a=a,
+            cos_alpha=cos_alpha,
+            sin_alpha=sin_alpha,
+            template=template,
+            bases=model.base_frames,
+        )
         _CHAINS[model] = chains
     return chains
 

@@ -91,7 +91,7 @@ MAX_SAMPLES = 200_000
 rather than sampled, which bounds memory (about 70 MB of float64 arrays)."""
 MAX_SCALINGS = 6
 """Rounds of check-and-scale over the output samples."""
-LOCAL_ROUNDS = 4
+LOCAL_ROUNDS = 8
 """Rounds of local slowing (profiles recomputed with the speed capped around the samples that
 exceed a limit, :func:`_cap_where_needed`) before the check-and-scale rounds slow whole
 segments uniformly."""
@@ -193,7 +193,7 @@ def parameterise(
             splines, vmax * VELOCITY_BUDGET, amax * ACCELERATION_BUDGET, period, resolution, caps
         )
         segments = [
-            _Segment(spline, profile, width, 1.0)
+            _Segment(spline=spline, profile=profile, width=width, scale=1.0)
             for spline, profile in zip(splines, profiles, strict=True)
         ]
         first = first or segments
@@ -395,10 +395,12 @@ def _kink_caps(
     """Cap (GRID_INTERVALS + 1,) of x = t_dot^2 at the grid points next to the spline's knots.
 
     The spline is C2, so its third derivative jumps at a knot by some d_j (rad per unit t^3),
-    and the joint's jerk by ``d_j t_dot^3``: a kink of the acceleration, which between two
-    samples (h apart) leaves the range of the sampled accelerations by up to
-    ``|d_j| t_dot^3 h / 4``. Keeping that under :data:`KINK_SHARE` of ``a_j`` gives
-    ``t_dot^3 <= 4 KINK_SHARE a_j / (h |d_j|)``, with ``h = min(period, KINK_PERIOD_S)``.
+    and the joint's jerk by ``d_j t_dot^3``: a kink of the acceleration. With the kink at ``c``
+    between two samples ``h`` apart, the interval's mean acceleration differs from the mean of
+    its two sampled accelerations by ``|d_j| t_dot^3 c (h - c) / (2 h)``, so it leaves their
+    range by at most ``|d_j| t_dot^3 h / 8`` (kink halfway). Keeping that under
+    :data:`KINK_SHARE` of ``a_j`` gives ``t_dot^3 <= 8 KINK_SHARE a_j / (h |d_j|)``, with
+    ``h = min(period, KINK_PERIOD_S)``.
     """
     c = spline.coefficients
     h = np.diff(spline.knots)[:, None]
@@ -407,7 +409,7 @@ def _kink_caps(
     jump = np.abs(right - left)  # (K - 2, 14)
     step = min(period, KINK_PERIOD_S)
     with np.errstate(divide="ignore"):
-        cap = ((4.0 * KINK_SHARE * amax / (step * jump)) ** (2.0 / 3.0)).min(axis=1)
+        cap = ((8.0 * KINK_SHARE * amax / (step * jump)) ** (2.0 / 3.0)).min(axis=1)
     where = np.searchsorted(grid, spline.knots[1:-1] - spline.knots[0])
     caps = np.full(grid.shape, np.inf)
     np.minimum.at(caps, where, cap)
@@ -524,7 +526,9 @@ class _Segment:
         return (self.profile.duration + 2.0 * self.width) * self.scale
 
     def scaled(self, factor: float) -> _Segment:
-        return _Segment(self.spline, self.profile, self.width, self.scale * factor)
+        return _Segment(
+            spline=self.spline, profile=self.profile, width=self.width, scale=self.scale * factor
+        )
 
 
 def _sample(
@@ -644,7 +648,14 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
     moving = [i for i, s in enumerate(segments) if s.duration > 0.0]
     if not moving:
         q, v, a, t = _sample(segments[0], np.zeros(1))
-        return Samples(np.zeros(1), q, v, a, t, ends), np.zeros(1, int)
+        return Samples(
+            time=np.zeros(1),
+            positions=q,
+            velocities=v,
+            accelerations=a,
+            path_parameter=t,
+            breakpoint_times=ends,
+        ), np.zeros(1, int)
     owner = np.searchsorted(ends[1:], clock, side="right")
     owner = np.minimum(owner, len(segments) - 1)
     last = moving[-1]
@@ -658,4 +669,11 @@ def _concatenate(segments: list[_Segment], period: float) -> tuple[Samples, np.n
             q[inside], v[inside], a[inside], t[inside] = _sample(
                 segments[i], clock[inside] - ends[i]
             )
-    return Samples(clock, q, v, a, t, ends), owner
+    return Samples(
+        time=clock,
+        positions=q,
+        velocities=v,
+        accelerations=a,
+        path_parameter=t,
+        breakpoint_times=ends,
+    ), owner

@@ -135,7 +135,9 @@ def closest_approach(
             i, j = divmod(pair, LINK_COUNT)
             pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
             pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
-            best = ClosestApproach(float(nearest[k]), float(index[k]), (i, j), (pa, pb))
+            best = ClosestApproach(
+                distance=float(nearest[k]), index=float(index[k]), links=(i, j), points=(pa, pb)
+            )
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
@@ -150,10 +152,10 @@ def closest_approach(
             raise _collision(
                 model,
                 ClosestApproach(
-                    float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
-                    float(index[worst]),
-                    best.links,
-                    best.points,
+                    distance=float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
+                    index=float(index[worst]),
+                    links=best.links,
+                    points=best.points,
                 ),
                 safety,
                 certified=False,

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections import Counter
 
-import oracle
 import pytest
+from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.result import MAX_BUDGET_S
@@ -25,16 +25,17 @@ FAMILIES = {
     "uniform": uniform_scenarios,
 }
 EXPECTED = {
-    ("dual-iiwa14", "random"): {"direct": 16, "paper": 2, "coordinated": 2},
+    ("dual-iiwa14", "random"): {"direct": 16, "paper": 3, "coordinated": 1},
     ("dual-iiwa14", "crossing"): {"paper": 15, "fallback": 5},
     ("dual-iiwa14", "uniform"): {"direct": 14, "fallback": 3, "coordinated": 2, "paper": 1},
     ("paper", "random"): {"direct": 20},
-    ("paper", "crossing"): {"paper": 8, "coordinated": 5, "fallback": 4, "direct": 3},
+    ("paper", "crossing"): {"paper": 10, "coordinated": 3, "fallback": 4, "direct": 3},
     ("paper", "uniform"): {"direct": 18, "coordinated": 2},
 }
 """Plans per candidate on each suite of SUITE_SIZE requests (all of them plan)."""
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "family"), sorted(EXPECTED))
 def test_every_request_of_the_seeded_suite_plans(name: str, family: str) -> None:
     model = preset(name)

@@ -21,6 +21,8 @@ from twinarm.planner.errors import NO_COLLISION_FREE_PATH
 from twinarm.schemas import messages
 from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
 
+pytestmark = pytest.mark.network
+
 ZEROS = [0.0] * 14
 SLOW_PLAN_S = 0.8
 
@@ -206,8 +208,11 @@ def test_a_full_queue_answers_busy(start_service, client_factory) -> None:
     )
 
 
-def test_stop_finishes_queries_in_flight_and_closes_the_log(start_service, client_factory) -> None:
-    service = start_service(planner=slow_planner)
+@pytest.mark.parametrize("workers", [0, 1])
+def test_stop_finishes_queries_in_flight_and_closes_the_log(
+    start_service, client_factory, workers
+) -> None:
+    service = start_service(planner=slow_planner, workers=workers)
     client = client_factory()
     errors: list[PlannerError] = []
     thread = threading.Thread(target=plan_error, args=(client, errors))
@@ -263,20 +268,31 @@ def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(
     assert [e.kind for e in exchanges(contents)] == ["model"]
 
 
-def test_serve_with_no_arguments_listens_on_loopback_with_the_default_model(
-    service_process, tmp_path: Path
-) -> None:
-    from twinarm.clients.session import DEFAULT_ENDPOINT
+def test_the_default_session_listens_on_loopback_only_without_scouting() -> None:
+    """What ``twinarm serve`` without flags opens, read from its Zenoh configuration rather than
+    by binding the fixed default port, which another program may hold."""
+    from twinarm.clients.session import DEFAULT_ENDPOINT, service_config
+    from twinarm.service.config import ServiceConfig
 
-    try:
-        service = service_process()
-    except AssertionError as error:
-        if "Address already in use" in str(error):
-            pytest.skip(f"{DEFAULT_ENDPOINT} is taken on this machine")
-        raise
+    defaults = ServiceConfig().validated()
+    assert (defaults.listen, defaults.zenoh_config, defaults.multicast_scouting) == (
+        None,
+        None,
+        False,
+    )
+    config = service_config(defaults.zenoh_config, defaults.listen, (), False)
+    assert DEFAULT_ENDPOINT.startswith("tcp/127.0.0.1:")
+    assert json.loads(config.get_json("listen/endpoints")) == [DEFAULT_ENDPOINT]
+    assert json.loads(config.get_json("scouting/multicast/enabled")) is False
+
+
+def test_serve_with_only_an_endpoint_serves_the_default_model_and_logs(
+    service_process, endpoint, tmp_path: Path
+) -> None:
+    service = service_process("--listen", endpoint)
     assert "serving model 'dual-iiwa14'" in service.ready_line
-    assert f"listening on {DEFAULT_ENDPOINT}" in service.ready_line
-    with PlannerClient(timeout=5) as client:
+    assert f"listening on {endpoint}" in service.ready_line
+    with PlannerClient(connect=[endpoint], timeout=5) as client:
         assert client.model().name == "dual-iiwa14"
     status, _, _ = service.stop()
     assert status == 0
@@ -318,7 +334,7 @@ def test_serve_reads_a_config_file_and_flags_override_it(
             "of letters, digits, '_', '-' or '.', without wildcards, e.g. "
             "'robots/r1/twinarm'",
         ),
-        (["--workers", "0"], "twinarm serve: workers must be at least 1, got 0"),
+        (["--workers", "-1"], "twinarm serve: workers must be at least 0, got -1"),
     ],
 )
 def test_serve_refuses_bad_settings_with_exit_2(args, message, tmp_path: Path) -> None:

@@ -39,6 +39,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .arm_angle_limits import (
+    ArmAngleJoints,
+    FeasibleArmAngles,
+    arm_angle_joints,
+    feasible_arm_angles,
+)
 from .elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
 from .geometry import (
     dot,
@@ -50,7 +56,14 @@ from .geometry import (
     unit,
 )
 from .hands import side_of, strategy_hand
-from .inverse_kinematics import arm_angle, branches_of, reference_direction, solve, unwrap_towards
+from .inverse_kinematics import (
+    arm_angle,
+    branches_of,
+    elbow_circle,
+    reference_direction,
+    solve,
+    unwrap_towards,
+)
 from .kinematics import ELBOW, HAND, WRIST, points
 from .layout import ARMS, JOINT_COUNT, arm_columns
 from .model import RobotModel
@@ -65,7 +78,27 @@ the paper's 90 deg is the limit itself, so the path keeps 1 deg inside it (hand-
 REFERENCE_SAMPLES = 64
 """Samples per stage-1 segment of the reference path along which joint angles are unwrapped."""
 ARM_ANGLE_STEPS = tuple(np.radians(sign * step) for step in range(20, 181, 20) for sign in (1, -1))
-"""Arm-angle offsets (rad) tried, smallest first, where the strategy's elbow breaks a limit."""
+"""Hand-azimuth and arm-angle offsets (rad) :func:`keep_clear` tries, smallest first."""
+CORRECTION_GRID = np.linspace(0.0, 1.0, 257)
+"""Times t at which a joint-limit correction of the arm angle is stored (linear in between)."""
+CORRECTION_SMOOTHING = 0.04
+"""Half-width (in t) of the two dilate-and-average passes that smooth a joint-limit
+correction; narrower near the start and the goal, where the correction must vanish."""
+OFFSET_STEP = np.radians(1.0)
+"""Grid (rad) of the arm-angle offsets among which :func:`limit_arm_angles` chooses the
+feasible interval at each sample."""
+OFFSET_REACH = 10
+"""Grid steps by which :func:`limit_arm_angles`'s offset may change between two samples."""
+JOINT_SWING = np.pi
+"""Largest change (rad) of a joint's wrapped value between two reference samples that
+:func:`limit_arm_angles` accepts: the path joins samples the short way round, so a wider
+change is the joint passing through +-pi, the far side of its limits (all inside (-pi, pi))."""
+SEARCH_BATCH = 6
+"""Trial offsets of :data:`ARM_ANGLE_STEPS` that one evaluation of :func:`_search` takes
+together (the three smallest magnitudes, both signs, first)."""
+GOAL_MISMATCH = 1e-9
+"""Arm angle (rad): a limit-respecting arm angle this far from the path's at the goal does not
+reach the goal, and the correction is not made."""
 LIMIT_CLEARANCE = 0.01
 """Distance (rad) from a joint limit that the reference path must keep, so that the time law's
 interpolation between reference samples cannot cross the limit."""
@@ -93,12 +126,17 @@ class Offsets:
         hand: per arm, the hand's azimuth offset about the forearm, rad.
         spans: per arm, where its offsets apply.
         strategy: where the least-intervention path turns towards the strategy.
+        limits: per arm, the joint-limit correction of the arm angle (rad) at the
+            :data:`CORRECTION_GRID` times, or None: the elbow turns about the shoulder-wrist
+            axis by it, the hands stay where the rest of the path puts them (see
+            :func:`respect_limits`).
     """
 
     arm_angle: tuple[float, float] = (0.0, 0.0)
     hand: tuple[float, float] = (0.0, 0.0)
     spans: tuple[Span, Span] = (NO_SPAN, NO_SPAN)
     strategy: Span = NO_SPAN
+    limits: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
 
     def offset(self, kind: str, arm: int, value: float, span: Span) -> Offsets:
         """These offsets with arm ``arm``'s ``kind`` (``"arm_angle"`` or ``"hand"``) set to
@@ -195,8 +233,10 @@ class ArmPath:
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
         """Per arm: whether a repair turned the elbow or the hand off its rule."""
         moved = [
-            a != 0.0 or h != 0.0
-            for a, h in zip(self.offsets.arm_angle, self.offsets.hand, strict=True)
+            a != 0.0 or h != 0.0 or c is not None
+            for a, h, c in zip(
+                self.offsets.arm_angle, self.offsets.hand, self.offsets.limits, strict=True
+            )
         ]
         return moved[0], moved[1]
 
@@ -362,7 +402,22 @@ class ArmPath:
         return wrists, elbows, hands
 
     def geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t."""
+        """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t:
+        :meth:`planned_geometry` with each elbow turned about its shoulder-wrist axis by its
+        joint-limit correction (the hands stay)."""
+        wrists, elbows, hands = self.planned_geometry(t)
+        for i, correction in enumerate(self.offsets.limits):
+            if correction is None:
+                continue
+            shoulder = self.arms[i].shoulder
+            axis = unit(wrists[:, i] - shoulder)
+            turn = np.interp(t, CORRECTION_GRID, correction)
+            elbows[:, i] = shoulder + rotate(elbows[:, i] - shoulder, axis, turn)
+        return wrists, elbows, hands
+
+    def planned_geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t,
+        before the joint-limit corrections."""
         if self.least_intervention:
             return self._least_intervention(t)
         wrists = self.wrists.at(t)
@@ -447,35 +502,227 @@ def toward_strategy(path: ArmPath, safety: float) -> ArmPath:
 
 
 def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
-    """Turn an elbow, then a hand, off its rule where the path leaves a joint's limits.
+    """Turn each elbow about its shoulder-wrist axis, hands kept, where the path leaves a
+    joint's limits: at each reference sample to the arm angle nearest the path's that
+    respects the limits (:mod:`~.arm_angle_limits`), smoothed.
 
     On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape (14, 2),
-    rad) on the reference path, the arm angle is offset by the smallest of
-    :data:`ARM_ANGLE_STEPS` that brings that arm's whole reference path back within limits
-    without adding violations to the other arm (whose hand follows this arm's plane); if none
-    does, the hand's azimuth about the forearm is offset the same way (the wrist joints follow
-    the hand). An offset applies over :meth:`ArmPath.span` of the violating samples; one that
-    would change the goal's joint-space transition (a joint winding a full turn) is not taken.
-    Returns the path unchanged where nothing works (the verification then reports it).
+    rad) on the reference path, the feasible arm angles of every reference sample are found in
+    closed form for that sample's wrist, hand direction and joint 7 (limits
+    :data:`LIMIT_CLEARANCE` inside, no closer than the start and the goal themselves; the
+    hand-forearm angle limit too; joints 4 and 7, which no arm angle moves, are not asked:
+    :func:`turnable_limits`); :func:`limit_arm_angles` chooses among them, and the
+    correction (chosen minus planned arm angle) is smoothed (:func:`smooth_correction`). The
+    other arm does not change: the hands, which follow the elbows elsewhere, stay.
+
+    Where that fails (a sample with no feasible arm angle, or no continuous way through the
+    feasible intervals: typically a wrist joint that the hand's own motion winds past its
+    limit, which no arm angle undoes with the hand kept), the earlier repair is tried: the
+    smallest of :data:`ARM_ANGLE_STEPS` on the arm angle, then on the hand azimuth, over
+    :meth:`ArmPath.span` of the violating samples, that brings that arm's reference path
+    within limits without adding violations to the other arm. A correction that would change
+    the goal's joint-space transition (a joint winding a full turn) is not taken. Returns the
+    path unchanged where nothing works (the verification then reports it).
     """
+    limits = turnable_limits(limits)
     for i in range(2):
-        own, other = arm_columns(i), arm_columns(1 - i)
-        outside = path.outside(limits, own)
-        span = path.span(outside) if outside.any() else NO_SPAN
-        if span[2] <= 0.0:
+        if not path.outside(limits, arm_columns(i)).any():
             continue
-        allowed = int(path.outside(limits, other).sum())
-
-        def accept(
-            candidate: ArmPath, own: slice = own, other: slice = other, allowed: int = allowed
-        ) -> bool:
-            return (
-                not candidate.outside(limits, own).any()
-                and int(candidate.outside(limits, other).sum()) <= allowed
-            )
-
-        path = _search(path, i, span, accept, ("arm_angle", "hand")) or path
+        corrected = _interval_repair(path, i, limits)
+        if corrected is not None:
+            path = corrected
+            continue
+        path = _step_repair(path, i, limits) or path
     return path
+
+
+def turnable_limits(limits: np.ndarray) -> np.ndarray:
+    """Joint limits (14, 2) rad with joints 4 and 7 of each arm unbounded: joint 4 follows the
+    shoulder-wrist distance and joint 7 is set directly, so no arm angle or hand azimuth
+    moves them and :func:`respect_limits` leaves them to the verification."""
+    turnable = np.array(limits, dtype=float)
+    for own in ARMS:
+        rows = np.arange(own.start, own.stop)[[3, 6]]
+        turnable[rows] = [-np.inf, np.inf]
+    return turnable
+
+
+def _interval_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
+    """The path with arm i's arm angle corrected through the feasible intervals, or None
+    where that does not bring the arm within ``limits`` (14, 2) rad."""
+    own = arm_columns(i)
+    correction = limit_correction(path, i, limits[own])
+    if correction is None:
+        return None
+    corrections = list(path.offsets.limits)
+    corrections[i] = correction
+    candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
+    if np.array_equal(candidate.correction[own], path.correction[own]) and not (
+        candidate.outside(limits, own).any()
+    ):
+        return candidate
+    return None
+
+
+def _step_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
+    """The trial-step repair of :func:`respect_limits` on arm i, or None."""
+    own, other = arm_columns(i), arm_columns(1 - i)
+    span = path.span(path.outside(limits, own))
+    if span[2] <= 0.0:
+        return None
+    allowed = int(path.outside(limits, other).sum())
+
+    def accept(q: np.ndarray) -> np.ndarray:
+        return (_outside_counts(q, limits, own) == 0) & (
+            _outside_counts(q, limits, other) <= allowed
+        )
+
+    return _search(path, i, span, accept, ("arm_angle", "hand"))
+
+
+def limit_correction(path: ArmPath, i: int, limits: np.ndarray) -> np.ndarray | None:
+    """Arm i's smoothed joint-limit correction of the arm angle (rad) at
+    :data:`CORRECTION_GRID`, or None where the limits cannot be met (see
+    :func:`respect_limits`); limits shape (7, 2), rad."""
+    arm = path.arms[i]
+    own = arm_columns(i)
+    t = path._reference_t
+    wrists, elbows, hands = path.geometry(t)
+    joint7 = path.start[own][-1] + (path.goal[own][-1] - path.start[own][-1]) * t
+    joints = arm_angle_joints(arm, wrists[:, i], hands[:, i], joint7, path.branches[i])
+    ends = np.stack([path.start[own], path.goal[own]])
+    kept = np.stack(
+        [
+            np.minimum(limits[:, 0] + LIMIT_CLEARANCE, ends.min(axis=0)),
+            np.maximum(limits[:, 1] - LIMIT_CLEARANCE, ends.max(axis=0)),
+        ],
+        axis=1,
+    )
+    least_cosine = -np.inf
+    if arm.min_hand_forearm_angle is not None:
+        forearm = unit(wrists[[0, -1], i] - elbows[[0, -1], i])
+        end_cosines = dot(forearm, hands[[0, -1], i])
+        least_cosine = min(-np.cos(arm.min_hand_forearm_angle + LIMIT_CLEARANCE), *end_cosines)
+    feasible = feasible_arm_angles(joints, kept, float(least_cosine))
+    centre, _, axis = elbow_circle(arm, wrists[:, i])
+    planned = np.unwrap(signed_angle(reference_direction(arm, axis), elbows[:, i] - centre, axis))
+    chosen = limit_arm_angles(joints, feasible, planned)
+    if chosen is None or abs(chosen[-1] - planned[-1]) > GOAL_MISMATCH:
+        return None
+    return smooth_correction(np.interp(CORRECTION_GRID, t, chosen - planned))
+
+
+def limit_arm_angles(
+    joints: ArmAngleJoints, feasible: FeasibleArmAngles, planned: np.ndarray
+) -> np.ndarray | None:
+    """The arm angle (N,) rad at each sample, continuous, feasible and near ``planned`` (N,)
+    rad, equal to it at the first and the last sample; None where there is none.
+
+    Which feasible interval to take at each sample is a shortest path over samples: offsets
+    from ``planned`` on a grid of :data:`OFFSET_STEP` (the planned angle itself included),
+    feasible ones only, changing from one sample to the next as :func:`_offset_shifts` allows
+    and swinging no joint by more than :data:`JOINT_SWING`; the cost is the offset's size
+    plus its change. In the chosen interval the arm angle is then the planned one clipped to
+    it (the feasible angle nearest the planned one), where that keeps the joints' swing.
+    """
+    offsets = np.arange(-np.pi, np.pi, OFFSET_STEP)
+    offsets = offsets - offsets[np.argmin(np.abs(offsets))]
+    zero = int(np.argmin(np.abs(offsets)))
+    psi = planned[:, None] + offsets[None, :]
+    allowed = feasible.contains(psi)
+    q = joints.joints(psi)
+    n, m = psi.shape
+    cost = np.full(m, np.inf)
+    cost[zero] = 0.0
+    came_from = np.zeros((n, m), dtype=int)
+    for k in range(1, n):
+        best = np.full(m, np.inf)
+        for shift in _offset_shifts(float(planned[k] - planned[k - 1])):
+            source = np.arange(m) - shift
+            valid = (source >= 0) & (source < m)
+            src = np.clip(source, 0, m - 1)
+            steady = np.all(np.abs(q[k] - q[k - 1, src]) <= JOINT_SWING, axis=1)
+            total = cost[src] + abs(shift) * OFFSET_STEP
+            total = np.where(valid & steady & allowed[k], total, np.inf)
+            better = total < best
+            best = np.where(better, total, best)
+            came_from[k] = np.where(better, src, came_from[k])
+        cost = best + np.abs(offsets)
+        if not np.isfinite(cost).any():
+            return None
+    if not np.isfinite(cost[zero]):
+        return None
+    index = np.empty(n, dtype=int)
+    index[-1] = zero
+    for k in range(n - 1, 0, -1):
+        index[k - 1] = came_from[k, index[k]]
+    chosen = planned + offsets[index]
+    return _clipped_to_intervals(joints, feasible, planned, chosen)
+
+
+def _offset_shifts(planned_step: float) -> range:
+    """Grid steps by which the offset may change between two samples whose planned arm
+    angles differ by ``planned_step`` rad: from keeping the offset (the arm angle follows the
+    planned one) to keeping the arm angle (the offset takes up the planned step), widened by
+    :data:`OFFSET_REACH` on each side."""
+    lo = int(np.floor(min(0.0, -planned_step) / OFFSET_STEP)) - OFFSET_REACH
+    hi = int(np.ceil(max(0.0, -planned_step) / OFFSET_STEP)) + OFFSET_REACH
+    return range(lo, hi + 1)
+
+
+def _clipped_to_intervals(
+    joints: ArmAngleJoints, feasible: FeasibleArmAngles, planned: np.ndarray, chosen: np.ndarray
+) -> np.ndarray:
+    """``chosen`` (N,) rad with each sample moved to the angle of its feasible interval
+    nearest ``planned`` (N,) rad, where that swings no joint by more than
+    :data:`JOINT_SWING` from its neighbours (the samples' own choices otherwise, and
+    everywhere if the clipped samples together still do)."""
+    clipped = chosen.copy()
+    for k in range(len(chosen)):
+        interval = feasible.interval_of(k, float(chosen[k]))
+        if interval is not None:
+            clipped[k] = min(max(float(planned[k]), interval[0]), interval[1])
+    q_chosen = joints.joints(chosen[:, None])[:, 0]
+    q_clipped = joints.joints(clipped[:, None])[:, 0]
+    previous = np.vstack([q_chosen[:1], q_chosen[:-1]])
+    following = np.vstack([q_chosen[1:], q_chosen[-1:]])
+    steady = np.all(
+        (np.abs(q_clipped - previous) <= JOINT_SWING)
+        & (np.abs(q_clipped - following) <= JOINT_SWING),
+        axis=1,
+    )
+    result = np.where(steady, clipped, chosen)
+    q_result = joints.joints(result[:, None])[:, 0]
+    if np.any(np.abs(np.diff(q_result, axis=0)) > JOINT_SWING):
+        return chosen
+    return result
+
+
+def smooth_correction(correction: np.ndarray) -> np.ndarray:
+    """A correction (rad) at :data:`CORRECTION_GRID` smoothed so that the time law can follow
+    it and at least as large: its positive and negative parts are each dilated (running
+    maximum over twice the half-width) and averaged over the half-width, twice; the
+    half-width is :data:`CORRECTION_SMOOTHING`, shrinking to zero at the ends so that the
+    correction still vanishes at the start and the goal."""
+    step = float(CORRECTION_GRID[1] - CORRECTION_GRID[0])
+    reach = np.minimum(CORRECTION_SMOOTHING, np.minimum(CORRECTION_GRID, 1.0 - CORRECTION_GRID) / 2)
+    width = np.floor(reach / step + 1e-9).astype(int)
+    parts = []
+    for part in (np.maximum(correction, 0.0), np.maximum(-correction, 0.0)):
+        for _ in range(2):
+            part = _windowed(part, 2 * width, np.max)
+            part = _windowed(part, width, np.mean)
+        parts.append(part)
+    return parts[0] - parts[1]
+
+
+def _windowed(values: np.ndarray, width: np.ndarray, reduce: Callable[..., float]) -> np.ndarray:
+    """``reduce`` of values (N,) over the window of half-width ``width[k]`` samples about each
+    sample k."""
+    n = len(values)
+    return np.array(
+        [reduce(values[max(0, k - w) : min(n, k + w + 1)]) for k, w in enumerate(width)]
+    )
 
 
 def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
@@ -490,6 +737,7 @@ def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
     judge.
     """
     target = safety * CLEARANCE_MARGIN
+    every = slice(0, JOINT_COUNT)
     for i in range(2):
         if path.arm_angle_adjusted[i]:
             continue
@@ -497,13 +745,14 @@ def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
         span = path.span(close) if close.any() else NO_SPAN
         if span[2] <= 0.0:
             continue
-        allowed = int(path.outside(limits, slice(0, JOINT_COUNT)).sum())
+        allowed = int(path.outside(limits, every).sum())
 
-        def accept(candidate: ArmPath, allowed: int = allowed) -> bool:
-            return (
-                bool(np.all(candidate.clearance() >= target))
-                and int(candidate.outside(limits, slice(0, JOINT_COUNT)).sum()) <= allowed
-            )
+        def accept(q: np.ndarray, allowed: int = allowed) -> np.ndarray:
+            within = _outside_counts(q, limits, every) <= allowed
+            clear = np.zeros(len(q), dtype=bool)
+            if within.any():
+                clear[within] = np.all(_clearances(path.model, q[within]) >= target, axis=1)
+            return within & clear
 
         found = _search(path, i, span, accept, ("hand", "arm_angle"))
         if found is not None:
@@ -515,17 +764,66 @@ def _search(
     path: ArmPath,
     i: int,
     span: Span,
-    accept: Callable[[ArmPath], bool],
+    accept: Callable[[np.ndarray], np.ndarray],
     kinds: tuple[str, ...],
 ) -> ArmPath | None:
     """The first path, trying :data:`ARM_ANGLE_STEPS` on arm i's offsets of each of ``kinds``
     in turn over ``span``, that ``accept`` takes and that keeps the goal's joint-space
-    transition as it was; None if there is none."""
+    transition as it was; None if there is none. The steps are tried
+    :data:`SEARCH_BATCH` at a time in one evaluation (:func:`_trial_paths`); ``accept`` takes
+    the trials' reference paths (K, samples, 14) rad and returns (K,) bool."""
     own = arm_columns(i)
     transition = path.correction[own]
     for kind in kinds:
-        for step in ARM_ANGLE_STEPS:
-            candidate = path.with_offsets(path.offsets.offset(kind, i, float(step), span))
-            if np.array_equal(candidate.correction[own], transition) and accept(candidate):
-                return candidate
+        for first in range(0, len(ARM_ANGLE_STEPS), SEARCH_BATCH):
+            steps = np.array(ARM_ANGLE_STEPS[first : first + SEARCH_BATCH])
+            q, corrections = _trial_paths(path, kind, i, steps, span)
+            kept = np.all(corrections[:, own] == transition, axis=1)
+            taken = np.zeros(len(steps), dtype=bool)
+            if kept.any():
+                taken[kept] = accept(q[kept])
+            if taken.any():
+                step = float(steps[int(np.flatnonzero(taken)[0])])
+                return path.with_offsets(path.offsets.offset(kind, i, step, span))
     return None
+
+
+def _trial_paths(
+    path: ArmPath, kind: str, i: int, steps: np.ndarray, span: Span
+) -> tuple[np.ndarray, np.ndarray]:
+    """The reference paths and goal corrections that :meth:`ArmPath.with_offsets` would give
+    for each of arm i's ``kind`` offsets ``steps`` (K,) rad over ``span``, in one evaluation
+    of all K paths' samples.
+
+    Returns:
+        joint values (K, reference samples, 14) rad and goal corrections (K, 14) rad.
+    """
+    t = path._reference_t
+    k, n = len(steps), len(t)
+    trial = copy.copy(path)
+    trial.offsets = path.offsets.offset(kind, i, np.repeat(steps, n), span)  # type: ignore[arg-type]
+    tiled = np.tile(t, k)
+    raw = trial._raw_joints(tiled).reshape(k, n, JOINT_COUNT)
+    start = np.broadcast_to(path.start, (k, 1, JOINT_COUNT))
+    reference = np.unwrap(np.concatenate([start, raw], axis=1), axis=1)[:, 1:]
+    corrections = path.goal - reference[:, -1]
+    corrections[np.abs(corrections) < CORRECTION_THRESHOLD] = 0.0
+    q = reference + np.angle(np.exp(1j * (raw - reference)))
+    q += path.fades(t)[1][None, :, None] * corrections[:, None, :]
+    return q, corrections
+
+
+def _outside_counts(q: np.ndarray, limits: np.ndarray, own: slice) -> np.ndarray:
+    """Per trial path (K, samples, 14) rad: the samples where a joint of ``own`` comes within
+    :data:`LIMIT_CLEARANCE` of ``limits`` (14, 2) rad; shape (K,)."""
+    lo, hi = limits[own, 0] + LIMIT_CLEARANCE, limits[own, 1] - LIMIT_CLEARANCE
+    part = q[..., own]
+    return np.any((part < lo) | (part > hi), axis=2).sum(axis=1)
+
+
+def _clearances(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Least inter-arm link distance (model units) at each sample of trial paths
+    (K, samples, 14) rad: shape (K, samples)."""
+    k, n = q.shape[:2]
+    distances = link_distances(arm_points(model, q.reshape(k * n, JOINT_COUNT)))[0]
+    return distances.reshape(k * n, -1).min(axis=1).reshape(k, n)

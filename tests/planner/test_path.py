@@ -9,7 +9,7 @@ import pytest
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
-from twinarm.planner.path import ArmPath, keep_clear, respect_limits
+from twinarm.planner.path import ArmPath, keep_clear, respect_limits, toward_strategy
 from twinarm.planner.wrists import plan_wrists
 
 MODEL = preset("dual-iiwa14")
@@ -68,7 +68,7 @@ def test_keep_clear_turns_a_hand_or_elbow_until_the_links_keep_their_distance() 
     np.testing.assert_allclose(q[1], goal, atol=ENDPOINT)
 
 
-@pytest.mark.parametrize("index", [5, 8])
+@pytest.mark.parametrize("index", [2, 5, 8])
 def test_respect_limits_keeps_every_joint_inside_its_range(index: int) -> None:
     path, _, _ = path_of(index)
     assert any(path.arm_angle_adjusted)
@@ -78,10 +78,13 @@ def test_respect_limits_keeps_every_joint_inside_its_range(index: int) -> None:
 
 
 def test_a_path_within_limits_and_clear_is_left_as_the_strategy_made_it() -> None:
+    """Scenario 2 is clear; only its second arm's limits needed the repair (its wrist joint
+    winds past its limit; joint 4's brush with its margin is left to the verification)."""
     path, _, _ = path_of(2)
+    assert path.arm_angle_adjusted == (False, True)
     before = path.evaluate(DENSE)[0]
     path = keep_clear(path, SAFETY, MODEL.position_limits)
-    assert path.arm_angle_adjusted == (False, False)
+    assert path.arm_angle_adjusted == (False, True)
     np.testing.assert_array_equal(path.evaluate(DENSE)[0], before)
 
 
@@ -126,3 +129,61 @@ def test_the_coincident_centres_case_is_used_exactly_when_stage_one_pushes() -> 
         expected = strategy_elbows(MODEL.arms, path.wrists.at(t), path.over)
         np.testing.assert_allclose(elbows, expected, atol=ENDPOINT)
     assert seen == {True, False}
+
+
+PAPER = preset("paper")
+PAPER_DOCUMENT = PAPER.to_document()
+HAND_TOLERANCE = 1e-9
+"""Unitless: hand directions kept by the joint-limit correction of the elbow."""
+
+
+def paper_least_intervention(index: int) -> ArmPath:
+    """The least-intervention path of the paper preset's seeded crossing scenario ``index``
+    (first push), turned towards the strategy where the arms come close, before the limits."""
+    scenario = crossing_scenarios(PAPER, 12, 0)[index]
+    ends = [
+        oracle.arm_points(
+            PAPER_DOCUMENT["arms"][i],
+            np.stack([scenario.start[7 * i : 7 * i + 7], scenario.goal[7 * i : 7 * i + 7]]),
+        )
+        for i in range(2)
+    ]
+    safety = PAPER.safety_distance
+    wrists = plan_wrists(
+        np.stack([ends[0][0, 3], ends[1][0, 3]]),
+        np.stack([ends[0][1, 3], ends[1][1, 3]]),
+        safety,
+        PAPER.arms[1].shoulder - PAPER.arms[0].shoulder,
+        safety * PUSH_MARGIN,
+    )
+    path = ArmPath(PAPER, scenario.start, scenario.goal, wrists, least_intervention=True)
+    return toward_strategy(path, safety)
+
+
+def test_the_elbow_turns_through_feasible_arm_angles_and_the_hands_stay() -> None:
+    """Crossing scenario 2 of the paper preset: the second arm leaves its limits; the repair
+    turns only that elbow about its shoulder-wrist axis (no trial offsets), that arm's joints
+    are then within their limits, its hand points as before and the first arm does not move
+    (its own brush with a limit between reference samples is left to the verification)."""
+    path = paper_least_intervention(2)
+    limits = np.vstack([arm["position_limits"] for arm in PAPER_DOCUMENT["arms"]])
+    q_before = path.evaluate(DENSE)[0]
+    assert np.any((q_before[:, 7:] < limits[7:, 0]) | (q_before[:, 7:] > limits[7:, 1]))
+    repaired = respect_limits(path, PAPER.position_limits)
+    assert repaired.offsets.limits[0] is None and repaired.offsets.limits[1] is not None
+    assert repaired.offsets.arm_angle == (0.0, 0.0) and repaired.offsets.hand == (0.0, 0.0)
+    q = repaired.evaluate(DENSE)[0]
+    assert np.all(q[:, 7:] >= limits[7:, 0]) and np.all(q[:, 7:] <= limits[7:, 1])
+    np.testing.assert_array_equal(q[:, :7], q_before[:, :7])
+    before = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q_before[:, 7:])
+    after = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q[:, 7:])
+    np.testing.assert_allclose(after[:, 3], before[:, 3], atol=HAND_TOLERANCE * 100)
+
+    def unit(v: np.ndarray) -> np.ndarray:
+        return v / np.linalg.norm(v, axis=1)[:, None]
+
+    np.testing.assert_allclose(
+        unit(after[:, 4] - after[:, 3]), unit(before[:, 4] - before[:, 3]), atol=HAND_TOLERANCE
+    )
+    assert np.abs(after[:, 2] - before[:, 2]).max() > 1.0  # the elbow did move
+    np.testing.assert_allclose(q[[0, -1]], q_before[[0, -1]], atol=ENDPOINT)

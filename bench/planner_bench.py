@@ -64,6 +64,8 @@ class Outcome:
     message: str = ""
     stages: dict[str, float] = field(default_factory=dict)
     total: float = 0.0
+    method: str = ""
+    duration: float = 0.0
 
 
 def machine_note() -> str:
@@ -113,7 +115,15 @@ def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
         return Outcome(scenario.name, wall, "MemoryError", "address space cap reached")
     wall = time.perf_counter() - began
     timing = result.report.timing
-    return Outcome(scenario.name, wall, None, stages=dict(timing.stages), total=timing.total)
+    return Outcome(
+        scenario.name,
+        wall,
+        None,
+        stages=dict(timing.stages),
+        total=timing.total,
+        method=result.report.method,
+        duration=result.report.duration,
+    )
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -179,6 +189,7 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
             f"input checks, the report, and earlier push distances that failed; p99 "
             f"{fmt_time(percentile(rest, 99))})"
         )
+    lines.extend(method_lines(ok))
     slowest = max(outcomes, key=lambda o: o.wall)
     lines.append(
         f"slowest: {slowest.scenario} in {fmt_time(slowest.wall)}: {slowest.code or 'OK'} "
@@ -197,6 +208,21 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
             shapes = Counter(message_shape(o.message) for o in failed)
             for shape, m in shapes.most_common(MESSAGES_SHOWN):
                 lines.append(f"      {m:4d} x {shape}")
+    return lines
+
+
+def method_lines(ok: list[Outcome]) -> list[str]:
+    """Printed lines of the successful plans per method: count, wall time (median, p99) and
+    motion duration (median, max)."""
+    lines = ["methods (successful plans): count, wall median / p99, motion duration median / max:"]
+    for method, n in Counter(o.method for o in ok).most_common():
+        walls = [o.wall for o in ok if o.method == method]
+        durations = [o.duration for o in ok if o.method == method]
+        lines.append(
+            f"  {method:<12} {n:4d}  wall {fmt_time(statistics.median(walls))} / "
+            f"{fmt_time(percentile(walls, 99))}  duration {statistics.median(durations):.3f} s / "
+            f"{max(durations):.3f} s"
+        )
     return lines
 
 

@@ -34,7 +34,7 @@ visits the strategy's posture.
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -502,37 +502,37 @@ def toward_strategy(path: ArmPath, safety: float) -> ArmPath:
 
 
 def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
-    """Turn each elbow about its shoulder-wrist axis, hands kept, where the path leaves a
-    joint's limits: at each reference sample to the arm angle nearest the path's that
-    respects the limits (:mod:`~.arm_angle_limits`), smoothed.
+    """Turn an elbow (or a hand) off its rule where the path leaves a joint's limits, chosen
+    through the feasible arm angles (:mod:`~.arm_angle_limits`).
 
     On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape (14, 2),
     rad) on the reference path, the feasible arm angles of every reference sample are found in
     closed form for that sample's wrist, hand direction and joint 7 (limits
     :data:`LIMIT_CLEARANCE` inside, no closer than the start and the goal themselves; the
     hand-forearm angle limit too; joints 4 and 7, which no arm angle moves, are not asked:
-    :func:`turnable_limits`); :func:`limit_arm_angles` chooses among them, and the
-    correction (chosen minus planned arm angle) is smoothed (:func:`smooth_correction`). The
-    other arm does not change: the hands, which follow the elbows elsewhere, stay.
+    :func:`turnable_limits`). The elbow then turns about its shoulder-wrist axis, the hands
+    kept where they were (so the other arm does not change), by, in order of preference:
 
-    Where that fails (a sample with no feasible arm angle, or no continuous way through the
-    feasible intervals: typically a wrist joint that the hand's own motion winds past its
-    limit, which no arm angle undoes with the hand kept), the earlier repair is tried: the
-    smallest of :data:`ARM_ANGLE_STEPS` on the arm angle, then on the hand azimuth, over
-    :meth:`ArmPath.span` of the violating samples, that brings that arm's reference path
-    within limits without adding violations to the other arm. A correction that would change
-    the goal's joint-space transition (a joint winding a full turn) is not taken. Returns the
-    path unchanged where nothing works (the verification then reports it).
+    1. the smallest uniform offset over the violating span (:meth:`ArmPath.span`, C2 ramps)
+       that keeps every sample feasible (:func:`uniform_correction`, one evaluation);
+    2. failing that, the earlier trial-step repair (:func:`_step_repair`: offsets of
+       :data:`ARM_ANGLE_STEPS` on the arm angle, then on the hand azimuth, the hand following
+       the forearm), which also undoes a wrist joint wound past its limit by the hand's own
+       motion, where no elbow turn with the hand kept can;
+    3. failing that, the per-sample correction: the feasible arm angle nearest the planned
+       one at each sample, continuous (:func:`limit_arm_angles`), smoothed
+       (:func:`smooth_correction`); it follows the limits most closely but moves fastest,
+       so it is the last resort (on the default preset it doubled one motion's duration).
+
+    A correction that leaves the arm outside its limits or changes the goal's joint-space
+    transition (a joint winding a full turn) is not taken. Returns the path unchanged where
+    nothing works (the verification then reports it).
     """
     limits = turnable_limits(limits)
     for i in range(2):
         if not path.outside(limits, arm_columns(i)).any():
             continue
-        corrected = _interval_repair(path, i, limits)
-        if corrected is not None:
-            path = corrected
-            continue
-        path = _step_repair(path, i, limits) or path
+        path = _interval_repair(path, i, limits) or path
     return path
 
 
@@ -548,20 +548,27 @@ def turnable_limits(limits: np.ndarray) -> np.ndarray:
 
 
 def _interval_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
-    """The path with arm i's arm angle corrected through the feasible intervals, or None
-    where that does not bring the arm within ``limits`` (14, 2) rad."""
+    """The path with arm i brought within ``limits`` (14, 2) rad, or None: the uniform
+    interval correction (:func:`uniform_correction`), else the trial-step repair
+    (:func:`_step_repair`, smooth like the uniform one, the hands following the forearm),
+    else the per-sample interval correction (:func:`limit_arm_angles`), the last resort: it
+    follows the limits most closely but moves fastest."""
     own = arm_columns(i)
-    correction = limit_correction(path, i, limits[own])
-    if correction is None:
-        return None
-    corrections = list(path.offsets.limits)
-    corrections[i] = correction
-    candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
-    if np.array_equal(candidate.correction[own], path.correction[own]) and not (
-        candidate.outside(limits, own).any()
-    ):
-        return candidate
-    return None
+    stepped = False
+    for kind, correction in limit_corrections(path, i, limits[own]):
+        if kind == "per-sample":
+            stepped = True
+            found = _step_repair(path, i, limits)
+            if found is not None:
+                return found
+        corrections = list(path.offsets.limits)
+        corrections[i] = correction
+        candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
+        if np.array_equal(candidate.correction[own], path.correction[own]) and not (
+            candidate.outside(limits, own).any()
+        ):
+            return candidate
+    return None if stepped else _step_repair(path, i, limits)
 
 
 def _step_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
@@ -580,10 +587,13 @@ def _step_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
     return _search(path, i, span, accept, ("arm_angle", "hand"))
 
 
-def limit_correction(path: ArmPath, i: int, limits: np.ndarray) -> np.ndarray | None:
-    """Arm i's smoothed joint-limit correction of the arm angle (rad) at
-    :data:`CORRECTION_GRID`, or None where the limits cannot be met (see
-    :func:`respect_limits`); limits shape (7, 2), rad."""
+def limit_corrections(
+    path: ArmPath, i: int, limits: np.ndarray
+) -> Iterator[tuple[str, np.ndarray]]:
+    """Arm i's joint-limit corrections of the arm angle (rad) at :data:`CORRECTION_GRID`,
+    named: the ``"uniform"`` one (:func:`uniform_correction`), then the smoothed
+    ``"per-sample"`` one (:func:`limit_arm_angles`, :func:`smooth_correction`); each only
+    where it exists (see :func:`respect_limits`); limits shape (7, 2), rad."""
     arm = path.arms[i]
     own = arm_columns(i)
     t = path._reference_t
@@ -606,10 +616,36 @@ def limit_correction(path: ArmPath, i: int, limits: np.ndarray) -> np.ndarray | 
     feasible = feasible_arm_angles(joints, kept, float(least_cosine))
     centre, _, axis = elbow_circle(arm, wrists[:, i])
     planned = np.unwrap(signed_angle(reference_direction(arm, axis), elbows[:, i] - centre, axis))
+    lo, hi = kept[:, 0], kept[:, 1]
+    q = path._reference_path[:, own]
+    span = path.span(np.any((q < lo) | (q > hi), axis=1))
+    uniform = uniform_correction(joints, feasible, planned, _bump(t, span))
+    if uniform is not None:
+        yield "uniform", uniform * _bump(CORRECTION_GRID, span)
     chosen = limit_arm_angles(joints, feasible, planned)
-    if chosen is None or abs(chosen[-1] - planned[-1]) > GOAL_MISMATCH:
+    if chosen is not None and abs(chosen[-1] - planned[-1]) <= GOAL_MISMATCH:
+        yield "per-sample", smooth_correction(np.interp(CORRECTION_GRID, t, chosen - planned))
+
+
+def uniform_correction(
+    joints: ArmAngleJoints, feasible: FeasibleArmAngles, planned: np.ndarray, weight: np.ndarray
+) -> float | None:
+    """The smallest offset c (rad, on a grid of :data:`OFFSET_STEP`) such that the arm angles
+    ``planned + c * weight`` (N,) rad are feasible at every sample and swing no joint by more
+    than :data:`JOINT_SWING` between samples; None if there is none. All offsets are checked
+    in one evaluation of the closed-form joints."""
+    offsets = np.arange(-np.pi, np.pi, OFFSET_STEP)
+    offsets = offsets - offsets[np.argmin(np.abs(offsets))]
+    offsets = offsets[np.argsort(np.abs(offsets), kind="stable")][1:]
+    psi = planned[:, None] + weight[:, None] * offsets[None, :]
+    good = np.all(feasible.contains(psi), axis=0)
+    if not good.any():
         return None
-    return smooth_correction(np.interp(CORRECTION_GRID, t, chosen - planned))
+    q = joints.joints(psi[:, good])
+    steady = np.all(np.abs(np.diff(q, axis=0)) <= JOINT_SWING, axis=(0, 2))
+    if not steady.any():
+        return None
+    return float(offsets[good][int(np.flatnonzero(steady)[0])])
 
 
 def limit_arm_angles(

@@ -556,11 +556,12 @@ def _interval_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | Non
     own = arm_columns(i)
     stepped = False
     for kind, correction in limit_corrections(path, i, limits[own]):
-        if kind == "per-sample":
+        if kind == "trial steps" or correction is None:
             stepped = True
             found = _step_repair(path, i, limits)
             if found is not None:
                 return found
+            continue
         corrections = list(path.offsets.limits)
         corrections[i] = correction
         candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
@@ -589,11 +590,13 @@ def _step_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
 
 def limit_corrections(
     path: ArmPath, i: int, limits: np.ndarray
-) -> Iterator[tuple[str, np.ndarray]]:
+) -> Iterator[tuple[str, np.ndarray | None]]:
     """Arm i's joint-limit corrections of the arm angle (rad) at :data:`CORRECTION_GRID`,
-    named: the ``"uniform"`` one (:func:`uniform_correction`), then the smoothed
-    ``"per-sample"`` one (:func:`limit_arm_angles`, :func:`smooth_correction`); each only
-    where it exists (see :func:`respect_limits`); limits shape (7, 2), rad."""
+    named, in :func:`respect_limits`' order: the ``"uniform"`` one
+    (:func:`uniform_correction`) where it exists, then ``("trial steps", None)``, the
+    caller's turn for the trial-step repair (so that the costlier per-sample search runs only
+    where that fails), then the smoothed ``"per-sample"`` one (:func:`limit_arm_angles`,
+    :func:`smooth_correction`) where it exists; limits shape (7, 2), rad."""
     arm = path.arms[i]
     own = arm_columns(i)
     t = path._reference_t
@@ -622,6 +625,7 @@ def limit_corrections(
     uniform = uniform_correction(joints, feasible, planned, _bump(t, span))
     if uniform is not None:
         yield "uniform", uniform * _bump(CORRECTION_GRID, span)
+    yield "trial steps", None
     chosen = limit_arm_angles(joints, feasible, planned)
     if chosen is not None and abs(chosen[-1] - planned[-1]) <= GOAL_MISMATCH:
         yield "per-sample", smooth_correction(np.interp(CORRECTION_GRID, t, chosen - planned))

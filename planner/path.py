@@ -621,7 +621,8 @@ def limit_corrections(
     planned = np.unwrap(signed_angle(reference_direction(arm, axis), elbows[:, i] - centre, axis))
     lo, hi = kept[:, 0], kept[:, 1]
     q = path._reference_path[:, own]
-    span = path.span(np.any((q < lo) | (q > hi), axis=1))
+    violating = np.any((q < lo) | (q > hi), axis=1)
+    span = path.span(violating) if violating.any() else NO_SPAN
     uniform = uniform_correction(joints, feasible, planned, _bump(t, span))
     if uniform is not None:
         yield "uniform", uniform * _bump(CORRECTION_GRID, span)
@@ -636,8 +637,10 @@ def uniform_correction(
 ) -> float | None:
     """The smallest offset c (rad, on a grid of :data:`OFFSET_STEP`) such that the arm angles
     ``planned + c * weight`` (N,) rad are feasible at every sample and swing no joint by more
-    than :data:`JOINT_SWING` between samples; None if there is none. All offsets are checked
-    in one evaluation of the closed-form joints."""
+    than :data:`JOINT_SWING` between samples; None if there is none or the weight is zero
+    everywhere. All offsets are checked in one evaluation of the closed-form joints."""
+    if not np.any(weight > 0.0):
+        return None
     offsets = np.arange(-np.pi, np.pi, OFFSET_STEP)
     offsets = offsets - offsets[np.argmin(np.abs(offsets))]
     offsets = offsets[np.argsort(np.abs(offsets), kind="stable")][1:]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
-from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
+from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
 from twinarm.planner.path import ArmPath, keep_clear, respect_limits, toward_strategy
@@ -187,3 +187,11 @@ def test_the_elbow_turns_through_feasible_arm_angles_and_the_hands_stay() -> Non
     )
     assert np.abs(after[:, 2] - before[:, 2]).max() > 1.0  # the elbow did move
     np.testing.assert_allclose(q[[0, -1]], q_before[[0, -1]], atol=ENDPOINT)
+
+
+def test_a_margin_brush_at_the_ends_alone_does_not_break_the_repair() -> None:
+    """Uniform scenario 28 (seed 0) enters a joint's clearance margin only where its start or
+    goal already lies in it: the repair has no span to turn over and must still plan."""
+    scenario = uniform_scenarios(MODEL, 29, 0)[28]
+    result = plan(MODEL, scenario.start, scenario.goal)
+    assert oracle.plan_violations(DOCUMENT, scenario.start, scenario.goal, result) == []

@@ -80,6 +80,7 @@ class Outcome:
     total: float = 0.0
     method: str = REFUSED
     cpu: float = 0.0
+    duration: float = 0.0
 
 
 def machine_note() -> str:
@@ -156,6 +157,7 @@ def timed_plan(model: RobotModel, scenario: Scenario) -> Outcome:
         total=timing.total,
         method=result.report.method,
         cpu=cpu,
+        duration=result.report.duration,
     )
 
 
@@ -223,6 +225,7 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
             f"input checks, the report, and earlier push distances that failed; p99 "
             f"{fmt_time(percentile(rest, 99))})"
         )
+    lines.extend(duration_lines(ok))
     slowest = max(outcomes, key=lambda o: o.wall)
     lines.append(
         f"slowest: {slowest.scenario} in {fmt_time(slowest.wall)}: {slowest.code or 'OK'} "
@@ -241,6 +244,21 @@ def summarise(family: str, outcomes: list[Outcome]) -> list[str]:
             shapes = Counter(message_shape(o.message) for o in failed)
             for shape, m in shapes.most_common(MESSAGES_SHOWN):
                 lines.append(f"      {m:4d} x {shape}")
+    return lines
+
+
+def duration_lines(ok: list[Outcome]) -> list[str]:
+    """Printed lines of the successful plans per method: count, wall time (median, p99) and
+    motion duration (median, max)."""
+    lines = ["methods (successful plans): count, wall median / p99, motion duration median / max:"]
+    for method, n in Counter(o.method for o in ok).most_common():
+        walls = [o.wall for o in ok if o.method == method]
+        durations = [o.duration for o in ok if o.method == method]
+        lines.append(
+            f"  {method:<12} {n:4d}  wall {fmt_time(statistics.median(walls))} / "
+            f"{fmt_time(percentile(walls, 99))}  duration {statistics.median(durations):.3f} s / "
+            f"{max(durations):.3f} s"
+        )
     return lines
 
 

@@ -53,16 +53,19 @@ def _path_limits(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple
 
 def _ramp_integrals(x: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A unit step at 0 filtered by a box of ``width`` (s): the ramp, its first and its second
-    integral, at times x (...,) s."""
+    integral, at times x (...,) s.
+
+    The ramp's own pieces (``0 < x < width``, a sample or two per jump) are computed on those
+    entries alone: ``x**3`` is a call of ``pow`` per element, the dearest step of the time law.
+    """
     ramp = np.clip(x / width, 0.0, 1.0)
-    inside = (x > 0.0) & (x < width)
     after = x >= width
-    first = np.where(inside, x**2 / (2.0 * width), np.where(after, x - width / 2.0, 0.0))
-    second = np.where(
-        inside,
-        x**3 / (6.0 * width),
-        np.where(after, x**2 / 2.0 - width * x / 2.0 + width**2 / 6.0, 0.0),
-    )
+    first = np.where(after, x - width / 2.0, 0.0)
+    second = np.where(after, x**2 / 2.0 - width * x / 2.0 + width**2 / 6.0, 0.0)
+    inside = (x > 0.0) & ~after
+    ramping = x[inside]
+    first[inside] = ramping**2 / (2.0 * width)
+    second[inside] = ramping**3 / (6.0 * width)
     return ramp, first, second
 
 

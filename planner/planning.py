@@ -79,7 +79,7 @@ def plan(
     q_start = _joints(model, "start", start)
     q_goal = _joints(model, "goal", goal)
     safety = model.safety_distance if options.safety_distance is None else options.safety_distance
-    if np.array_equal(q_start, q_goal):
+    if _same(q_start, q_goal):
         _check_endpoints(model, q_start, q_goal, safety)
         return _rest(model, q_start, safety, time.perf_counter() - clock)
     request = Request(
@@ -306,7 +306,13 @@ def _ends_covered(motion: Motion, q_start: np.ndarray, q_goal: np.ndarray) -> bo
     :func:`_check_endpoints` would: its first and last samples are exactly them, and the
     verification holds every sample to the same hand limits and safety distance."""
     positions = motion.samples.positions
-    return bool(np.array_equal(positions[0], q_start) and np.array_equal(positions[-1], q_goal))
+    return _same(positions[0], q_start) and _same(positions[-1], q_goal)
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether joint vectors a, b (each (14,), rad) are equal element by element (as
+    ``np.array_equal`` of arrays of one shape, without its checks' cost)."""
+    return bool((a == b).all())
 
 
 def _check_endpoints(

@@ -67,13 +67,6 @@ def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 LINK_COUNT = 4
 """Links per arm (segments between consecutive characteristic points)."""
-_PAIR_FIRST = np.repeat(np.arange(LINK_COUNT), LINK_COUNT)
-"""Shape (16,): pair ``k = 4 i + j`` joins link i of arm 1 (points i, i + 1) ..."""
-_PAIR_SECOND = LINK_COUNT + 1 + np.tile(np.arange(LINK_COUNT), LINK_COUNT)
-"""... and link j of arm 2 (points 5 + j, 6 + j of the 10 points of both arms)."""
-_MINUENDS = np.stack([_PAIR_FIRST + 1, _PAIR_SECOND + 1, _PAIR_FIRST])
-_SUBTRAHENDS = np.stack([_PAIR_FIRST, _PAIR_SECOND, _PAIR_SECOND])
-"""Shapes (3, 16): ``d1 = A1 - A0``, ``d2 = B1 - B0`` and ``r = A0 - B0`` of every pair."""
 
 
 def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -81,22 +74,30 @@ def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     closest points: each shape (16, N), pair ``k = 4 i + j`` (link i of arm 1, link j of arm 2).
 
     The arithmetic of :func:`~.distance.segment_distance`, bit for bit, on arrays laid out
-    with the samples on the last axis (long inner loops, no broadcast over 3-element axes) and
-    every pair's vectors gathered at once, so that a few dozen numpy calls do the work.
+    coordinate first with the samples on the last axis (long inner loops, no broadcast over
+    3-element axes): each link's direction and squared length is computed once, as (4, N), and
+    broadcast against the other arm's links as (4, 4, N), so that a few dozen numpy calls on
+    as few elements as they need do the work.
     """
-    points = np.ascontiguousarray(p.reshape(p.shape[0], -1, 3).transpose(1, 2, 0))  # (10, 3, N)
-    d1, d2, r = points[_MINUENDS] - points[_SUBTRAHENDS]  # each (16, 3, N)
+    count = p.shape[0]
+    points = np.ascontiguousarray(p.transpose(3, 1, 2, 0))  # (3, 2, 5, N)
+    ends = points[:, :, :-1]  # (3, 2, 4, N): each link's first point
+    directions = points[:, :, 1:] - ends  # (3, 2, 4, N)
+    first, second = ends[:, 0, :, None], ends[:, 1, None]  # (3, 4, 1, N), (3, 1, 4, N)
+    d1, d2 = directions[:, 0, :, None], directions[:, 1, None]
+    r = first - second  # (3, 4, 4, N)
     s, t = segment_parameters(
         _dot3(d1, d1), _dot3(d1, d2), _dot3(d1, r), _dot3(d2, d2), _dot3(d2, r)
     )
-    gap = (points[_PAIR_FIRST] + s[:, None] * d1) - (points[_PAIR_SECOND] + t[:, None] * d2)
-    return np.sqrt(_dot3(gap, gap)), s, t
+    gap = (first + s * d1) - (second + t * d2)
+    pairs = (LINK_COUNT * LINK_COUNT, count)
+    return np.sqrt(_dot3(gap, gap)).reshape(pairs), s.reshape(pairs), t.reshape(pairs)
 
 
 def _dot3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Shape (16, N): dot products over axis 1 of u, v (16, 3, N), summed ``(x0 + x2) + x1``,
-    the order numpy's ``einsum`` (and so :func:`~.geometry.dot`) uses for three terms."""
-    return (u[:, 0] * v[:, 0] + u[:, 2] * v[:, 2]) + u[:, 1] * v[:, 1]
+    """Dot products over axis 0 of u, v (3, ...) (broadcast), summed ``(x0 + x2) + x1``, the
+    order numpy's ``einsum`` (and so :func:`~.geometry.dot`) uses for three terms."""
+    return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]
 
 
 def joint_reach(model: RobotModel) -> np.ndarray:
@@ -172,7 +173,7 @@ def closest_approach(
 def _motion_bound(q: np.ndarray, reach: np.ndarray) -> np.ndarray:
     """Shape (N - 1,), model units: the bound ``B1 + B2`` on how far any point of either arm
     moves between consecutive samples q (N, 14), ``B = sum_j |dq_j| reach_j`` per arm."""
-    motion = np.abs(np.diff(q, axis=0)) * reach
+    motion = np.abs(q[1:] - q[:-1]) * reach  # np.diff's arithmetic, without its overhead
     per_arm = motion.reshape(-1, len(ARMS), JOINT_COUNT // len(ARMS)).sum(axis=2)
     return per_arm[:, 0] + per_arm[:, 1]
 

@@ -10,7 +10,12 @@ import pytest
 from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import preset
-from twinarm.planner.line_profile import REVERSAL_S, bang_bang_duration, line_samples
+from twinarm.planner.line_profile import (
+    REVERSAL_S,
+    _ramp_integrals,
+    bang_bang_duration,
+    line_samples,
+)
 
 PERIOD = 0.01
 ONES = np.ones(14)
@@ -99,3 +104,29 @@ def test_no_motion_is_one_sample_at_rest() -> None:
     samples = line_samples(start, start.copy(), ONES, ONES, PERIOD)
     assert samples.time.tolist() == [0.0]
     np.testing.assert_array_equal(samples.positions, start[None])
+
+
+def test_ramp_integrals_are_the_piecewise_step_filter_bit_for_bit() -> None:
+    """The filtered step and its integrals, computed piece by piece on the entries of each
+    piece, equal the three-piece formulas evaluated everywhere and selected (the plain form
+    they replace: the direct plans' samples must not change), at the pieces' joints too."""
+    width = REVERSAL_S
+    x = np.concatenate(
+        [
+            np.linspace(-2 * width, 3 * width, 998),
+            [0.0, -0.0, width, np.nextafter(width, 0.0), np.nextafter(0.0, 1.0), 5e-324],
+        ]
+    ).reshape(-1, 4)
+    inside = (x > 0.0) & (x < width)
+    after = x >= width
+    ramp = np.clip(x / width, 0.0, 1.0)
+    first = np.where(inside, x**2 / (2.0 * width), np.where(after, x - width / 2.0, 0.0))
+    second = np.where(
+        inside,
+        x**3 / (6.0 * width),
+        np.where(after, x**2 / 2.0 - width * x / 2.0 + width**2 / 6.0, 0.0),
+    )
+    for ours, plain in zip(_ramp_integrals(x, width), (ramp, first, second), strict=True):
+        assert ours.shape == x.shape
+        assert np.array_equal(ours, plain)
+    assert inside.any() and after.any() and (~inside & ~after).any()

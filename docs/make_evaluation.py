@@ -39,7 +39,7 @@ listed first with its scenario, and the exit status is then 1.
 
 This page is written by `python docs/make_evaluation.py REPORT.json` from the latest run's
 `report.json`; earlier runs are in [history.md](history.md). Planning times are wall clock on
-the machine named below, which other work shared (load average 5 to 9 on its 2 cores during
+the machine named below, which other work shared (load average about 3 on its 2 cores during
 the latest run): read them as orders of magnitude.
 
 """

@@ -31,9 +31,22 @@ def dh_matrices(theta: np.ndarray, a: np.ndarray, alpha: np.ndarray, d: np.ndarr
     Returns:
         shape (..., 7, 4, 4).
     """
-    ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(alpha), np.sin(alpha)
     T = np.zeros((*theta.shape, 4, 4))
+    _set_joint_rows(T, theta, ca, sa, a)
+    T[..., 2, 1] = sa
+    T[..., 2, 2] = ca
+    T[..., 2, 3] = d
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def _set_joint_rows(
+    T: np.ndarray, theta: np.ndarray, ca: np.ndarray, sa: np.ndarray, a: np.ndarray
+) -> None:
+    """Write the first two rows of DH transforms T (..., 4, 4), the ones that depend on the
+    joint angle theta (...,) rad; ca, sa: cos and sin of the rows' alpha, a: their lengths."""
+    ct, st = np.cos(theta), np.sin(theta)
     T[..., 0, 0] = ct
     T[..., 0, 1] = -st * ca
     T[..., 0, 2] = st * sa
@@ -42,11 +55,6 @@ def dh_matrices(theta: np.ndarray, a: np.ndarray, alpha: np.ndarray, d: np.ndarr
     T[..., 1, 1] = ct * ca
     T[..., 1, 2] = -ct * sa
     T[..., 1, 3] = a * st
-    T[..., 2, 1] = sa
-    T[..., 2, 2] = ca
-    T[..., 2, 3] = d
-    T[..., 3, 3] = 1.0
-    return T
 
 
 def dh_transforms(arm: ArmModel, q: np.ndarray) -> np.ndarray:
@@ -159,18 +167,9 @@ def pair_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
     chains = _chains(model)
     count = q.shape[0]
     theta = q.reshape(count, ARM_COUNT, JOINTS_PER_ARM) + chains.offsets
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa, a = chains.cos_alpha, chains.sin_alpha, chains.a
     T = np.empty((count, ARM_COUNT, JOINTS_PER_ARM, 4, 4))
     T[...] = chains.template
-    T[..., 0, 0] = ct
-    T[..., 0, 1] = -st * ca
-    T[..., 0, 2] = st * sa
-    T[..., 0, 3] = a * ct
-    T[..., 1, 0] = st
-    T[..., 1, 1] = ct * ca
-    T[..., 1, 2] = -ct * sa
-    T[..., 1, 3] = a * st
+    _set_joint_rows(T, theta, chains.cos_alpha, chains.sin_alpha, chains.a)
     out = np.empty((count, ARM_COUNT, len(POINT_FRAMES), 3))
     out[:, :, BASE] = chains.bases[:, :3, 3]
     frame = chains.bases

@@ -47,15 +47,11 @@ def oracle_violations(
     result: Plan, start: np.ndarray, goal: np.ndarray, options: PlanOptions | None = None
 ) -> list[str]:
     options = options or PlanOptions()
-    t = result.trajectory
-    return oracle.check_trajectory(
+    return oracle.plan_violations(
         DOCUMENT,
         start,
         goal,
-        t.time_from_start,
-        t.positions,
-        t.velocities,
-        t.accelerations,
+        result,
         safety_distance=options.safety_distance,
         velocity_scale=options.velocity_scale,
         acceleration_scale=options.acceleration_scale,

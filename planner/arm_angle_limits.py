@@ -292,11 +292,16 @@ def feasible_arm_angles(
     limits = np.broadcast_to(limits, (n, 7, 2))
     theta_limits = limits + joints.offsets[None, :, None]
     edges = [np.full((n, 1), -np.pi), np.full((n, 1), np.pi)]
+    unbounded = np.all(limits[:, :, 1] - limits[:, :, 0] >= TWO_PI, axis=0)
     for index, (numerator, denominator) in zip((0, 2, 4), joints.pivots, strict=True):
+        if unbounded[index]:
+            continue
         for bound in (theta_limits[:, index, 0], theta_limits[:, index, 1], np.full(n, np.pi)):
             crossing = denominator.scaled(np.sin(bound)).plus(numerator.scaled(-np.cos(bound)))
             edges.append(crossing.roots(np.zeros(n)))
     for index, (cosine, _) in zip((1, 5), joints.hinges, strict=True):
+        if unbounded[index]:
+            continue
         for side in (0, 1):
             edges.append(cosine.roots(np.cos(theta_limits[:, index, side])))
     if np.isfinite(least_hand_cosine):

@@ -360,7 +360,7 @@ def _paper_attempt(
     path = ArmPath(model, request.start, request.goal, wrists, least_intervention)
     if least_intervention:
         path = toward_strategy(path, request.safety)
-    path = respect_limits(path, model.position_limits)
+    path = respect_limits(path, model.position_limits, request.safety)
     path = keep_clear(path, request.safety, model.position_limits)
     stages["path"] = time.perf_counter() - tick
     tick = time.perf_counter()

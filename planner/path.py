@@ -71,6 +71,11 @@ from .verification import arm_points, link_distances
 from .wrists import WristPath, closest_approach
 
 HALF_PI = np.pi / 2
+ROLL_JOINT = 4
+"""Index within an arm of joint 5, the forearm's roll: the one joint a hand azimuth turns."""
+HAND_FRAME_JOINTS = slice(3, 7)
+"""Joints 4 to 7 within an arm: those a hand carried with the elbow (rigid in the forearm's
+frame) keeps."""
 HAND_BEND = HALF_PI - np.radians(1.0)
 """Bend (rad) of the hand from the forearm direction that the path gives the strategy's hand:
 the paper's 90 deg is the limit itself, so the path keeps 1 deg inside it (hand-forearm angle
@@ -85,8 +90,18 @@ CORRECTION_SMOOTHING = 0.04
 """Half-width (in t) of the two dilate-and-average passes that smooth a joint-limit
 correction; narrower near the start and the goal, where the correction must vanish."""
 OFFSET_STEP = np.radians(1.0)
-"""Grid (rad) of the arm-angle offsets among which :func:`limit_arm_angles` chooses the
-feasible interval at each sample."""
+"""Grid (rad) of the arm-angle offsets among which :func:`uniform_corrections` and
+:func:`limit_arm_angles` choose."""
+ROLL_MARGIN = 0.1
+"""Distance (rad) from joint 5's limits, beyond :data:`LIMIT_CLEARANCE`, that a hand-azimuth
+correction leaves where it can (the middle of the feasible offsets where it cannot): a wrist
+that hugs its limit leaves the blended, timed motion no room."""
+ROUNDING = 1e-9
+"""Share of :data:`OFFSET_STEP` below which an offset is taken as on the grid already."""
+ELBOW_CHOICE_STEP = np.radians(20.0)
+"""Least difference (rad) between the elbow offsets of two uniform limit corrections tried."""
+LIMIT_CHOICES = 6
+"""Most uniform limit corrections tried for clearance before the farthest apart is taken."""
 OFFSET_REACH = 10
 """Grid steps by which :func:`limit_arm_angles`'s offset may change between two samples."""
 JOINT_SWING = np.pi
@@ -118,6 +133,24 @@ NO_SPAN: Span = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
+class LimitCorrection:
+    """One arm's joint-limit correction, at the :data:`CORRECTION_GRID` times.
+
+    Attributes:
+        elbow: the elbow's turn about the shoulder-wrist axis, shape (grid,), rad.
+        hand: then the hand's turn about the forearm, which turns joint 5 by as much and no
+            other joint, shape (grid,), rad; None: no turn.
+        carried: whether the hand turns with the elbow, rigid in the forearm's frame (joints
+            4 to 7 unchanged), or stays where the rest of the path puts it (the wrist joints
+            take up the elbow's turn).
+    """
+
+    elbow: np.ndarray
+    hand: np.ndarray | None = None
+    carried: bool = False
+
+
+@dataclass(frozen=True)
 class Offsets:
     """What the repairs and the least-intervention turn change on a path.
 
@@ -126,17 +159,14 @@ class Offsets:
         hand: per arm, the hand's azimuth offset about the forearm, rad.
         spans: per arm, where its offsets apply.
         strategy: where the least-intervention path turns towards the strategy.
-        limits: per arm, the joint-limit correction of the arm angle (rad) at the
-            :data:`CORRECTION_GRID` times, or None: the elbow turns about the shoulder-wrist
-            axis by it, the hands stay where the rest of the path puts them (see
-            :func:`respect_limits`).
+        limits: per arm, its joint-limit correction or None (see :func:`respect_limits`).
     """
 
     arm_angle: tuple[float, float] = (0.0, 0.0)
     hand: tuple[float, float] = (0.0, 0.0)
     spans: tuple[Span, Span] = (NO_SPAN, NO_SPAN)
     strategy: Span = NO_SPAN
-    limits: tuple[np.ndarray | None, np.ndarray | None] = (None, None)
+    limits: tuple[LimitCorrection | None, LimitCorrection | None] = (None, None)
 
     def offset(self, kind: str, arm: int, value: float, span: Span) -> Offsets:
         """These offsets with arm ``arm``'s ``kind`` (``"arm_angle"`` or ``"hand"``) set to
@@ -232,13 +262,12 @@ class ArmPath:
     @property
     def arm_angle_adjusted(self) -> tuple[bool, bool]:
         """Per arm: whether a repair turned the elbow or the hand off its rule."""
-        moved = [
-            a != 0.0 or h != 0.0 or c is not None
-            for a, h, c in zip(
-                self.offsets.arm_angle, self.offsets.hand, self.offsets.limits, strict=True
-            )
-        ]
+        moved = [self.stepped(i) or self.offsets.limits[i] is not None for i in range(2)]
         return moved[0], moved[1]
+
+    def stepped(self, i: int) -> bool:
+        """Whether arm i has an arm-angle or hand offset over its span (:func:`keep_clear`)."""
+        return self.offsets.arm_angle[i] != 0.0 or self.offsets.hand[i] != 0.0
 
     def span(self, mask: np.ndarray) -> Span:
         """The span (lo, hi, ramp) of the reference samples in ``mask``: full weight over their
@@ -404,15 +433,22 @@ class ArmPath:
     def geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t:
         :meth:`planned_geometry` with each elbow turned about its shoulder-wrist axis by its
-        joint-limit correction (the hands stay)."""
+        joint-limit correction (the hands stay), then each hand turned about its forearm by its
+        joint-limit azimuth correction."""
         wrists, elbows, hands = self.planned_geometry(t)
         for i, correction in enumerate(self.offsets.limits):
             if correction is None:
                 continue
             shoulder = self.arms[i].shoulder
             axis = unit(wrists[:, i] - shoulder)
-            turn = np.interp(t, CORRECTION_GRID, correction)
+            turn = np.interp(t, CORRECTION_GRID, correction.elbow)
             elbows[:, i] = shoulder + rotate(elbows[:, i] - shoulder, axis, turn)
+            if correction.carried:
+                hands[:, i] = rotate(hands[:, i], axis, turn)
+            if correction.hand is not None:
+                forearm = unit(wrists[:, i] - elbows[:, i])
+                azimuth = np.interp(t, CORRECTION_GRID, correction.hand)
+                hands[:, i] = rotate(hands[:, i], forearm, azimuth)
         return wrists, elbows, hands
 
     def planned_geometry(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -501,25 +537,25 @@ def toward_strategy(path: ArmPath, safety: float) -> ArmPath:
     return path.with_offsets(replace(path.offsets, strategy=path.span(close)))
 
 
-def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
-    """Turn an elbow (or a hand) off its rule where the path leaves a joint's limits, chosen
-    through the feasible arm angles (:mod:`~.arm_angle_limits`).
+def respect_limits(path: ArmPath, limits: np.ndarray, safety: float | None = None) -> ArmPath:
+    """Turn an elbow about its shoulder-wrist axis, and its hand about the forearm, where the
+    path leaves a joint's limits, in closed form (:mod:`~.arm_angle_limits`).
 
     On each arm whose joints come within :data:`LIMIT_CLEARANCE` of ``limits`` (shape (14, 2),
     rad) on the reference path, the feasible arm angles of every reference sample are found in
     closed form for that sample's wrist, hand direction and joint 7 (limits
     :data:`LIMIT_CLEARANCE` inside, no closer than the start and the goal themselves; the
     hand-forearm angle limit too; joints 4 and 7, which no arm angle moves, are not asked:
-    :func:`turnable_limits`). The elbow then turns about its shoulder-wrist axis, the hands
-    kept where they were (so the other arm does not change), by, in order of preference:
+    :func:`turnable_limits`). The other arm does not change. In order of preference:
 
-    1. the smallest uniform offset over the violating span (:meth:`ArmPath.span`, C2 ramps)
-       that keeps every sample feasible (:func:`uniform_correction`, one evaluation);
-    2. failing that, the earlier trial-step repair (:func:`_step_repair`: offsets of
-       :data:`ARM_ANGLE_STEPS` on the arm angle, then on the hand azimuth, the hand following
-       the forearm), which also undoes a wrist joint wound past its limit by the hand's own
-       motion, where no elbow turn with the hand kept can;
-    3. failing that, the per-sample correction: the feasible arm angle nearest the planned
+    1. the uniform corrections (:func:`uniform_corrections`): over the violating span
+       (:meth:`ArmPath.span`, C2 ramps), an arm-angle offset with the hand kept, then a
+       hand-azimuth offset about the forearm, which turns joint 5 one for one and no other
+       joint: it undoes a wrist joint wound past its limit by the hand's own motion, which no
+       elbow turn with the hand kept can. The pair that keeps every sample feasible with the
+       least added joint excursion, found exactly (no trial steps); with a ``safety``
+       distance, one that keeps the links apart (:func:`_limit_repair`);
+    2. failing that, the per-sample correction: the feasible arm angle nearest the planned
        one at each sample, continuous (:func:`limit_arm_angles`), smoothed
        (:func:`smooth_correction`); it follows the limits most closely but moves fastest,
        so it is the last resort (on the default preset it doubled one motion's duration).
@@ -532,7 +568,7 @@ def respect_limits(path: ArmPath, limits: np.ndarray) -> ArmPath:
     for i in range(2):
         if not path.outside(limits, arm_columns(i)).any():
             continue
-        path = _interval_repair(path, i, limits) or path
+        path = _limit_repair(path, i, limits, safety) or path
     return path
 
 
@@ -547,56 +583,119 @@ def turnable_limits(limits: np.ndarray) -> np.ndarray:
     return turnable
 
 
-def _interval_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
-    """The path with arm i brought within ``limits`` (14, 2) rad, or None: the uniform
-    interval correction (:func:`uniform_correction`), else the trial-step repair
-    (:func:`_step_repair`, smooth like the uniform one, the hands following the forearm),
-    else the per-sample interval correction (:func:`limit_arm_angles`), the last resort: it
-    follows the limits most closely but moves fastest."""
-    own = arm_columns(i)
-    stepped = False
-    for kind, correction in limit_corrections(path, i, limits[own]):
-        if kind == "trial steps" or correction is None:
-            stepped = True
-            found = _step_repair(path, i, limits)
-            if found is not None:
-                return found
+def _limit_repair(
+    path: ArmPath, i: int, limits: np.ndarray, safety: float | None
+) -> ArmPath | None:
+    """The path with arm i brought within ``limits`` (14, 2) rad by the corrections of
+    :func:`respect_limits`, in its order, or None.
+
+    The uniform corrections are tried cheapest first; with a ``safety`` distance (model
+    units), one whose reference path brings the links closer than both :data:`CLEARANCE_MARGIN`
+    times it and the uncorrected path does is passed over for the next choice with another
+    elbow offset (:data:`ELBOW_CHOICE_STEP` apart, at most :data:`LIMIT_CHOICES` tried); if
+    every one does, the one that keeps the links farthest apart is taken."""
+    problem = limit_problem(path, i, limits[arm_columns(i)])
+    floor = -np.inf
+    if safety is not None:
+        floor = min(safety * CLEARANCE_MARGIN, float(path.clearance().min()))
+    best: tuple[float, ArmPath] | None = None
+    for correction in problem.uniform_choices():
+        found = _corrected(path, i, limits, correction)
+        if found is None:
             continue
-        corrections = list(path.offsets.limits)
-        corrections[i] = correction
-        candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
-        if np.array_equal(candidate.correction[own], path.correction[own]) and not (
-            candidate.outside(limits, own).any()
-        ):
-            return candidate
-    return None if stepped else _step_repair(path, i, limits)
+        least = float(found.clearance().min())
+        if least >= floor:
+            return found
+        if best is None or least > best[0]:
+            best = least, found
+    if best is not None:
+        return best[1]
+    return _corrected(path, i, limits, problem.per_sample())
 
 
-def _step_repair(path: ArmPath, i: int, limits: np.ndarray) -> ArmPath | None:
-    """The trial-step repair of :func:`respect_limits` on arm i, or None."""
-    own, other = arm_columns(i), arm_columns(1 - i)
-    span = path.span(path.outside(limits, own))
-    if span[2] <= 0.0:
+def _corrected(
+    path: ArmPath, i: int, limits: np.ndarray, correction: LimitCorrection | None
+) -> ArmPath | None:
+    """The path with arm i's limit ``correction``, if there is one and it brings the arm
+    within ``limits`` (14, 2) rad and keeps its goal transition; else None."""
+    if correction is None:
         return None
-    allowed = int(path.outside(limits, other).sum())
+    own = arm_columns(i)
+    corrections = list(path.offsets.limits)
+    corrections[i] = correction
+    candidate = path.with_offsets(replace(path.offsets, limits=tuple(corrections)))  # type: ignore[arg-type]
+    if np.array_equal(candidate.correction[own], path.correction[own]) and not (
+        candidate.outside(limits, own).any()
+    ):
+        return candidate
+    return None
 
-    def accept(q: np.ndarray) -> np.ndarray:
-        return (_outside_counts(q, limits, own) == 0) & (
-            _outside_counts(q, limits, other) <= allowed
-        )
 
-    return _search(path, i, span, accept, ("arm_angle", "hand"))
+@dataclass(frozen=True)
+class LimitProblem:
+    """Arm i's joint-limit problem on one path (:func:`limit_problem`) and its corrections.
+
+    Attributes:
+        joints: the arm's joints as functions of its arm angle at each reference sample.
+        kept: the limits asked, shape (7, 2), rad.
+        least_cosine: least forearm-hand direction cosine asked (-inf: none).
+        planned: the path's arm angle at each reference sample, shape (N,), rad.
+        roll: the path's joint 5 at each reference sample, shape (N,), rad.
+        t: the reference samples' conditional times, shape (N,).
+        span: where the arm leaves ``kept``.
+    """
+
+    joints: ArmAngleJoints
+    kept: np.ndarray
+    least_cosine: float
+    planned: np.ndarray
+    roll: np.ndarray
+    t: np.ndarray
+    span: Span
+
+    def uniform_choices(self) -> Iterator[LimitCorrection]:
+        """The uniform corrections over the span (:func:`uniform_corrections`), hand kept and
+        hand carried, least added joint excursion first, one per elbow offset
+        :data:`ELBOW_CHOICE_STEP` apart and way of the hand, at most :data:`LIMIT_CHOICES`."""
+        weight = _bump(self.t, self.span)
+        found = []
+        for carried in (False, True):
+            free = self.kept.copy()
+            free[HAND_FRAME_JOINTS if carried else ROLL_JOINT] = [-np.inf, np.inf]
+            least_cosine = -np.inf if carried else self.least_cosine
+            feasible = feasible_arm_angles(self.joints, free, least_cosine)
+            offsets, excursion = uniform_corrections(
+                self.joints,
+                feasible,
+                self.planned,
+                weight,
+                self.roll,
+                self.kept[ROLL_JOINT],
+                carried,
+            )
+            buckets = np.round(offsets[:, 0] / ELBOW_CHOICE_STEP)
+            _, first = np.unique(buckets, return_index=True)
+            found += [(float(excursion[k]), carried, *offsets[k]) for k in np.sort(first)]
+        grid_weight = _bump(CORRECTION_GRID, self.span)
+        for _, carried, elbow, hand in sorted(found, key=lambda choice: choice[0])[:LIMIT_CHOICES]:
+            yield LimitCorrection(elbow * grid_weight, hand * grid_weight, carried)
+
+    def per_sample(self) -> LimitCorrection | None:
+        """The elbow's smoothed per-sample correction (:func:`limit_arm_angles`,
+        :func:`smooth_correction`), the hand kept; or None."""
+        feasible = feasible_arm_angles(self.joints, self.kept, self.least_cosine)
+        chosen = limit_arm_angles(self.joints, feasible, self.planned)
+        if chosen is None or abs(chosen[-1] - self.planned[-1]) > GOAL_MISMATCH:
+            return None
+        turn = np.interp(CORRECTION_GRID, self.t, chosen - self.planned)
+        return LimitCorrection(smooth_correction(turn))
 
 
-def limit_corrections(
-    path: ArmPath, i: int, limits: np.ndarray
-) -> Iterator[tuple[str, np.ndarray | None]]:
-    """Arm i's joint-limit corrections of the arm angle (rad) at :data:`CORRECTION_GRID`,
-    named, in :func:`respect_limits`' order: the ``"uniform"`` one
-    (:func:`uniform_correction`) where it exists, then ``("trial steps", None)``, the
-    caller's turn for the trial-step repair (so that the costlier per-sample search runs only
-    where that fails), then the smoothed ``"per-sample"`` one (:func:`limit_arm_angles`,
-    :func:`smooth_correction`) where it exists; limits shape (7, 2), rad."""
+def limit_problem(path: ArmPath, i: int, limits: np.ndarray) -> LimitProblem:
+    """Arm i's joint-limit problem on ``path`` for ``limits`` (7, 2) rad: its joints as
+    functions of the arm angle at every reference sample, for that sample's wrist, hand
+    direction and joint 7; the limits :data:`LIMIT_CLEARANCE` inside but no closer than the
+    start and the goal; the hand-forearm angle limit where the arm has one."""
     arm = path.arms[i]
     own = arm_columns(i)
     t = path._reference_t
@@ -616,43 +715,80 @@ def limit_corrections(
         forearm = unit(wrists[[0, -1], i] - elbows[[0, -1], i])
         end_cosines = dot(forearm, hands[[0, -1], i])
         least_cosine = min(-np.cos(arm.min_hand_forearm_angle + LIMIT_CLEARANCE), *end_cosines)
-    feasible = feasible_arm_angles(joints, kept, float(least_cosine))
     centre, _, axis = elbow_circle(arm, wrists[:, i])
     planned = np.unwrap(signed_angle(reference_direction(arm, axis), elbows[:, i] - centre, axis))
-    lo, hi = kept[:, 0], kept[:, 1]
     q = path._reference_path[:, own]
-    violating = np.any((q < lo) | (q > hi), axis=1)
+    violating = np.any((q < kept[:, 0]) | (q > kept[:, 1]), axis=1)
     span = path.span(violating) if violating.any() else NO_SPAN
-    uniform = uniform_correction(joints, feasible, planned, _bump(t, span))
-    if uniform is not None:
-        yield "uniform", uniform * _bump(CORRECTION_GRID, span)
-    yield "trial steps", None
-    chosen = limit_arm_angles(joints, feasible, planned)
-    if chosen is not None and abs(chosen[-1] - planned[-1]) <= GOAL_MISMATCH:
-        yield "per-sample", smooth_correction(np.interp(CORRECTION_GRID, t, chosen - planned))
+    roll = q[:, ROLL_JOINT].copy()
+    return LimitProblem(joints, kept, float(least_cosine), planned, roll, t, span)
 
 
-def uniform_correction(
-    joints: ArmAngleJoints, feasible: FeasibleArmAngles, planned: np.ndarray, weight: np.ndarray
-) -> float | None:
-    """The smallest offset c (rad, on a grid of :data:`OFFSET_STEP`) such that the arm angles
-    ``planned + c * weight`` (N,) rad are feasible at every sample and swing no joint by more
-    than :data:`JOINT_SWING` between samples; None if there is none or the weight is zero
-    everywhere. All offsets are checked in one evaluation of the closed-form joints."""
+def uniform_corrections(
+    joints: ArmAngleJoints,
+    feasible: FeasibleArmAngles,
+    planned: np.ndarray,
+    weight: np.ndarray,
+    roll: np.ndarray,
+    roll_limits: np.ndarray,
+    carried: bool,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The uniform offsets (c, d) rad, arm angle and hand azimuth, such that the arm angles
+    ``planned + c * weight`` (N,) rad are in ``feasible`` (which leaves joint 5 free) and swing
+    no joint by more than :data:`JOINT_SWING` between samples, and joint 5 stays within
+    ``roll_limits`` ``[lo, hi]`` rad; with ``carried``, the hand turns with the elbow, so
+    joints 4 to 7 keep their values and only joints 1 to 3 follow the arm angle.
+
+    Returns:
+        the offsets, shape (K, 2) rad, least added joint excursion first (the sum over
+        joints of the largest change over samples), and those excursions (K,) rad; K = 0
+        where the weight is zero everywhere or nothing fits.
+
+    ``c`` is taken on a grid of :data:`OFFSET_STEP`; all of them are checked in one
+    evaluation of the closed-form joints. The hand's azimuth about the forearm turns joint 5
+    one for one and no other joint, so for each ``c`` joint 5 at a sample is its path value
+    ``roll`` (N,) rad plus the change the arm angle brings plus ``d * weight``: each sample
+    bounds ``d`` to an interval, and ``d`` is the value nearest zero of their intersection
+    (rounded outwards to :data:`OFFSET_STEP` where that stays inside)."""
+    none = np.empty((0, 2)), np.empty(0)
     if not np.any(weight > 0.0):
-        return None
+        return none
     offsets = np.arange(-np.pi, np.pi, OFFSET_STEP)
     offsets = offsets - offsets[np.argmin(np.abs(offsets))]
-    offsets = offsets[np.argsort(np.abs(offsets), kind="stable")][1:]
+    offsets = offsets[np.argsort(np.abs(offsets), kind="stable")]
     psi = planned[:, None] + weight[:, None] * offsets[None, :]
     good = np.all(feasible.contains(psi), axis=0)
     if not good.any():
-        return None
+        return none
     q = joints.joints(psi[:, good])
-    steady = np.all(np.abs(np.diff(q, axis=0)) <= JOINT_SWING, axis=(0, 2))
-    if not steady.any():
-        return None
-    return float(offsets[good][int(np.flatnonzero(steady)[0])])
+    q0 = joints.joints(planned[:, None])
+    if carried:
+        q[..., HAND_FRAME_JOINTS] = q0[..., HAND_FRAME_JOINTS]
+    others = [k for k in range(7) if k != ROLL_JOINT]
+    steady = np.all(np.abs(np.diff(q[..., others], axis=0)) <= JOINT_SWING, axis=(0, 2))
+    change = np.unwrap(_wrap(q[..., ROLL_JOINT] - q0[..., ROLL_JOINT]), axis=0)
+    joint5 = roll[:, None] + change
+    moved = weight > 0.0
+    lo, hi = float(roll_limits[0]), float(roll_limits[1])
+    fixed = np.all((joint5[~moved] >= lo) & (joint5[~moved] <= hi), axis=0)
+    least = np.max((lo - joint5[moved]) / weight[moved, None], axis=0)
+    most = np.min((hi - joint5[moved]) / weight[moved, None], axis=0)
+    fits = steady & fixed & (least <= most)
+    if not fits.any():
+        return none
+    inner_least = np.max((lo + ROLL_MARGIN - joint5[moved]) / weight[moved, None], axis=0)
+    inner_most = np.min((hi - ROLL_MARGIN - joint5[moved]) / weight[moved, None], axis=0)
+    roomy = inner_least <= inner_most
+    nearest = np.where(
+        roomy, np.minimum(np.maximum(0.0, inner_least), inner_most), 0.5 * (least + most)
+    )
+    rounded = np.copysign(np.ceil(np.abs(nearest) / OFFSET_STEP - ROUNDING) * OFFSET_STEP, nearest)
+    azimuth = np.where((least <= rounded) & (rounded <= most), rounded, nearest)
+    others_moved = np.abs(_wrap(q[..., others] - q0[..., others])).max(axis=0).sum(axis=1)
+    roll_moved = np.abs(change + weight[:, None] * azimuth[None, :]).max(axis=0)
+    excursion = others_moved + roll_moved
+    order = np.flatnonzero(fits)[np.argsort(excursion[fits], kind="stable")]
+    return np.stack([offsets[good][order], azimuth[order]], axis=1), excursion[order]
 
 
 def limit_arm_angles(
@@ -772,9 +908,9 @@ def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
     """Turn a hand, then an elbow, off its rule where the arms come too close.
 
     Where the least link distance on the reference path drops below ``safety`` times
-    :data:`CLEARANCE_MARGIN`, each arm not yet offset for its limits in turn tries the hand
-    azimuth offsets, then the arm-angle offsets, of :data:`ARM_ANGLE_STEPS` over
-    :meth:`ArmPath.span` of the close samples, and keeps the first that clears the whole
+    :data:`CLEARANCE_MARGIN`, each arm in turn (on top of its joint-limit corrections)
+    tries the hand azimuth offsets, then the arm-angle offsets, of :data:`ARM_ANGLE_STEPS`
+    over :meth:`ArmPath.span` of the close samples, and keeps the first that clears the whole
     reference path without adding joint-limit violations. The stage-1 wrists are not moved.
     The reference path is only sampled: the verification of the timed trajectory stays the
     judge.
@@ -782,7 +918,7 @@ def keep_clear(path: ArmPath, safety: float, limits: np.ndarray) -> ArmPath:
     target = safety * CLEARANCE_MARGIN
     every = slice(0, JOINT_COUNT)
     for i in range(2):
-        if path.arm_angle_adjusted[i]:
+        if path.stepped(i):
             continue
         close = path.clearance() < target
         span = path.span(close) if close.any() else NO_SPAN

@@ -3,13 +3,21 @@ checked with the independent oracle on the path itself (before any time law)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
 from twinarm.planner.elbows import strategy_elbows
-from twinarm.planner.path import ArmPath, keep_clear, respect_limits, toward_strategy
+from twinarm.planner.path import (
+    ArmPath,
+    LimitCorrection,
+    keep_clear,
+    respect_limits,
+    toward_strategy,
+)
 from twinarm.planner.wrists import plan_wrists
 
 MODEL = preset("dual-iiwa14")
@@ -134,7 +142,9 @@ def test_the_coincident_centres_case_is_used_exactly_when_stage_one_pushes() -> 
 PAPER = preset("paper")
 PAPER_DOCUMENT = PAPER.to_document()
 HAND_TOLERANCE = 1e-9
-"""Unitless: hand directions kept by the joint-limit correction of the elbow."""
+"""Model units / 100: the wrist kept by the joint-limit correction of the elbow."""
+ROLL_TOLERANCE = 1e-9
+"""rad and model units: what a hand-azimuth correction changes besides joint 5."""
 
 
 def paper_least_intervention(index: int) -> ArmPath:
@@ -160,16 +170,17 @@ def paper_least_intervention(index: int) -> ArmPath:
     return toward_strategy(path, safety)
 
 
-def test_the_elbow_turns_through_feasible_arm_angles_and_the_hands_stay() -> None:
+def test_the_elbow_and_the_hand_turn_by_a_uniform_correction_of_one_arm() -> None:
     """Crossing scenario 2 of the paper preset: the second arm leaves its limits; the repair
-    turns only that elbow about its shoulder-wrist axis (no trial offsets), that arm's joints
-    are then within their limits, its hand points as before and the first arm does not move
-    (its own brush with a limit between reference samples is left to the verification)."""
+    turns only that arm (by its closed-form corrections, no trial offsets), whose joints are
+    then within their limits with its wrist where it was (here the hand's turn alone does
+    it), and the first arm does not move (its
+    own brush with a limit between reference samples is left to the verification)."""
     path = paper_least_intervention(2)
     limits = np.vstack([arm["position_limits"] for arm in PAPER_DOCUMENT["arms"]])
     q_before = path.evaluate(DENSE)[0]
     assert np.any((q_before[:, 7:] < limits[7:, 0]) | (q_before[:, 7:] > limits[7:, 1]))
-    repaired = respect_limits(path, PAPER.position_limits)
+    repaired = respect_limits(path, PAPER.position_limits, PAPER.safety_distance)
     assert repaired.offsets.limits[0] is None and repaired.offsets.limits[1] is not None
     assert repaired.offsets.arm_angle == (0.0, 0.0) and repaired.offsets.hand == (0.0, 0.0)
     q = repaired.evaluate(DENSE)[0]
@@ -178,14 +189,82 @@ def test_the_elbow_turns_through_feasible_arm_angles_and_the_hands_stay() -> Non
     before = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q_before[:, 7:])
     after = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q[:, 7:])
     np.testing.assert_allclose(after[:, 3], before[:, 3], atol=HAND_TOLERANCE * 100)
+    assert np.abs(after[:, 2:] - before[:, 2:]).max() > 1.0  # the elbow or the hand moved
+    np.testing.assert_allclose(q[[0, -1]], q_before[[0, -1]], atol=ENDPOINT)
 
-    def unit(v: np.ndarray) -> np.ndarray:
-        return v / np.linalg.norm(v, axis=1)[:, None]
 
-    np.testing.assert_allclose(
-        unit(after[:, 4] - after[:, 3]), unit(before[:, 4] - before[:, 3]), atol=HAND_TOLERANCE
-    )
-    assert np.abs(after[:, 2] - before[:, 2]).max() > 1.0  # the elbow did move
+def rodrigues(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Vectors v (N, 3) turned about unit axes (N, 3) by angles (N,) rad, right-handed."""
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    along = np.sum(axis * v, axis=1)[:, None]
+    return v * c + np.cross(axis, v) * s + axis * along * (1.0 - c)
+
+
+def test_a_hand_azimuth_correction_turns_joint_5_one_for_one_and_nothing_else() -> None:
+    """The premise of the exact hand correction: turning the hand about the forearm by d(t)
+    adds d(t) to joint 5 and leaves every other joint; checked through the oracle's forward
+    kinematics (elbow and wrist unchanged, the hand direction turned about the forearm)."""
+    path = paper_least_intervention(2)
+    grid = np.linspace(0.0, 1.0, 257)
+    turn = 0.7 * np.sin(np.pi * grid) ** 3
+    offsets = replace(path.offsets, limits=(None, LimitCorrection(np.zeros_like(grid), turn)))
+    q_before = path.evaluate(DENSE)[0]
+    q = path.with_offsets(offsets).evaluate(DENSE)[0]
+    expected = np.interp(DENSE, grid, turn)
+    np.testing.assert_allclose(q[:, 11] - q_before[:, 11], expected, atol=ROLL_TOLERANCE)
+    others = [k for k in range(14) if k != 11]
+    np.testing.assert_allclose(q[:, others], q_before[:, others], atol=ROLL_TOLERANCE)
+    before = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q_before[:, 7:])
+    after = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q[:, 7:])
+    np.testing.assert_allclose(after[:, :4], before[:, :4], atol=ROLL_TOLERANCE)
+    forearm = before[:, 3] - before[:, 2]
+    forearm /= np.linalg.norm(forearm, axis=1)[:, None]
+    turned = rodrigues(before[:, 4] - before[:, 3], forearm, expected)
+    np.testing.assert_allclose(after[:, 4] - after[:, 3], turned, atol=ROLL_TOLERANCE)
+
+
+def test_a_hand_carried_with_the_elbow_keeps_joints_4_to_7() -> None:
+    """The premise of the carried correction: turning the elbow about the shoulder-wrist axis
+    by psi(t) with the hand turned likewise moves joints 1 to 3 only; checked through the
+    oracle's forward kinematics (wrist kept, elbow and hand direction turned about the axis)."""
+    path = paper_least_intervention(2)
+    grid = np.linspace(0.0, 1.0, 257)
+    turn = 0.5 * np.sin(np.pi * grid) ** 3
+    offsets = replace(path.offsets, limits=(None, LimitCorrection(turn, carried=True)))
+    q_before = path.evaluate(DENSE)[0]
+    q = path.with_offsets(offsets).evaluate(DENSE)[0]
+    np.testing.assert_allclose(q[:, 10:], q_before[:, 10:], atol=ROLL_TOLERANCE)
+    np.testing.assert_array_equal(q[:, :7], q_before[:, :7])
+    assert np.abs(q[:, 7:10] - q_before[:, 7:10]).max() > 0.1
+    arm = PAPER_DOCUMENT["arms"][1]
+    before = oracle.arm_points(arm, q_before[:, 7:])
+    after = oracle.arm_points(arm, q[:, 7:])
+    np.testing.assert_allclose(after[:, 3], before[:, 3], atol=ROLL_TOLERANCE)
+    axis = before[:, 3] - before[:, 0]
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    expected = np.interp(DENSE, grid, turn)
+    for k in (2, 4):
+        turned = rodrigues(before[:, k] - before[:, 0], axis, expected)
+        np.testing.assert_allclose(after[:, k] - after[:, 0], turned, atol=ROLL_TOLERANCE)
+
+
+def test_a_wrist_joint_wound_past_its_limit_is_undone_without_trial_steps() -> None:
+    """Random scenario 5 (seed 0): the hand's own motion winds the first arm's joint 5 past
+    its limit, which no elbow turn with the hand kept undoes; the exact correction turns the
+    hand about the forearm too and the arm ends within its limits, clear of the other."""
+    scenario = random_scenarios(MODEL, 12, 0)[5]
+    path = first_attempt(scenario.start, scenario.goal)
+    limits = np.vstack([arm["position_limits"] for arm in DOCUMENT["arms"]])
+    q_before = path.evaluate(DENSE)[0]
+    assert np.any((q_before[:, 4] < limits[4, 0]) | (q_before[:, 4] > limits[4, 1]))
+    repaired = respect_limits(path, MODEL.position_limits, SAFETY)
+    assert repaired.offsets.arm_angle == (0.0, 0.0) and repaired.offsets.hand == (0.0, 0.0)
+    correction = repaired.offsets.limits[0]
+    assert correction is not None and correction.hand is not None
+    assert np.abs(correction.hand).max() > 0.1
+    q = repaired.evaluate(DENSE)[0]
+    assert np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1])
+    assert least_distance(repaired) > SAFETY
     np.testing.assert_allclose(q[[0, -1]], q_before[[0, -1]], atol=ENDPOINT)
 
 

@@ -29,7 +29,7 @@ EXPECTED = {
     ("dual-iiwa14", "crossing"): {"paper": 15, "fallback": 5},
     ("dual-iiwa14", "uniform"): {"direct": 14, "fallback": 3, "coordinated": 2, "paper": 1},
     ("paper", "random"): {"direct": 20},
-    ("paper", "crossing"): {"paper": 10, "coordinated": 3, "fallback": 4, "direct": 3},
+    ("paper", "crossing"): {"paper": 7, "coordinated": 5, "fallback": 5, "direct": 3},
     ("paper", "uniform"): {"direct": 18, "coordinated": 2},
 }
 """Plans per candidate on each suite of SUITE_SIZE requests (all of them plan)."""

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from twinarm.evaluation import toppra_ratio
-from twinarm.evaluation.scenarios import random_scenarios
-from twinarm.planner import PlanOptions, plan, preset
+from twinarm.planner import preset
 
 pytest.importorskip("toppra")
 
@@ -49,20 +49,25 @@ def test_a_path_that_stands_still_has_no_duration() -> None:
     assert toppra_ratio.waypoints(np.zeros((10, 14))) is None
 
 
+CRAWLING_PATH = Path(__file__).parent / "data" / "crawling_path.npz"
+"""A recorded motion (times, positions, corners, its duration in s): the paper-strategy plan
+of the 3000-scenario run's random-s0-1497 by an earlier planner version, on which TOPP-RA at
+its default grid fails numerically."""
+
+
 def test_a_grid_where_toppra_fails_numerically_does_not_set_the_duration() -> None:
-    """The 3000-scenario run's random-s0-1497: at 200 grid points TOPP-RA crawls through the end
-    of twinarm's paper-strategy path (7897 s against twinarm's 10.1 s); 400 points give 8.5 s.
-    The duration along the path is the shorter one, at most twinarm's own."""
+    """At 200 grid points TOPP-RA crawls through the end of the recorded path (about 7500 s
+    against its own 9.5 s); 400 points give 8.5 s. The duration along the path is the shorter
+    one, at most the motion's own."""
+    recorded = np.load(CRAWLING_PATH)
+    t, q = recorded["time_from_start"], recorded["positions"]
+    corners = list(recorded["corners"])
+    duration = float(recorded["duration"])
     model = preset("default")
-    scenario = random_scenarios(model, 1498, 0)[1497]
-    assert scenario.name == "dual-iiwa14-random-s0-1497"
-    result = plan(model, scenario.start, scenario.goal, PlanOptions(strategy="paper_strategy"))
-    t, q = result.trajectory.time_from_start, result.trajectory.positions
-    corners = sorted({w.time for arm in result.report.intermediate_points for w in arm})
     v, a = model.velocity_limits, model.acceleration_limits
     one_grid = sum(
         toppra_ratio.parameterise(*toppra_ratio.waypoints(piece), v, a).duration
         for piece in toppra_ratio.split(t, q, corners)
     )
-    assert one_grid > 100 * result.report.duration
-    assert toppra_ratio.duration_along(t, q, corners, v, a) < result.report.duration
+    assert one_grid > 100 * duration
+    assert toppra_ratio.duration_along(t, q, corners, v, a) < duration

@@ -6,10 +6,12 @@ One query's path through an instance:
    and hands ``(payload, encoding)`` to the planner (``twinarm.service.workers``: ``workers``
    processes, by default one per core; ``0``: one thread of this process). A model query, and
    a payload over the size limit, are answered on the spot (nothing to plan).
-2. The answers come back in the order they are finished and go to one log writer thread,
-   which records request and reply, flushes them to the file, and only then sends the reply
-   (a Zenoh reply is held back until the query is dropped, hence ``with query:``). The log
-   stays one writer, in order of the replies sent.
+2. The thread that gets an answer (the planner's reader of that worker, or the callback thread
+   for an answer on the spot) records request and reply, flushes them to the file, and only
+   then sends the reply (a Zenoh reply is held back until the query is dropped, hence
+   ``with query:``), all under one lock: the log has one writer at a time, in the order of
+   the replies sent, which is the order the answers are finished. (A writer thread of its
+   own cost a thread hand-off, ~0.1 ms, on every query.)
 
 Several instances may serve one namespace, on one machine or several, as peers or behind a
 Zenoh router. Each declares a liveliness token ``<ns>/instances/<zid>`` (its Zenoh session id)
@@ -21,7 +23,7 @@ queryable is declared *complete*: a client that knows nothing of instances still
 query planned once and one reply.
 
 Shutdown (:meth:`PlanningService.stop`) undeclares the queryables, lets the planner finish the
-queries in flight and the writer send their replies, closes the session (a declared queryable
+queries in flight and waits until their replies are sent, closes the session (a declared queryable
 would otherwise keep the process alive) and finishes the log.
 
 Every query gets an answer: a failure anywhere in a worker becomes an ``INTERNAL`` error reply.
@@ -36,7 +38,6 @@ from __future__ import annotations
 
 import itertools
 import logging
-import queue
 import re
 import signal
 import sys
@@ -82,7 +83,7 @@ class _Pending:
 
     Attributes:
         kind: ``plan`` or ``model``.
-        query: the Zenoh query (replied to and dropped by the writer).
+        query: the Zenoh query (replied to and dropped once the exchange is recorded).
         reply_key: the key of the queryable that took it (the reply's key).
         sequence: the instance's count of queries, from 1.
         received: arrival time, ns since the epoch.
@@ -144,8 +145,11 @@ class PlanningService:
         self._recorder: Recorder | None = None
         self._planner_function = planner
         self._planner: Planner | None = None
-        self._answers: queue.SimpleQueue[tuple[_Pending, Outcome] | None] = queue.SimpleQueue()
-        self._writer: threading.Thread | None = None
+        self._writing = threading.Lock()
+        """Held while one exchange is recorded and replied to: one log writer, in order."""
+        self._in_flight = 0
+        """Queries taken in and not yet answered (guarded by :attr:`_answered`)."""
+        self._answered = threading.Condition()
         self._shared: SharedKeys | None = None
         self._slots = threading.BoundedSemaphore(config.max_pending)
         self._sequence = itertools.count(1)
@@ -182,10 +186,6 @@ class PlanningService:
                 self._announce_log_stop()
         try:
             self._planner = planner_for(self.handler, self.config.workers, self._planner_function)
-            self._writer = threading.Thread(
-                target=self._write_answers, name="twinarm-log-writer", daemon=True
-            )
-            self._writer.start()
             self._session = self._given_session or self._open_session()
             zid = self.zid
             self._entities = self._declare(
@@ -236,10 +236,9 @@ class PlanningService:
         for entity in queryables:
             entity.undeclare()
         if self._planner is not None:
-            self._planner.shutdown()  # the answers of the queries in flight reach the writer
-        if self._writer is not None:
-            self._answers.put(None)
-            self._writer.join()
+            self._planner.shutdown()  # the queries in flight are planned
+        with self._answered:  # ... and their replies sent
+            self._answered.wait_for(lambda: self._in_flight == 0)
         for entity in token:  # up until the last reply is sent: clients wait for it
             entity.undeclare()
         self._entities = []
@@ -302,12 +301,14 @@ class PlanningService:
         """The callback of the queryable on ``key`` answering ``kind`` queries."""
 
         def take(query: zenoh.Query) -> None:
-            self._take(kind, key, query)
+            if self._take(kind, key, query) >= LARGE_PAYLOAD_BYTES:
+                release_freed_memory()  # the payload's copies are gone with _take's frame
 
         return take
 
-    def _take(self, kind: str, reply_key: str, query: zenoh.Query) -> None:
-        """Zenoh's callback thread: stamp the query, then answer it or hand it to the planner."""
+    def _take(self, kind: str, reply_key: str, query: zenoh.Query) -> int:
+        """Zenoh's callback thread: stamp the query, then answer it or hand it to the planner.
+        Returns the payload's size, bytes."""
         received = time.time_ns()
         sequence = next(self._sequence)
         holds_slot = self._slots.acquire(blocking=False)
@@ -318,37 +319,39 @@ class PlanningService:
             if holds_slot:
                 self._slots.release()
             query.drop()
-            return
+            return 0
         pending = _Pending(
             kind, query, reply_key, sequence, received, payload, declared, holds_slot
         )
+        with self._answered:
+            self._in_flight += 1
         try:
             if not holds_slot:
-                self._answers.put((pending, self._busy()))
+                self._answer(pending, self._busy())
             elif kind == "model":
-                self._answers.put((pending, self.handler.model_document(declared)))
+                self._answer(pending, self.handler.model_document(declared))
             elif len(payload) > self.handler.max_payload:  # refused without planning
-                self._answers.put((pending, self.handler.plan(payload, declared)))
+                self._answer(pending, self.handler.plan(payload, declared))
             else:
                 assert self._planner is not None
                 future = self._planner.submit(payload, declared)
                 future.add_done_callback(lambda done: self._planned(pending, done))
         except RuntimeError:  # shutting down: the query gets no reply
-            if holds_slot:
-                self._slots.release()
             query.drop()
+            self._done(pending)
         except Exception as error:  # a bug: answer INTERNAL, keep serving
             LOG.exception("query %d on %s failed", sequence, reply_key)
-            self._answers.put((pending, _internal(error)))
+            self._answer(pending, _internal(error))
+        return len(payload)
 
     def _planned(self, pending: _Pending, done: Future[Outcome]) -> None:
-        """A plan's answer is ready (in a worker, or failed there): queue it for the writer."""
+        """A plan's answer is ready (in a worker, or failed there): answer the query."""
         try:
             outcome = done.result()
         except Exception as error:  # a worker process died, or a bug
             LOG.error("query %d on %s failed: %s", pending.sequence, pending.reply_key, error)
             outcome = _internal(error)
-        self._answers.put((pending, outcome))
+        self._answer(pending, outcome)
 
     def _busy(self) -> Outcome:
         return error_outcome(
@@ -359,23 +362,26 @@ class PlanningService:
             {"max_pending": self.config.max_pending},
         )
 
-    def _write_answers(self) -> None:
-        """The log writer thread: record each answer (flushed), then reply, in one order."""
-        while (item := self._answers.get()) is not None:
-            pending, outcome = item
-            try:
-                with pending.query:
-                    self._finish(pending, outcome)
-            except Exception:
-                LOG.exception(
-                    "query %d on %s could not be answered", pending.sequence, pending.reply_key
-                )
-            finally:
-                if pending.holds_slot:
-                    self._slots.release()
-                if len(pending.payload) >= LARGE_PAYLOAD_BYTES:
-                    del pending, item
-                    release_freed_memory()
+    def _answer(self, pending: _Pending, outcome: Outcome) -> None:
+        """Record the exchange (flushed), then reply, under the writing lock (any thread)."""
+        try:
+            with self._writing, pending.query:
+                self._finish(pending, outcome)
+        except Exception:
+            LOG.exception(
+                "query %d on %s could not be answered", pending.sequence, pending.reply_key
+            )
+        finally:
+            self._done(pending)
+
+    def _done(self, pending: _Pending) -> None:
+        """``pending`` is answered (or dropped): free its slot, count it out of the flight."""
+        if pending.holds_slot:
+            self._slots.release()
+        with self._answered:
+            self._in_flight -= 1
+            if self._in_flight == 0:
+                self._answered.notify_all()
 
     def _record_scene(self, outcome: Outcome, sent_ns: int) -> None:
         """The ``foxglove.SceneUpdate`` messages of a plan reply; a failure is logged only (the

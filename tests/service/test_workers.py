@@ -50,6 +50,12 @@ def child_pids(pid: int) -> set[int]:
     return children
 
 
+def descendant_pids(pid: int) -> tuple[set[int], set[int]]:
+    """The children of ``pid`` and their children."""
+    children = child_pids(pid)
+    return children, set().union(*(child_pids(child) for child in children))
+
+
 def alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -100,8 +106,9 @@ def serve_with_workers(service_process, endpoint: str, tmp_path: Path):
     service = service_process(
         "--listen", endpoint, "--log-dir", str(tmp_path / "logs"), "--workers", "2"
     )
-    workers = child_pids(service.process.pid)
-    assert len(workers) >= 2  # the two planners (and spawn's resource tracker)
+    children, grandchildren = descendant_pids(service.process.pid)
+    assert len(grandchildren) >= 2  # the two planners, forked by the fork server, a child
+    workers = children | grandchildren
     with PlannerClient(connect=[endpoint], timeout=30, encoding=JSON) as client:
         raw = client.request("plan", sample_payload(JSON, id="before-stop"), JSON)
         assert raw.ok

@@ -72,6 +72,12 @@ LARGE_PAYLOAD_BYTES = 1024 * 1024
 """A query payload at least this large (bytes) is followed by returning freed memory to the
 operating system (the allocator would otherwise keep the pages of its copies)."""
 
+SHM_REPLIES_KEY = "transport/shared_memory/transport_optimization/enabled"
+"""Zenoh's setting that copies every reply over 3 kB to a peer on the same machine into a
+shared-memory pool of 16 MiB, which the service turns off (without a Zenoh file): the pool cost
+26 MB of the service's memory of its own (USS 67 -> 41 MB) for no measurable gain in round
+trip (loopback, 28 kB replies: 1.44-1.52 ms either way, over 4 interleaved runs)."""
+
 _ENCODINGS = {JSON: zenoh.Encoding(JSON), MSGPACK: zenoh.Encoding(MSGPACK)}
 _ZENOH_MESSAGE = re.compile(r'msg: "([^"]*)"?')
 """The message inside a Zenoh configuration error (``Json5Err(Message { msg: "..." ...``)."""
@@ -213,15 +219,16 @@ class PlanningService:
 
     def _open_session(self) -> zenoh.Session:
         """The service's Zenoh session; :class:`ConfigError` with a hint if it cannot open."""
+        settings = service_config(
+            self.config.zenoh_config,
+            self.config.listen,
+            self.config.connect,
+            self.config.multicast_scouting,
+        )
+        if self.config.zenoh_config is None:  # a Zenoh file is taken as it is
+            settings.insert_json5(SHM_REPLIES_KEY, "false")
         try:
-            return zenoh.open(
-                service_config(
-                    self.config.zenoh_config,
-                    self.config.listen,
-                    self.config.connect,
-                    self.config.multicast_scouting,
-                )
-            )
+            return zenoh.open(settings)
         except zenoh.ZError as error:
             raise ConfigError(session_failure(str(error), self.config)) from error
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from hostile_queries import JSON, REPORTED, fuzz_queries
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.clients import PlannerClient
 
 RSS_BOUND_MB = 150.0
@@ -40,3 +41,34 @@ def test_rss_stays_bounded_after_huge_payloads_and_hostile_queries(
         resident = rss_mb(service.process.pid)
     assert service.stop()[0] == 0
     assert resident < RSS_BOUND_MB
+
+
+SHM_POOL_BYTES = 16 * 1024 * 1024
+"""Size of the shared-memory pool Zenoh maps for replies to a peer on the same machine (its
+default ``transport_optimization.pool_size``), which the service turns off."""
+
+
+def zenoh_mappings(pid: int) -> list[int]:
+    """Sizes (bytes) of the mappings of Zenoh's shared-memory files in process ``pid``."""
+    sizes = []
+    for line in Path(f"/proc/{pid}/maps").read_text().splitlines():
+        fields = line.split()
+        if len(fields) > 5 and fields[5].endswith(".zenoh"):
+            start, end = (int(address, 16) for address in fields[0].split("-"))
+            sizes.append(end - start)
+    return sizes
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_service_maps_no_shared_memory_pool_for_its_replies(
+    service_process, endpoint, tmp_path: Path
+) -> None:
+    service = service_process(
+        "--listen", endpoint, "--log-dir", str(tmp_path / "logs"), "--workers", "0"
+    )
+    with PlannerClient(connect=[endpoint], timeout=30) as client:  # MessagePack, ~28 kB replies
+        for _ in range(3):
+            assert len(client.plan(SAMPLE_START, SAMPLE_GOAL).time_from_start) > 10
+        mapped = zenoh_mappings(service.process.pid)
+    assert service.stop()[0] == 0
+    assert all(size < SHM_POOL_BYTES for size in mapped), mapped

@@ -75,8 +75,9 @@ operating system (the allocator would otherwise keep the pages of its copies).""
 SHM_REPLIES_KEY = "transport/shared_memory/transport_optimization/enabled"
 """Zenoh's setting that copies every reply over 3 kB to a peer on the same machine into a
 shared-memory pool of 16 MiB, which the service turns off (without a Zenoh file): the pool cost
-26 MB of the service's memory of its own (USS 67 -> 41 MB) for no measurable gain in round
-trip (loopback, 28 kB replies: 1.44-1.52 ms either way, over 4 interleaved runs)."""
+the service 27 MB of memory of its own (USS after 20k plans: 68.0 MB with it, 40.5 MB without)
+for no measurable gain in round trip (loopback, 28 kB replies: 1.44-1.52 ms either way, over 4
+interleaved runs)."""
 
 _ENCODINGS = {JSON: zenoh.Encoding(JSON), MSGPACK: zenoh.Encoding(MSGPACK)}
 _ZENOH_MESSAGE = re.compile(r'msg: "([^"]*)"?')

@@ -220,15 +220,15 @@ class PlanningService:
 
     def _open_session(self) -> zenoh.Session:
         """The service's Zenoh session; :class:`ConfigError` with a hint if it cannot open."""
-        settings = service_config(
-            self.config.zenoh_config,
-            self.config.listen,
-            self.config.connect,
-            self.config.multicast_scouting,
-        )
-        if self.config.zenoh_config is None:  # a Zenoh file is taken as it is
-            settings.insert_json5(SHM_REPLIES_KEY, "false")
-        try:
+        try:  # a malformed endpoint fails already in the configuration
+            settings = service_config(
+                self.config.zenoh_config,
+                self.config.listen,
+                self.config.connect,
+                self.config.multicast_scouting,
+            )
+            if self.config.zenoh_config is None:  # a Zenoh file is taken as it is
+                settings.insert_json5(SHM_REPLIES_KEY, "false")
             return zenoh.open(settings)
         except zenoh.ZError as error:
             raise ConfigError(session_failure(str(error), self.config)) from error

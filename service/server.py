@@ -11,7 +11,7 @@ One query's path through an instance:
    then sends the reply (a Zenoh reply is held back until the query is dropped, hence
    ``with query:``), all under one lock: the log has one writer at a time, in the order of
    the replies sent, which is the order the answers are finished. (A writer thread of its
-   own cost a thread hand-off, ~0.1 ms, on every query.)
+   own cost one more thread hand-off and wake-up on every query.)
 
 Several instances may serve one namespace, on one machine or several, as peers or behind a
 Zenoh router. Each declares a liveliness token ``<ns>/instances/<zid>`` (its Zenoh session id)

@@ -51,7 +51,7 @@ def test_at_the_cap_logging_stops_and_the_service_keeps_serving_and_says_so(
     )
     assert send_bad_queries(endpoint) == QUERIES
     status, _, err = service.stop()
-    assert status == 0
+    assert status == 0, err
     cap = int(CAP_MB * 1024 * 1024)
     (path,) = logs.glob("*.mcap")
     assert path.stat().st_size <= cap
@@ -90,7 +90,7 @@ def test_when_a_write_fails_logging_stops_and_the_service_keeps_serving(
     )
     assert send_bad_queries(endpoint) == QUERIES
     status, _, err = service.stop()
-    assert status == 0
+    assert status == 0, err
     (path,) = logs.glob("*.mcap")
     assert path.stat().st_size <= FILE_SIZE_LIMIT
     assert (

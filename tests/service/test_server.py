@@ -294,8 +294,8 @@ def test_serve_with_only_an_endpoint_serves_the_default_model_and_logs(
     assert f"listening on {endpoint}" in service.ready_line
     with PlannerClient(connect=[endpoint], timeout=5) as client:
         assert client.model().name == "dual-iiwa14"
-    status, _, _ = service.stop()
-    assert status == 0
+    status, _, err = service.stop()
+    assert status == 0, err
     assert len(list((tmp_path / "twinarm-logs").glob("*.mcap"))) == 1
 
 

@@ -112,18 +112,28 @@ def points(arm: ArmModel, q: np.ndarray) -> np.ndarray:
 class _Chains:
     """Per-model constants of :func:`pair_points`, computed once per model.
 
+    A frame's origin moves, joint by joint, by ``d`` along its z axis before the joint's turn
+    and by ``a`` along the turned x axis: a "step" of each nonzero length, in chain order, after
+    a first step to the base origin (length 1 along it).
+
     Attributes:
-        offsets, a, cos_alpha, sin_alpha: shape (2, 7), the DH fields (rad, model units).
-        template: shape (2, 7, 4, 4): the DH transforms' entries that do not depend on theta.
-        bases: shape (2, 4, 4): both base frames.
+        negated_offsets: shape (2, 7), rad: minus each joint's theta offset.
+        twists: shape (7, 2, 1, 1), complex: ``exp(-i alpha)`` of each DH row, joint first.
+        with_a, with_d: per joint, whether any arm's row has a nonzero ``a`` (``d``).
+        lengths: shape (K, 1, 2, 1), model units: each step's length per arm.
+        steps_before: per point after the base, the index of its last step.
+        rotations: shape (2, 3, 3): both base frames' rotations (columns: the axes).
+        origins: shape (2, 3), model units: both base frames' origins.
     """
 
-    offsets: np.ndarray
-    a: np.ndarray
-    cos_alpha: np.ndarray
-    sin_alpha: np.ndarray
-    template: np.ndarray
-    bases: np.ndarray
+    negated_offsets: np.ndarray
+    twists: np.ndarray
+    with_a: tuple[bool, ...]
+    with_d: tuple[bool, ...]
+    lengths: np.ndarray
+    steps_before: tuple[int, ...]
+    rotations: np.ndarray
+    origins: np.ndarray
 
 
 _CHAINS: WeakKeyDictionary[RobotModel, _Chains] = WeakKeyDictionary()
@@ -134,29 +144,41 @@ def _chains(model: RobotModel) -> _Chains:
     chains = _CHAINS.get(model)
     if chains is None:
         a, alpha, d, offsets = np.moveaxis(model.dh_rows, -1, 0)
-        cos_alpha, sin_alpha = np.cos(alpha), np.sin(alpha)
-        template = np.zeros((ARM_COUNT, JOINTS_PER_ARM, 4, 4))
-        template[..., 2, 1] = sin_alpha
-        template[..., 2, 2] = cos_alpha
-        template[..., 2, 3] = d
-        template[..., 3, 3] = 1.0
+        with_a = tuple(bool(x) for x in (a != 0.0).any(axis=0))
+        with_d = tuple(bool(x) for x in (d != 0.0).any(axis=0))
+        lengths = [np.ones(ARM_COUNT)]
+        steps_before = []
+        for joint in range(JOINTS_PER_ARM):
+            if with_d[joint]:
+                lengths.append(d[:, joint])
+            if with_a[joint]:
+                lengths.append(a[:, joint])
+            if joint + 1 in POINT_FRAMES:
+                steps_before.append(len(lengths) - 1)
         chains = _Chains(
-            offsets=offsets,
-            a=a,
-            cos_alpha=cos_alpha,
-            sin_alpha=sin_alpha,
-            template=template,
-            bases=model.base_frames,
+            negated_offsets=-offsets,
+            twists=(np.cos(alpha) - 1j * np.sin(alpha)).T[:, :, None, None],
+            with_a=with_a,
+            with_d=with_d,
+            lengths=np.array(lengths)[:, None, :, None],
+            steps_before=tuple(steps_before),
+            rotations=model.base_frames[:, :3, :3],
+            origins=model.base_frames[:, :3, 3],
         )
         _CHAINS[model] = chains
     return chains
 
 
 def pair_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
-    """Characteristic points of both arms in one batch.
+    """Characteristic points of both arms in one batch: the standard DH chain of
+    :func:`points` (the same values up to rounding), both arms stacked so that every numpy call
+    serves both, and each joint's rotation done as two complex products.
 
-    The same standard DH chain, in the same order of operations, as :func:`points` of each arm
-    (bit-identical results) with the arms stacked, so that every numpy call serves both.
+    A frame is kept as its axes x, y, z (world vectors) and origin p. A DH transform
+    ``Rz(theta) Tz(d) Tx(a) Rx(alpha)`` turns x, y about z by theta, moves p by ``d z + a x``,
+    then turns y, z about the new x by alpha. With the axes stored side by side, ``x + i y``
+    times ``exp(-i theta)`` is ``x' + i u`` (u the turned y) and ``u + i z`` times
+    ``exp(-i alpha)`` is ``y' + i z'``: each turn is one in-place complex multiply of a view.
 
     Args:
         q: shape (N, 14), rad, the model's joint order.
@@ -166,17 +188,36 @@ def pair_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
     """
     chains = _chains(model)
     count = q.shape[0]
-    theta = q.reshape(count, ARM_COUNT, JOINTS_PER_ARM) + chains.offsets
-    T = np.empty((count, ARM_COUNT, JOINTS_PER_ARM, 4, 4))
-    T[...] = chains.template
-    _set_joint_rows(T, theta, chains.cos_alpha, chains.sin_alpha, chains.a)
-    out = np.empty((count, ARM_COUNT, len(POINT_FRAMES), 3))
-    out[:, :, BASE] = chains.bases[:, :3, 3]
-    frame = chains.bases
+    turns = np.empty((JOINTS_PER_ARM, count, ARM_COUNT, 1, 1), dtype=complex)  # exp(-i theta)
+    negated = chains.negated_offsets - q.reshape(count, ARM_COUNT, JOINTS_PER_ARM)
+    np.cos(negated, out=turns.real[..., 0, 0].transpose(1, 2, 0))
+    np.sin(negated, out=turns.imag[..., 0, 0].transpose(1, 2, 0))
+    axes = np.empty((count, ARM_COUNT, 3, 3))  # (sample, arm, coordinate, axis x / y / z)
+    axes[...] = chains.rotations
+    xy = axes[..., 0:2].view(complex)  # x + i y, shape (N, 2, 3, 1)
+    yz = axes[..., 1:3].view(complex)  # y + i z
+    steps = np.empty((len(chains.lengths), count, ARM_COUNT, 3))  # the axes the origin moves on
+    steps[0] = chains.origins
+    step = 1
     for joint in range(JOINTS_PER_ARM):
-        frame = frame @ T[:, :, joint]
-        if joint + 1 in POINT_FRAMES:
-            out[:, :, POINT_FRAMES.index(joint + 1)] = frame[..., :3, 3]
+        if chains.with_d[joint]:
+            steps[step] = axes[..., 2]
+            step += 1
+        last = joint == JOINTS_PER_ARM - 1  # the hand end: no axis beyond it is needed
+        if not last or chains.with_a[joint]:
+            np.multiply(xy, turns[joint], out=xy)
+        if chains.with_a[joint]:
+            steps[step] = axes[..., 0]
+            step += 1
+        if not last:
+            np.multiply(yz, chains.twists[joint], out=yz)
+    steps *= chains.lengths
+    for k in range(1, len(steps)):  # each origin: the base plus the steps so far
+        steps[k] += steps[k - 1]
+    out = np.empty((count, ARM_COUNT, len(POINT_FRAMES), 3))
+    out[:, :, BASE] = steps[0]
+    for point, last in enumerate(chains.steps_before, start=1):
+        out[:, :, point] = steps[last]
     return out
 
 

@@ -3,27 +3,32 @@
 Checks, at every sample: joint position, velocity and acceleration limits and, on the arms whose
 model sets ``min_hand_forearm_angle``, the hand-forearm angle; and the distance between the axes
 of every link of one arm and every link of the other (16 pairs, base columns included), at every
-sample *and between samples*. Between
-two samples the controller moves on the straight joint-space line; on it, no point of an arm
-moves farther than ``B = sum_j |dq_j| * reach_j`` (``reach_j``: the chain length beyond joint j),
-and a distance between two segments changes by at most the sum of their points' motions. So an
-interval whose end distances ``d0, d1`` satisfy ``(d0 + d1 - B1 - B2) / 2 >= safety`` is safe;
-other intervals are cut into :data:`SUBDIVISIONS` pieces and checked again, down to
-:data:`MAX_SUBDIVISION_DEPTH` levels, after which an uncertified interval fails the check.
+sample *and between samples*. Between two samples the controller moves on the straight
+joint-space line. On it, a point at frame f of an arm moves at most ``sum_{j < f} |dq_j|
+r_jf``, ``r_jf`` the chain length from joint j's frame origin to frame f (the sum of
+``hypot(a, d)`` of the DH rows between), the farthest the point can be from joint j's axis; a
+point of a link (the segment between two characteristic points) moves at most as far as the
+bound of the link's outer end (:func:`link_reach`). A distance between two segments changes by
+at most the sum of their points' motions, so an interval whose end distances ``d0, d1`` of a
+link pair with motion bounds ``B1, B2`` satisfy ``(d0 + d1 - B1 - B2) / 2 >= safety`` keeps that
+pair apart; an interval where every pair is kept apart is safe. Other intervals are cut into
+:data:`SUBDIVISIONS` pieces and checked again, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after
+which an uncertified interval fails the check.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from .distance import segment_parameters
 from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, PlanningError
 from .geometry import dot, norm
-from .kinematics import ELBOW, HAND, WRIST, pair_points
-from .layout import ARMS, JOINT_COUNT
+from .kinematics import ELBOW, HAND, POINT_FRAMES, WRIST, pair_points
+from .layout import ARM_COUNT, JOINT_COUNT, JOINTS_PER_ARM
 from .model import RobotModel
 from .result import LINK_NAMES
 
@@ -56,6 +61,12 @@ def arm_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
     return pair_points(model, q)
 
 
+LINK_COUNT = 4
+"""Links per arm (segments between consecutive characteristic points)."""
+PAIR_COUNT = LINK_COUNT * LINK_COUNT
+"""Link pairs, one link of each arm: pair ``4 i + j`` is link i of arm 1 and link j of arm 2."""
+
+
 def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distances (N, 4, 4) between link i of arm 1 and link j of arm 2 of points p
     (N, 2, 5, 3), with the s, t params (N, 4, 4) (views of :func:`pair_distances`)."""
@@ -63,10 +74,6 @@ def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(  # type: ignore[return-value]
         x.T.reshape(count, LINK_COUNT, LINK_COUNT) for x in pair_distances(p)
     )
-
-
-LINK_COUNT = 4
-"""Links per arm (segments between consecutive characteristic points)."""
 
 
 def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -90,7 +97,7 @@ def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         _dot3(d1, d1), _dot3(d1, d2), _dot3(d1, r), _dot3(d2, d2), _dot3(d2, r)
     )
     gap = (first + s * d1) - (second + t * d2)
-    pairs = (LINK_COUNT * LINK_COUNT, count)
+    pairs = (PAIR_COUNT, count)
     return np.sqrt(_dot3(gap, gap)).reshape(pairs), s.reshape(pairs), t.reshape(pairs)
 
 
@@ -106,6 +113,32 @@ def joint_reach(model: RobotModel) -> np.ndarray:
     return model.joint_reach
 
 
+_LINK_REACH: WeakKeyDictionary[RobotModel, np.ndarray] = WeakKeyDictionary()
+
+
+def link_reach(model: RobotModel) -> np.ndarray:
+    """Shape (14, 8), model units per rad (read-only, computed once per model): entry (j, k)
+    bounds how far any point of link k (links 0-3 of the first arm, then 4-7 of the second)
+    moves per radian of joint j, all other joints still: the chain length from joint j's frame
+    origin to the link's outer end, 0 where joint j does not move the link.
+
+    Frame f's origin is the sum of the DH rows' translations (``hypot(a, d)`` long each) from
+    frame j's origin on, so it is at most that far from joint j's axis; a point of a link lies
+    between the link's ends, and moves at most the larger of their bounds, the outer end's."""
+    reach = _LINK_REACH.get(model)
+    if reach is None:
+        reach = np.zeros((JOINT_COUNT, ARM_COUNT * LINK_COUNT))
+        for m, arm in enumerate(model.arms):
+            steps = np.hypot(arm.dh[:, 0], arm.dh[:, 2])  # frame j to frame j + 1
+            for link in range(LINK_COUNT):
+                outer = POINT_FRAMES[link + 1]
+                for j in range(outer):
+                    reach[m * JOINTS_PER_ARM + j, m * LINK_COUNT + link] = steps[j:outer].sum()
+        reach.setflags(write=False)
+        _LINK_REACH[model] = reach
+    return reach
+
+
 def closest_approach(
     model: RobotModel, q: np.ndarray, safety: float, p: np.ndarray | None = None
 ) -> ClosestApproach:
@@ -117,7 +150,7 @@ def closest_approach(
         PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
             at a sample, or between samples where the subdivision cannot certify it.
     """
-    reach = joint_reach(model)
+    reach = link_reach(model)
     best: ClosestApproach | None = None
     index = np.arange(q.shape[0], dtype=float)
     # Whether each pair of consecutive rows of q is an interval of the path: after a
@@ -128,7 +161,7 @@ def closest_approach(
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
         if p is None or depth > 0:
             p = arm_points(model, q)
-        distances, s, t = pair_distances(p)
+        distances, s, t = pair_distances(p)  # (16, N)
         nearest = distances.min(axis=0)
         k = int(nearest.argmin())
         if best is None or nearest[k] < best.distance:
@@ -143,8 +176,8 @@ def closest_approach(
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
             return best
-        bound = _motion_bound(q, reach)
-        unsafe = (nearest[:-1] + nearest[1:] - bound) / 2 < safety
+        lower = _interval_bounds(distances, q, reach)
+        unsafe = lower / 2 < safety
         uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
         if uncertain.size == 0:
             return best
@@ -153,7 +186,7 @@ def closest_approach(
             raise _collision(
                 model,
                 ClosestApproach(
-                    distance=float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
+                    distance=float(lower[worst] / 2),
                     index=float(index[worst]),
                     links=best.links,
                     points=best.points,
@@ -170,12 +203,16 @@ def closest_approach(
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _motion_bound(q: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """Shape (N - 1,), model units: the bound ``B1 + B2`` on how far any point of either arm
-    moves between consecutive samples q (N, 14), ``B = sum_j |dq_j| reach_j`` per arm."""
-    motion = np.abs(q[1:] - q[:-1]) * reach  # np.diff's arithmetic, without its overhead
-    per_arm = motion.reshape(-1, len(ARMS), JOINT_COUNT // len(ARMS)).sum(axis=2)
-    return per_arm[:, 0] + per_arm[:, 1]
+def _interval_bounds(distances: np.ndarray, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Shape (N - 1,), model units: twice the least link distance each interval between
+    consecutive samples q (N, 14) is certain to keep, least over the 16 pairs of
+    ``d0 + d1 - B1 - B2`` (``distances`` (16, N) of the samples, ``reach`` of
+    :func:`link_reach`)."""
+    motion = (np.abs(q[1:] - q[:-1]) @ reach).T  # (8, N - 1): each link's bound
+    bound = motion[:LINK_COUNT, None] + motion[None, LINK_COUNT:]  # (4, 4, N - 1)
+    ends = distances[:, :-1] + distances[:, 1:]
+    ends -= bound.reshape(PAIR_COUNT, -1)
+    return ends.min(axis=0)
 
 
 def _collision(

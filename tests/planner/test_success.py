@@ -29,7 +29,10 @@ EXPECTED = {
     ("dual-iiwa14", "crossing"): {"paper": 15, "fallback": 5},
     ("dual-iiwa14", "uniform"): {"direct": 14, "fallback": 3, "coordinated": 2, "paper": 1},
     ("paper", "random"): {"direct": 20},
-    ("paper", "crossing"): {"paper": 10, "coordinated": 3, "fallback": 4, "direct": 3},
+    # paper-crossing-s3-0003 is a near tie (paper 1.598 s, coordinated 1.627 s): the batched
+    # kinematics' last-bit rounding changes the paper candidate's repairs and shortcuts there
+    # (1.755 s), and coordinated is returned.
+    ("paper", "crossing"): {"paper": 9, "coordinated": 4, "fallback": 4, "direct": 3},
     ("paper", "uniform"): {"direct": 18, "coordinated": 2},
 }
 """Plans per candidate on each suite of SUITE_SIZE requests (all of them plan)."""

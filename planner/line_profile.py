@@ -51,22 +51,31 @@ def _path_limits(delta: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> tuple
     return float((vmax[moving] / d).min()), float((amax[moving] / d).min())
 
 
-def _ramp_integrals(x: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _ramp_integrals(x: np.ndarray, width: float) -> np.ndarray:
     """A unit step at 0 filtered by a box of ``width`` (s): the ramp, its first and its second
-    integral, at times x (...,) s.
+    integral, at times x (...,) s; shape (3, ...).
 
-    The ramp's own pieces (``0 < x < width``, a sample or two per jump) are computed on those
-    entries alone: ``x**3`` is a call of ``pow`` per element, the dearest step of the time law.
+    With ``u = clip(x, 0, width)`` (the part of x spent on the ramp) and ``y = max(x - width, 0)``
+    (the part after it), the ramp is ``u / width``, its integral ``u^2 / (2 width) + y`` and the
+    second integral ``u^3 / (6 width) + y (width + y) / 2``: the three pieces (before, on and
+    after the ramp) in one expression, with no selection.
     """
-    ramp = np.clip(x / width, 0.0, 1.0)
-    after = x >= width
-    first = np.where(after, x - width / 2.0, 0.0)
-    second = np.where(after, x**2 / 2.0 - width * x / 2.0 + width**2 / 6.0, 0.0)
-    inside = (x > 0.0) & ~after
-    ramping = x[inside]
-    first[inside] = ramping**2 / (2.0 * width)
-    second[inside] = ramping**3 / (6.0 * width)
-    return ramp, first, second
+    out = np.empty((3, *x.shape))
+    ramp, first, second = out
+    after = np.maximum(x, width)
+    after -= width  # y
+    on = np.minimum(np.maximum(x, 0.0), width)  # u
+    np.divide(on, width, out=ramp)  # exactly 1 after the ramp
+    squared = on * on
+    np.multiply(squared, 0.5 / width, out=first)
+    first += after
+    np.multiply(squared, on, out=second)
+    second *= 1.0 / (6.0 * width)
+    squared = after + width  # y + width
+    squared *= after
+    squared *= 0.5
+    second += squared
+    return out
 
 
 def line_samples(
@@ -115,15 +124,13 @@ def line_samples(
         )
     clock = np.arange(0.0, total, period)
     if total - clock[-1] > 1e-12 * max(total, 1.0):
-        clock = np.append(clock, total)
+        clock = np.concatenate((clock, (total,)))
     else:
         clock[-1] = total
     jumps = np.array([0.0, ramp_up, ramp_up + cruise, bang])
     scale = np.array([accel, -accel, -accel, accel])
-    ramp, first, second = _ramp_integrals(clock[:, None] - jumps, width)
-    s = np.clip(second @ scale, 0.0, 1.0)
-    s_dot = first @ scale
-    s_ddot = ramp @ scale
+    s_ddot, s_dot, s = _ramp_integrals(clock[:, None] - jumps, width) @ scale
+    s = np.minimum(np.maximum(s, 0.0), 1.0)
     s[-1], s_dot[-1], s_ddot[-1] = 1.0, 0.0, 0.0
     positions = start + s[:, None] * delta
     positions[0], positions[-1] = start, goal

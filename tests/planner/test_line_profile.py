@@ -19,6 +19,8 @@ from twinarm.planner.line_profile import (
 
 PERIOD = 0.01
 ONES = np.ones(14)
+RAMP_ROUNDING = 1e-14
+"""Relative: the one-expression ramp integrals vs the piecewise formulas (a few ulp)."""
 
 
 def one_joint(delta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -106,10 +108,10 @@ def test_no_motion_is_one_sample_at_rest() -> None:
     np.testing.assert_array_equal(samples.positions, start[None])
 
 
-def test_ramp_integrals_are_the_piecewise_step_filter_bit_for_bit() -> None:
-    """The filtered step and its integrals, computed piece by piece on the entries of each
-    piece, equal the three-piece formulas evaluated everywhere and selected (the plain form
-    they replace: the direct plans' samples must not change), at the pieces' joints too."""
+def test_ramp_integrals_are_the_piecewise_step_filter() -> None:
+    """The filtered step and its integrals, computed in one expression for all pieces, equal
+    the three-piece formulas evaluated everywhere and selected, up to rounding, at the pieces'
+    joints too; the ramp is exactly 0 before and exactly 1 after."""
     width = REVERSAL_S
     x = np.concatenate(
         [
@@ -128,5 +130,7 @@ def test_ramp_integrals_are_the_piecewise_step_filter_bit_for_bit() -> None:
     )
     for ours, plain in zip(_ramp_integrals(x, width), (ramp, first, second), strict=True):
         assert ours.shape == x.shape
-        assert np.array_equal(ours, plain)
+        np.testing.assert_allclose(ours, plain, rtol=RAMP_ROUNDING, atol=0)
+    got = _ramp_integrals(x, width)
+    assert np.all(got[0][after] == 1.0) and np.all(got[:, x <= 0.0] == 0.0)
     assert inside.any() and after.any() and (~inside & ~after).any()

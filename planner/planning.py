@@ -46,6 +46,8 @@ from .verification import (
     link_distances,
 )
 
+DEFAULT_OPTIONS = PlanOptions()
+"""The options of a request that gives none (immutable, so shared)."""
 AUTO_ORDER = (("direct",), ("coordinated", "paper"), ("fallback",))
 """The candidates of ``auto``, in rounds: the shortest verified motion of the first round that
 has one is returned."""
@@ -74,7 +76,7 @@ def plan(
             every attempt in ``detail["tried"]``.
     """
     clock = time.perf_counter()
-    options = options or PlanOptions()
+    options = options or DEFAULT_OPTIONS
     _check_options(options)
     q_start = _joints(model, "start", start)
     q_goal = _joints(model, "goal", goal)

@@ -36,6 +36,9 @@ SUBDIVISIONS = 8
 """Pieces each uncertified sample interval is cut into."""
 MAX_SUBDIVISION_DEPTH = 4
 """Levels of subdivision before an uncertified interval counts as a collision."""
+_PIECES = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
+_PIECES.setflags(write=False)
+"""Shape (SUBDIVISIONS + 1,): where an interval is cut, as fractions of it (ends included)."""
 LIMIT_TOLERANCE = 1e-9
 """Relative slack on velocity and acceleration limits (rounding of the time law)."""
 POSITION_TOLERANCE = 1e-12
@@ -152,7 +155,7 @@ def closest_approach(
     """
     reach = link_reach(model)
     best: ClosestApproach | None = None
-    index = np.arange(q.shape[0], dtype=float)
+    index: np.ndarray | None = None  # fractional sample index of each row (None: row k is k)
     # Whether each pair of consecutive rows of q is an interval of the path: after a
     # subdivision q holds the pieces of several intervals one after another, and the step from
     # the last point of one to the first of the next is no motion of the path (None: every
@@ -170,14 +173,17 @@ def closest_approach(
             pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
             pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
             best = ClosestApproach(
-                distance=float(nearest[k]), index=float(index[k]), links=(i, j), points=(pa, pb)
+                distance=float(nearest[k]),
+                index=float(k if index is None else index[k]),
+                links=(i, j),
+                points=(pa, pb),
             )
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
             return best
         lower = _interval_bounds(distances, q, reach)
-        unsafe = lower / 2 < safety
+        unsafe = lower < 2.0 * safety
         uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
         if uncertain.size == 0:
             return best
@@ -187,18 +193,18 @@ def closest_approach(
                 model,
                 ClosestApproach(
                     distance=float(lower[worst] / 2),
-                    index=float(index[worst]),
+                    index=float(worst if index is None else index[worst]),
                     links=best.links,
                     points=best.points,
                 ),
                 safety,
                 certified=False,
             )
-        fractions = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
         q0, q1 = q[uncertain], q[uncertain + 1]
-        q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
-        i0, i1 = index[uncertain], index[uncertain + 1]
-        index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
+        q = (q0[:, None] + _PIECES[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
+        i0 = uncertain.astype(float) if index is None else index[uncertain]
+        i1 = i0 + 1.0 if index is None else index[uncertain + 1]
+        index = (i0[:, None] + _PIECES[None, :] * (i1 - i0)[:, None]).reshape(-1)
         interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
     raise AssertionError("unreachable")  # pragma: no cover
 

@@ -151,8 +151,10 @@ def verify(request: Request, samples: Samples) -> ClosestApproach:
         request.velocity,
         request.acceleration,
     )
-    p = arm_points(model, samples.positions)  # computed once, for both checks
-    check_hands(model, samples.time, p)
+    p = None
+    if any(arm.min_hand_forearm_angle is not None for arm in model.arms):
+        p = arm_points(model, samples.positions)  # computed once, for both checks
+        check_hands(model, samples.time, p)
     return closest_approach(model, samples.positions, request.safety, p)
 
 

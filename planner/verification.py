@@ -36,6 +36,12 @@ SUBDIVISIONS = 8
 """Pieces each uncertified sample interval is cut into."""
 MAX_SUBDIVISION_DEPTH = 4
 """Levels of subdivision before an uncertified interval counts as a collision."""
+COARSE_SAMPLES = 200
+"""Motions of at least this many samples are first checked on every :data:`KNOT_SPACING`-th
+sample only (see :func:`closest_approach`); shorter ones at once on every sample (two rounds of
+numpy calls cost more than they save there)."""
+KNOT_SPACING = 3
+"""Samples from one knot of the first round of a long motion's check to the next."""
 _PIECES = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
 _PIECES.setflags(write=False)
 """Shape (SUBDIVISIONS + 1,): where an interval is cut, as fractions of it (ends included)."""
@@ -145,9 +151,17 @@ def link_reach(model: RobotModel) -> np.ndarray:
 def closest_approach(
     model: RobotModel, q: np.ndarray, safety: float, p: np.ndarray | None = None
 ) -> ClosestApproach:
-    """Least inter-arm link distance over the joint path through samples q (N, 14); ``p``
-    (N, 2, 5, 3), if given, are the samples' points (:func:`arm_points` of q), computed once
-    for all the checks.
+    """Least inter-arm link distance over the samples q (N, 14) (least over the samples, or
+    lower, at a point between samples), with the proof that the joint path through them keeps
+    ``safety`` everywhere; ``p`` (N, 2, 5, 3), if given, are the samples' points
+    (:func:`arm_points` of q), computed once for all the checks.
+
+    A motion of :data:`COARSE_SAMPLES` or more is first checked at knots, every
+    :data:`KNOT_SPACING`-th sample and the last: between two knots, each link moves at most the
+    sum of its bounds over the samples between (the path runs through them), so a span whose
+    knots' distances keep every pair, under those sums, at least as far apart as the least
+    distance found at the knots, holds no sample closer than that and is safe. Only the other
+    spans are then checked sample by sample, as a short motion is.
 
     Raises:
         PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
@@ -161,28 +175,23 @@ def closest_approach(
     # the last point of one to the first of the next is no motion of the path (None: every
     # pair is, before any subdivision).
     interval: np.ndarray | None = None
+    coarse = _coarse_check(model, q, safety, p, reach) if q.shape[0] >= COARSE_SAMPLES else None
+    if coarse is not None:  # else every sample is checked (and a refusal names the closest)
+        best, spans = coarse
+        if spans is None:
+            return best
+        q, index, interval = spans
+        p = None if p is None else p[index.astype(int)]
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
         if p is None or depth > 0:
             p = arm_points(model, q)
         distances, s, t = pair_distances(p)  # (16, N)
-        nearest = distances.min(axis=0)
-        k = int(nearest.argmin())
-        if best is None or nearest[k] < best.distance:
-            pair = int(distances[:, k].argmin())
-            i, j = divmod(pair, LINK_COUNT)
-            pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
-            pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
-            best = ClosestApproach(
-                distance=float(nearest[k]),
-                index=float(k if index is None else index[k]),
-                links=(i, j),
-                points=(pa, pb),
-            )
+        best = _least(distances, s, t, p, index, best)
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
             return best
-        lower = _interval_bounds(distances, q, reach)
+        lower = _interval_bounds(distances, np.abs(q[1:] - q[:-1]) @ reach)
         unsafe = lower < 2.0 * safety
         uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
         if uncertain.size == 0:
@@ -209,13 +218,80 @@ def closest_approach(
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _interval_bounds(distances: np.ndarray, q: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """Shape (N - 1,), model units: twice the least link distance each interval between
-    consecutive samples q (N, 14) is certain to keep, least over the 16 pairs of
-    ``d0 + d1 - B1 - B2`` (``distances`` (16, N) of the samples, ``reach`` of
-    :func:`link_reach`)."""
-    motion = (np.abs(q[1:] - q[:-1]) @ reach).T  # (8, N - 1): each link's bound
-    bound = motion[:LINK_COUNT, None] + motion[None, LINK_COUNT:]  # (4, 4, N - 1)
+Spans = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""Rows (M, 14) of several runs of consecutive samples, their sample indices (M,) as floats,
+and whether each pair of consecutive rows (M - 1,) is an interval of the path (not the step
+from one run to the next)."""
+
+
+def _coarse_check(
+    model: RobotModel,
+    q: np.ndarray,
+    safety: float,
+    p: np.ndarray | None,
+    reach: np.ndarray,
+) -> tuple[ClosestApproach, Spans | None] | None:
+    """The first round of :func:`closest_approach` on a long motion q (N, 14): the least
+    distance at the knots, and the spans between knots still to check sample by sample (each
+    with its two knots), or ``None`` when every span is certified; ``None`` alone when a knot
+    is closer than ``safety`` (the motion is refused: checking every sample names the closest
+    one)."""
+    count = q.shape[0]
+    knots = np.arange(0, count, KNOT_SPACING)
+    if knots[-1] != count - 1:
+        knots = np.concatenate((knots, (count - 1,)))
+    at_knots = arm_points(model, q[knots]) if p is None else p[knots]
+    distances, s, t = pair_distances(at_knots)
+    best = _least(distances, s, t, at_knots, knots.astype(float), None)
+    if best.distance < safety:
+        return None
+    steps = np.abs(q[1:] - q[:-1]) @ reach  # (N - 1, 8): each link's bound per interval
+    lower = _interval_bounds(distances, np.add.reduceat(steps, knots[:-1], axis=0))
+    open_spans = np.flatnonzero(lower < 2.0 * best.distance)
+    if open_spans.size == 0:
+        return best, None
+    starts = knots[open_spans]
+    sizes = knots[open_spans + 1] - starts + 1  # samples of each span, both knots included
+    firsts = np.repeat(np.cumsum(sizes) - sizes, sizes)  # each row's span's first row
+    rows = np.arange(int(sizes.sum())) - firsts + np.repeat(starts, sizes)
+    interval = np.diff(rows) == 1  # not from one span's last knot to the next span's first
+    return best, (q[rows], rows.astype(float), interval)
+
+
+def _least(
+    distances: np.ndarray,
+    s: np.ndarray,
+    t: np.ndarray,
+    p: np.ndarray,
+    index: np.ndarray | None,
+    best: ClosestApproach | None,
+) -> ClosestApproach:
+    """``best``, or the least distance of rows with points p (N, 2, 5, 3) and
+    :func:`pair_distances` ``distances, s, t`` (16, N) where that is less; ``index`` (N,) the
+    rows' fractional sample indices (None: row k is sample k)."""
+    nearest = distances.min(axis=0)
+    k = int(nearest.argmin())
+    if best is not None and nearest[k] >= best.distance:
+        return best
+    pair = int(distances[:, k].argmin())
+    i, j = divmod(pair, LINK_COUNT)
+    pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
+    pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
+    return ClosestApproach(
+        distance=float(nearest[k]),
+        index=float(k if index is None else index[k]),
+        links=(i, j),
+        points=(pa, pb),
+    )
+
+
+def _interval_bounds(distances: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """Shape (M - 1,), model units: twice the least link distance each interval between
+    consecutive rows is certain to keep, least over the 16 pairs of ``d0 + d1 - B1 - B2``;
+    ``distances`` (16, M) of the rows, ``motion`` (M - 1, 8) each link's motion bound over each
+    interval (``|dq| @`` :func:`link_reach`)."""
+    motion = motion.T  # (8, M - 1)
+    bound = motion[:LINK_COUNT, None] + motion[None, LINK_COUNT:]  # (4, 4, M - 1)
     ends = distances[:, :-1] + distances[:, 1:]
     ends -= bound.reshape(PAIR_COUNT, -1)
     return ends.min(axis=0)

@@ -250,11 +250,11 @@ def _coarse_check(
     open_spans = np.flatnonzero(lower < 2.0 * best.distance)
     if open_spans.size == 0:
         return best, None
-    starts = knots[open_spans]
-    sizes = knots[open_spans + 1] - starts + 1  # samples of each span, both knots included
-    firsts = np.repeat(np.cumsum(sizes) - sizes, sizes)  # each row's span's first row
-    rows = np.arange(int(sizes.sum())) - firsts + np.repeat(starts, sizes)
-    interval = np.diff(rows) == 1  # not from one span's last knot to the next span's first
+    marks = np.zeros(count + 1, dtype=int)  # +1 where an open span starts, -1 after it ends
+    marks[knots[open_spans]] += 1
+    marks[knots[open_spans + 1] + 1] -= 1
+    rows = np.flatnonzero(np.cumsum(marks[:-1]))  # the open spans' samples, knots included
+    interval = np.diff(rows) == 1  # not from one open span's last knot to the next one's first
     return best, (q[rows], rows.astype(float), interval)
 
 

@@ -37,9 +37,9 @@ SUBDIVISIONS = 8
 MAX_SUBDIVISION_DEPTH = 4
 """Levels of subdivision before an uncertified interval counts as a collision."""
 COARSE_SAMPLES = 200
-"""Motions of at least this many samples are first checked on every :data:`KNOT_SPACING`-th
-sample only (see :func:`closest_approach`); shorter ones at once on every sample (two rounds of
-numpy calls cost more than they save there)."""
+"""Motions of at least this many samples whose points are not given are first checked on
+every :data:`KNOT_SPACING`-th sample only (see :func:`closest_approach`); shorter ones at once
+on every sample (two rounds of numpy calls cost more than they save there)."""
 KNOT_SPACING = 3
 """Samples from one knot of the first round of a long motion's check to the next."""
 _PIECES = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
@@ -156,7 +156,9 @@ def closest_approach(
     ``safety`` everywhere; ``p`` (N, 2, 5, 3), if given, are the samples' points
     (:func:`arm_points` of q), computed once for all the checks.
 
-    A motion of :data:`COARSE_SAMPLES` or more is first checked at knots, every
+    A motion of :data:`COARSE_SAMPLES` or more whose points are not given (their kinematics
+    is what the coarse round saves; with them given, it was measured slower) is first checked
+    at knots, every
     :data:`KNOT_SPACING`-th sample and the last: between two knots, each link moves at most the
     sum of its bounds over the samples between (the path runs through them), so a span whose
     knots' distances keep every pair, under those sums, at least as far apart as the least
@@ -175,13 +177,13 @@ def closest_approach(
     # the last point of one to the first of the next is no motion of the path (None: every
     # pair is, before any subdivision).
     interval: np.ndarray | None = None
-    coarse = _coarse_check(model, q, safety, p, reach) if q.shape[0] >= COARSE_SAMPLES else None
+    long_motion = q.shape[0] >= COARSE_SAMPLES and p is None
+    coarse = _coarse_check(model, q, safety, reach) if long_motion else None
     if coarse is not None:  # else every sample is checked (and a refusal names the closest)
         best, spans = coarse
         if spans is None:
             return best
         q, index, interval = spans
-        p = None if p is None else p[index.astype(int)]
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
         if p is None or depth > 0:
             p = arm_points(model, q)
@@ -225,11 +227,7 @@ from one run to the next)."""
 
 
 def _coarse_check(
-    model: RobotModel,
-    q: np.ndarray,
-    safety: float,
-    p: np.ndarray | None,
-    reach: np.ndarray,
+    model: RobotModel, q: np.ndarray, safety: float, reach: np.ndarray
 ) -> tuple[ClosestApproach, Spans | None] | None:
     """The first round of :func:`closest_approach` on a long motion q (N, 14): the least
     distance at the knots, and the spans between knots still to check sample by sample (each
@@ -240,7 +238,7 @@ def _coarse_check(
     knots = np.arange(0, count, KNOT_SPACING)
     if knots[-1] != count - 1:
         knots = np.concatenate((knots, (count - 1,)))
-    at_knots = arm_points(model, q[knots]) if p is None else p[knots]
+    at_knots = arm_points(model, q[knots])
     distances, s, t = pair_distances(at_knots)
     best = _least(distances, s, t, at_knots, knots.astype(float), None)
     if best.distance < safety:

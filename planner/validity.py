@@ -23,8 +23,9 @@ An edge ``q0 -> q1`` is the joint-space line ``q0 + lam (q1 - q0)``, lam in [0, 
   alone, which moves linearly along the edge. Between its minima (theta_6 at a multiple of 2 pi
   or an odd multiple of pi, by the sign) that function is unimodal, so an edge whose ends are
   valid is valid everywhere unless joint 6 passes such a minimum;
-* the link distance is certified with the bound of
-  :func:`~twinarm.planner.verification.closest_approach`: no point of an arm moves farther than
+* the link distance is certified with the whole-arm form of the bound of
+  :func:`~twinarm.planner.verification.closest_approach` (which bounds each link on its own,
+  never more loosely): no point of an arm moves farther than
   ``B = sum_j |dq_j| reach_j`` (:func:`~twinarm.planner.verification.joint_reach`) over the edge,
   so an interval of width ``w`` with end distances ``d0, d1`` is safe if
   ``(d0 + d1 - w (B_1 + B_2)) / 2 >= clearance``. Uncertain intervals of all edges at once are cut

@@ -3,27 +3,32 @@
 Checks, at every sample: joint position, velocity and acceleration limits and, on the arms whose
 model sets ``min_hand_forearm_angle``, the hand-forearm angle; and the distance between the axes
 of every link of one arm and every link of the other (16 pairs, base columns included), at every
-sample *and between samples*. Between
-two samples the controller moves on the straight joint-space line; on it, no point of an arm
-moves farther than ``B = sum_j |dq_j| * reach_j`` (``reach_j``: the chain length beyond joint j),
-and a distance between two segments changes by at most the sum of their points' motions. So an
-interval whose end distances ``d0, d1`` satisfy ``(d0 + d1 - B1 - B2) / 2 >= safety`` is safe;
-other intervals are cut into :data:`SUBDIVISIONS` pieces and checked again, down to
-:data:`MAX_SUBDIVISION_DEPTH` levels, after which an uncertified interval fails the check.
+sample *and between samples*. Between two samples the controller moves on the straight
+joint-space line. On it, a point at frame f of an arm moves at most ``sum_{j < f} |dq_j|
+r_jf``, ``r_jf`` the chain length from joint j's frame origin to frame f (the sum of
+``hypot(a, d)`` of the DH rows between), the farthest the point can be from joint j's axis; a
+point of a link (the segment between two characteristic points) moves at most as far as the
+bound of the link's outer end (:func:`link_reach`). A distance between two segments changes by
+at most the sum of their points' motions, so an interval whose end distances ``d0, d1`` of a
+link pair with motion bounds ``B1, B2`` satisfy ``(d0 + d1 - B1 - B2) / 2 >= safety`` keeps that
+pair apart; an interval where every pair is kept apart is safe. Other intervals are cut into
+:data:`SUBDIVISIONS` pieces and checked again, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after
+which an uncertified interval fails the check.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
 from .distance import segment_parameters
 from .errors import NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, PlanningError
 from .geometry import dot, norm
-from .kinematics import ELBOW, HAND, WRIST, pair_points
-from .layout import ARMS, JOINT_COUNT
+from .kinematics import ELBOW, HAND, POINT_FRAMES, WRIST, pair_points
+from .layout import ARM_COUNT, JOINT_COUNT, JOINTS_PER_ARM
 from .model import RobotModel
 from .result import LINK_NAMES
 
@@ -31,6 +36,15 @@ SUBDIVISIONS = 8
 """Pieces each uncertified sample interval is cut into."""
 MAX_SUBDIVISION_DEPTH = 4
 """Levels of subdivision before an uncertified interval counts as a collision."""
+COARSE_SAMPLES = 200
+"""Motions of at least this many samples whose points are not given are first checked on
+every :data:`KNOT_SPACING`-th sample only (see :func:`closest_approach`); shorter ones at once
+on every sample (two rounds of numpy calls cost more than they save there)."""
+KNOT_SPACING = 3
+"""Samples from one knot of the first round of a long motion's check to the next."""
+_PIECES = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
+_PIECES.setflags(write=False)
+"""Shape (SUBDIVISIONS + 1,): where an interval is cut, as fractions of it (ends included)."""
 LIMIT_TOLERANCE = 1e-9
 """Relative slack on velocity and acceleration limits (rounding of the time law)."""
 POSITION_TOLERANCE = 1e-12
@@ -56,6 +70,12 @@ def arm_points(model: RobotModel, q: np.ndarray) -> np.ndarray:
     return pair_points(model, q)
 
 
+LINK_COUNT = 4
+"""Links per arm (segments between consecutive characteristic points)."""
+PAIR_COUNT = LINK_COUNT * LINK_COUNT
+"""Link pairs, one link of each arm: pair ``4 i + j`` is link i of arm 1 and link j of arm 2."""
+
+
 def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distances (N, 4, 4) between link i of arm 1 and link j of arm 2 of points p
     (N, 2, 5, 3), with the s, t params (N, 4, 4) (views of :func:`pair_distances`)."""
@@ -63,10 +83,6 @@ def link_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return tuple(  # type: ignore[return-value]
         x.T.reshape(count, LINK_COUNT, LINK_COUNT) for x in pair_distances(p)
     )
-
-
-LINK_COUNT = 4
-"""Links per arm (segments between consecutive characteristic points)."""
 
 
 def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -90,7 +106,7 @@ def pair_distances(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         _dot3(d1, d1), _dot3(d1, d2), _dot3(d1, r), _dot3(d2, d2), _dot3(d2, r)
     )
     gap = (first + s * d1) - (second + t * d2)
-    pairs = (LINK_COUNT * LINK_COUNT, count)
+    pairs = (PAIR_COUNT, count)
     return np.sqrt(_dot3(gap, gap)).reshape(pairs), s.reshape(pairs), t.reshape(pairs)
 
 
@@ -106,45 +122,79 @@ def joint_reach(model: RobotModel) -> np.ndarray:
     return model.joint_reach
 
 
+_LINK_REACH: WeakKeyDictionary[RobotModel, np.ndarray] = WeakKeyDictionary()
+
+
+def link_reach(model: RobotModel) -> np.ndarray:
+    """Shape (14, 8), model units per rad (read-only, computed once per model): entry (j, k)
+    bounds how far any point of link k (links 0-3 of the first arm, then 4-7 of the second)
+    moves per radian of joint j, all other joints still: the chain length from joint j's frame
+    origin to the link's outer end, 0 where joint j does not move the link.
+
+    Frame f's origin is the sum of the DH rows' translations (``hypot(a, d)`` long each) from
+    frame j's origin on, so it is at most that far from joint j's axis; a point of a link lies
+    between the link's ends, and moves at most the larger of their bounds, the outer end's."""
+    reach = _LINK_REACH.get(model)
+    if reach is None:
+        reach = np.zeros((JOINT_COUNT, ARM_COUNT * LINK_COUNT))
+        for m, arm in enumerate(model.arms):
+            steps = np.hypot(arm.dh[:, 0], arm.dh[:, 2])  # frame j to frame j + 1
+            for link in range(LINK_COUNT):
+                outer = POINT_FRAMES[link + 1]
+                for j in range(outer):
+                    reach[m * JOINTS_PER_ARM + j, m * LINK_COUNT + link] = steps[j:outer].sum()
+        reach.setflags(write=False)
+        _LINK_REACH[model] = reach
+    return reach
+
+
 def closest_approach(
     model: RobotModel, q: np.ndarray, safety: float, p: np.ndarray | None = None
 ) -> ClosestApproach:
-    """Least inter-arm link distance over the joint path through samples q (N, 14); ``p``
-    (N, 2, 5, 3), if given, are the samples' points (:func:`arm_points` of q), computed once
-    for all the checks.
+    """Least inter-arm link distance over the samples q (N, 14) (least over the samples, or
+    lower, at a point between samples), with the proof that the joint path through them keeps
+    ``safety`` everywhere; ``p`` (N, 2, 5, 3), if given, are the samples' points
+    (:func:`arm_points` of q), computed once for all the checks.
+
+    A motion of :data:`COARSE_SAMPLES` or more whose points are not given (their kinematics
+    is what the coarse round saves; with them given, it was measured slower) is first checked
+    at knots, every
+    :data:`KNOT_SPACING`-th sample and the last: between two knots, each link moves at most the
+    sum of its bounds over the samples between (the path runs through them), so a span whose
+    knots' distances keep every pair, under those sums, at least as far apart as the least
+    distance found at the knots, holds no sample closer than that and is safe. Only the other
+    spans are then checked sample by sample, as a short motion is.
 
     Raises:
         PlanningError: ``NO_COLLISION_FREE_PATH`` if the distance drops below ``safety``
             at a sample, or between samples where the subdivision cannot certify it.
     """
-    reach = joint_reach(model)
+    reach = link_reach(model)
     best: ClosestApproach | None = None
-    index = np.arange(q.shape[0], dtype=float)
+    index: np.ndarray | None = None  # fractional sample index of each row (None: row k is k)
     # Whether each pair of consecutive rows of q is an interval of the path: after a
     # subdivision q holds the pieces of several intervals one after another, and the step from
     # the last point of one to the first of the next is no motion of the path (None: every
     # pair is, before any subdivision).
     interval: np.ndarray | None = None
+    long_motion = q.shape[0] >= COARSE_SAMPLES and p is None
+    coarse = _coarse_check(model, q, safety, reach) if long_motion else None
+    if coarse is not None:  # else every sample is checked (and a refusal names the closest)
+        best, spans = coarse
+        if spans is None:
+            return best
+        q, index, interval = spans
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
         if p is None or depth > 0:
             p = arm_points(model, q)
-        distances, s, t = pair_distances(p)
-        nearest = distances.min(axis=0)
-        k = int(nearest.argmin())
-        if best is None or nearest[k] < best.distance:
-            pair = int(distances[:, k].argmin())
-            i, j = divmod(pair, LINK_COUNT)
-            pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
-            pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
-            best = ClosestApproach(
-                distance=float(nearest[k]), index=float(index[k]), links=(i, j), points=(pa, pb)
-            )
+        distances, s, t = pair_distances(p)  # (16, N)
+        best = _least(distances, s, t, p, index, best)
         if best.distance < safety:
             raise _collision(model, best, safety)
         if q.shape[0] < 2:
             return best
-        bound = _motion_bound(q, reach)
-        unsafe = (nearest[:-1] + nearest[1:] - bound) / 2 < safety
+        lower = _interval_bounds(distances, np.abs(q[1:] - q[:-1]) @ reach)
+        unsafe = lower < 2.0 * safety
         uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
         if uncertain.size == 0:
             return best
@@ -153,29 +203,96 @@ def closest_approach(
             raise _collision(
                 model,
                 ClosestApproach(
-                    distance=float((nearest[worst] + nearest[worst + 1] - bound[worst]) / 2),
-                    index=float(index[worst]),
+                    distance=float(lower[worst] / 2),
+                    index=float(worst if index is None else index[worst]),
                     links=best.links,
                     points=best.points,
                 ),
                 safety,
                 certified=False,
             )
-        fractions = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
         q0, q1 = q[uncertain], q[uncertain + 1]
-        q = (q0[:, None] + fractions[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
-        i0, i1 = index[uncertain], index[uncertain + 1]
-        index = (i0[:, None] + fractions[None, :] * (i1 - i0)[:, None]).reshape(-1)
+        q = (q0[:, None] + _PIECES[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
+        i0 = uncertain.astype(float) if index is None else index[uncertain]
+        i1 = i0 + 1.0 if index is None else index[uncertain + 1]
+        index = (i0[:, None] + _PIECES[None, :] * (i1 - i0)[:, None]).reshape(-1)
         interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
     raise AssertionError("unreachable")  # pragma: no cover
 
 
-def _motion_bound(q: np.ndarray, reach: np.ndarray) -> np.ndarray:
-    """Shape (N - 1,), model units: the bound ``B1 + B2`` on how far any point of either arm
-    moves between consecutive samples q (N, 14), ``B = sum_j |dq_j| reach_j`` per arm."""
-    motion = np.abs(q[1:] - q[:-1]) * reach  # np.diff's arithmetic, without its overhead
-    per_arm = motion.reshape(-1, len(ARMS), JOINT_COUNT // len(ARMS)).sum(axis=2)
-    return per_arm[:, 0] + per_arm[:, 1]
+Spans = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""Rows (M, 14) of several runs of consecutive samples, their sample indices (M,) as floats,
+and whether each pair of consecutive rows (M - 1,) is an interval of the path (not the step
+from one run to the next)."""
+
+
+def _coarse_check(
+    model: RobotModel, q: np.ndarray, safety: float, reach: np.ndarray
+) -> tuple[ClosestApproach, Spans | None] | None:
+    """The first round of :func:`closest_approach` on a long motion q (N, 14): the least
+    distance at the knots, and the spans between knots still to check sample by sample (each
+    with its two knots), or ``None`` when every span is certified; ``None`` alone when a knot
+    is closer than ``safety`` (the motion is refused: checking every sample names the closest
+    one)."""
+    count = q.shape[0]
+    knots = np.arange(0, count, KNOT_SPACING)
+    if knots[-1] != count - 1:
+        knots = np.concatenate((knots, (count - 1,)))
+    at_knots = arm_points(model, q[knots])
+    distances, s, t = pair_distances(at_knots)
+    best = _least(distances, s, t, at_knots, knots.astype(float), None)
+    if best.distance < safety:
+        return None
+    steps = np.abs(q[1:] - q[:-1]) @ reach  # (N - 1, 8): each link's bound per interval
+    lower = _interval_bounds(distances, np.add.reduceat(steps, knots[:-1], axis=0))
+    open_spans = np.flatnonzero(lower < 2.0 * best.distance)
+    if open_spans.size == 0:
+        return best, None
+    marks = np.zeros(count + 1, dtype=int)  # +1 where an open span starts, -1 after it ends
+    marks[knots[open_spans]] += 1
+    marks[knots[open_spans + 1] + 1] -= 1
+    rows = np.flatnonzero(np.cumsum(marks[:-1]))  # the open spans' samples, knots included
+    interval = np.diff(rows) == 1  # not from one open span's last knot to the next one's first
+    return best, (q[rows], rows.astype(float), interval)
+
+
+def _least(
+    distances: np.ndarray,
+    s: np.ndarray,
+    t: np.ndarray,
+    p: np.ndarray,
+    index: np.ndarray | None,
+    best: ClosestApproach | None,
+) -> ClosestApproach:
+    """``best``, or the least distance of rows with points p (N, 2, 5, 3) and
+    :func:`pair_distances` ``distances, s, t`` (16, N) where that is less; ``index`` (N,) the
+    rows' fractional sample indices (None: row k is sample k)."""
+    nearest = distances.min(axis=0)
+    k = int(nearest.argmin())
+    if best is not None and nearest[k] >= best.distance:
+        return best
+    pair = int(distances[:, k].argmin())
+    i, j = divmod(pair, LINK_COUNT)
+    pa = p[k, 0, i] + s[pair, k] * (p[k, 0, i + 1] - p[k, 0, i])
+    pb = p[k, 1, j] + t[pair, k] * (p[k, 1, j + 1] - p[k, 1, j])
+    return ClosestApproach(
+        distance=float(nearest[k]),
+        index=float(k if index is None else index[k]),
+        links=(i, j),
+        points=(pa, pb),
+    )
+
+
+def _interval_bounds(distances: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """Shape (M - 1,), model units: twice the least link distance each interval between
+    consecutive rows is certain to keep, least over the 16 pairs of ``d0 + d1 - B1 - B2``;
+    ``distances`` (16, M) of the rows, ``motion`` (M - 1, 8) each link's motion bound over each
+    interval (``|dq| @`` :func:`link_reach`)."""
+    motion = motion.T  # (8, M - 1)
+    bound = motion[:LINK_COUNT, None] + motion[None, LINK_COUNT:]  # (4, 4, M - 1)
+    ends = distances[:, :-1] + distances[:, 1:]
+    ends -= bound.reshape(PAIR_COUNT, -1)
+    return ends.min(axis=0)
 
 
 def _collision(

@@ -39,8 +39,8 @@ listed first with its scenario, and the exit status is then 1.
 
 This page is written by `python docs/make_evaluation.py REPORT.json` from the latest run's
 `report.json`; earlier runs are in [history.md](history.md). Planning times are wall clock on
-the machine named below, which other work shared (load average about 3 on its 2 cores during
-the latest run): read them as orders of magnitude.
+the machine named below, a shared one (the latest run had it to itself but for its own two
+worker processes, load average about 2 on 2 cores): read them as orders of magnitude.
 
 """
 

@@ -141,8 +141,8 @@ def test_the_coincident_centres_case_is_used_exactly_when_stage_one_pushes() -> 
 
 PAPER = preset("paper")
 PAPER_DOCUMENT = PAPER.to_document()
-HAND_TOLERANCE = 1e-9
-"""Model units / 100: the wrist kept by the joint-limit correction of the elbow."""
+WRIST_TOLERANCE = 1e-7
+"""Model units: the wrist kept by an arm's joint-limit correction."""
 ROLL_TOLERANCE = 1e-9
 """rad and model units: what a hand-azimuth correction changes besides joint 5."""
 
@@ -188,7 +188,7 @@ def test_the_elbow_and_the_hand_turn_by_a_uniform_correction_of_one_arm() -> Non
     np.testing.assert_array_equal(q[:, :7], q_before[:, :7])
     before = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q_before[:, 7:])
     after = oracle.arm_points(PAPER_DOCUMENT["arms"][1], q[:, 7:])
-    np.testing.assert_allclose(after[:, 3], before[:, 3], atol=HAND_TOLERANCE * 100)
+    np.testing.assert_allclose(after[:, 3], before[:, 3], atol=WRIST_TOLERANCE)
     assert np.abs(after[:, 2:] - before[:, 2:]).max() > 1.0  # the elbow or the hand moved
     np.testing.assert_allclose(q[[0, -1]], q_before[[0, -1]], atol=ENDPOINT)
 

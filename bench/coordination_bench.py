@@ -4,9 +4,9 @@
 
 For each scenario family of :mod:`twinarm.evaluation.scenarios` (crossing, random and, where the
 planner has it, uniform; ``--count`` scenarios each, seed ``--seed``), calls
-:func:`twinarm.planner.coordination.search` once per scenario (after one warm-up call) with a
-:class:`~twinarm.planner.validity.Validity` at the model's safety distance and each arm's
-:func:`~twinarm.planner.coordination.straight_line_durations` under the model's limits, and
+:func:`twinarm.planner._coordination.search` once per scenario (after one warm-up call) with a
+:class:`~twinarm.planner._validity.Validity` at the model's safety distance and each arm's
+:func:`~twinarm.planner._coordination.straight_line_durations` under the model's limits, and
 prints:
 
 - how many straight joint lines (both arms synchronised) the checker refuses, and how many of
@@ -35,8 +35,8 @@ from twinarm.evaluation.checker import link_distance
 from twinarm.evaluation.report import machine_note
 from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import RobotModel, preset
-from twinarm.planner.coordination import GRID, search, straight_line_durations
-from twinarm.planner.validity import Validity
+from twinarm.planner._coordination import GRID, search, straight_line_durations
+from twinarm.planner._validity import Validity
 
 CHECKER_SAMPLES = 200
 """Points per returned edge at which the independent checker measures the link distance."""

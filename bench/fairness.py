@@ -81,7 +81,7 @@ def free_endpoint() -> str:
 def plan_payload(start: list[float], goal: list[float], timeout: float | None = None) -> bytes:
     """A MessagePack plan request; ``timeout``: its ``options.timeout`` (the caller's wait, s),
     left out when the reference service does not know the option."""
-    from twinarm.schemas.codec import encode
+    from twinarm.schemas._codec import encode
 
     options = {} if timeout is None else {"options": {"timeout": timeout}}
     return encode({"start": start, "goal": goal, **options}, MSGPACK)
@@ -89,7 +89,7 @@ def plan_payload(start: list[float], goal: list[float], timeout: float | None = 
 
 def error_code(payload: bytes, encoding: str) -> str:
     """The code of an error reply."""
-    from twinarm.schemas.codec import codec
+    from twinarm.schemas._codec import codec
 
     return str(codec(encoding).decode_untyped(payload).get("code"))
 

@@ -1,14 +1,14 @@
-"""Benchmark (not a test): the sampling fallback (planner/rrt.py) against OMPL's RRT-Connect.
+"""Benchmark (not a test): the sampling fallback (planner/_rrt.py) against OMPL's RRT-Connect.
 
     python bench/fallback_vs_ompl.py [--count 50] [--seed 0] [--budget 1.0]
                                      [--presets dual-iiwa14 paper] [--families crossing uniform]
 
 Both planners solve the same seeded suites (``planner.scenarios`` families of each preset) with
-the SAME validator, :class:`twinarm.planner.validity.Validity` at the model's safety distance:
+the SAME validator, :class:`twinarm.planner._validity.Validity` at the model's safety distance:
 
-- ours: :func:`~twinarm.planner.rrt.connect` (metric weights 1 / velocity limits, seed from the
+- ours: :func:`~twinarm.planner._rrt.connect` (metric weights 1 / velocity limits, seed from the
   scenario's start and goal bytes, as the planner derives it from the request) then
-  :func:`~twinarm.planner.rrt.shortcut`;
+  :func:`~twinarm.planner._rrt.shortcut`;
 - OMPL: ``ompl.geometric.RRTConnect`` (default range) in the joint box, an
   ``ompl.base.StateValidityChecker`` calling ``Validity.configurations`` on one state and an
   ``ompl.base.MotionValidator`` subclass calling ``Validity.edges`` on one edge, then
@@ -17,7 +17,7 @@ the SAME validator, :class:`twinarm.planner.validity.Validity` at the model's sa
 
 Per suite it prints the success count, median and p99 of the solve time (search only) and of the
 total time (search and shortening), over each planner's solved scenarios, and over the scenarios
-both solved the median of the path's time (:func:`~twinarm.planner.rrt.path_time`: rest to rest on
+both solved the median of the path's time (:func:`~twinarm.planner._rrt.path_time`: rest to rest on
 each piece at the model's velocity and acceleration limits, as the shared time law moves) and of
 its weighted length (sum over pieces of max_j |dq_j| / v_j, s), the vertices, and the ratios
 ours / OMPL of the medians. Every returned path is checked edge by edge with the same
@@ -45,8 +45,8 @@ import numpy as np
 from twinarm.evaluation import scenarios as scenario_families
 from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import PLANNER_VERSION, RobotModel, preset
-from twinarm.planner.rrt import connect, path_time, shortcut
-from twinarm.planner.validity import Validity
+from twinarm.planner._rrt import connect, path_time, shortcut
+from twinarm.planner._validity import Validity
 
 REPO = Path(__file__).resolve().parents[1]
 SEED_BYTES = 8

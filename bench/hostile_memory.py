@@ -48,7 +48,7 @@ def main() -> int:
 
     from hostile_queries import JSON, REPORTED, fuzz_queries, request
     from twinarm.clients import PlannerClient
-    from twinarm.schemas.codec import encode
+    from twinarm.schemas._codec import encode
 
     endpoint = free_endpoint()
     with tempfile.TemporaryDirectory() as folder:

@@ -40,7 +40,7 @@ from twinarm.log.recorder import (
     folder_bytes,
     run_info,
 )
-from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.schemas._codec import JSON, MSGPACK, encode
 from twinarm.service.handler import Handler
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -1,6 +1,6 @@
 """Goals as hand poses on both presets: success, pose error, checker rejections, the chosen
 goal's motion against the motion to the drawn configuration, and the planning time against the
-same scenarios with the joint goal (:mod:`twinarm.evaluation.pose_goals`).
+same scenarios with the joint goal (:mod:`twinarm.evaluation._pose_goals`).
 
     python bench/pose_goals_bench.py [--count 100] [--seed 0]
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from twinarm.evaluation import pose_goals
+from twinarm.evaluation import _pose_goals as pose_goals
 from twinarm.evaluation.report import machine_note
 from twinarm.planner import preset
 

@@ -76,7 +76,7 @@ def free_endpoint() -> str:
 
 def payload(query: str, strategy: str | None) -> tuple[str, bytes]:
     """The key suffix and MessagePack payload of one query of kind ``query``."""
-    from twinarm.schemas.codec import encode
+    from twinarm.schemas._codec import encode
 
     if query == "model":
         return "model", b""

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 from twinarm.planner import preset
-from twinarm.planner.urdf import parse_urdf
-from twinarm.planner.urdf_export import export_urdf
-from twinarm.planner.urdf_import import ArmSpec, import_urdf
+from twinarm.planner._urdf import parse_urdf
+from twinarm.planner._urdf_export import export_urdf
+from twinarm.planner._urdf_import import ArmSpec, import_urdf
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from urdf_robots import (
@@ -111,7 +111,7 @@ def main() -> None:
         )
         print(f"{label:34} " + " ".join(f"{v:9.3f}" for v in figures) + f"  ({len(text)} B)")
     print(
-        "\nElementTree: the XML tree only; parse: twinarm.planner.urdf.parse_urdf (tree, joints, "
+        "\nElementTree: the XML tree only; parse: twinarm.planner._urdf.parse_urdf (tree, joints, "
         "geometry); import: the whole import_urdf; export: export_urdf of the imported document."
         + ("" if yourdfpy else " yourdfpy is not installed (nan).")
     )

@@ -1,4 +1,4 @@
-"""Micro-benchmark of batched edge validity (twinarm.planner.validity), the hot path of search.
+"""Micro-benchmark of batched edge validity (twinarm.planner._validity), the hot path of search.
 
 For batches of 1, 10 and 100 edges on a preset (default dual-iiwa14): edge starts drawn uniformly
 over the joint limits among valid configurations, each edge a random direction of joint-space
@@ -14,8 +14,8 @@ import argparse
 import time
 
 import numpy as np
-from twinarm.planner.presets import PRESETS, preset
-from twinarm.planner.validity import Validity
+from twinarm.planner._presets import PRESETS, preset
+from twinarm.planner._validity import Validity
 
 BATCHES = (1, 10, 100)
 POOL = 2000

@@ -87,7 +87,7 @@ def memory(pid: int) -> str:
 def run(label: str, args: argparse.Namespace, path: str | None, folder: Path) -> None:
     from hostile_queries import JSON, REPORTED, fuzz_queries, request
     from twinarm.clients import PlannerClient
-    from twinarm.schemas.codec import encode
+    from twinarm.schemas._codec import encode
 
     endpoint = free_endpoint()
     extra = ("--verbose",) if path is not None else ("--verbose", *args.flags)

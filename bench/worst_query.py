@@ -119,7 +119,7 @@ sys.path.insert(0, sys.argv[1])
 from hostile_queries import degenerate_request, request
 from thin_arms import arms_alone
 from twinarm.planner import preset
-from twinarm.schemas.codec import MSGPACK, codec, encode
+from twinarm.schemas._codec import MSGPACK, codec, encode
 from twinarm.service.handler import Handler
 
 def status(key):

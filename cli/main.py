@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 import msgspec
-from twinarm.clients.client import (
+from twinarm.clients._client import (
     DEFAULT_NAMESPACE,
     DEFAULT_TIMEOUT_S,
     POSE_NUMBERS,
@@ -28,16 +28,16 @@ from twinarm.clients.client import (
     decode_reply,
     pose_documents,
 )
-from twinarm.clients.session import InvalidEndpoint, zenoh_reason
+from twinarm.clients._session import InvalidEndpoint, zenoh_reason
 from twinarm.schemas import codes, messages
-from twinarm.schemas.codec import JSON, MSGPACK, codec
+from twinarm.schemas._codec import JSON, MSGPACK, codec
+from twinarm.schemas._option_bounds import OPTION_BOUNDS
+from twinarm.schemas._text import printable
 from twinarm.schemas.messages import ARM_COUNT, ARM_JOINTS, JOINT_COUNT
-from twinarm.schemas.option_bounds import OPTION_BOUNDS
-from twinarm.schemas.text import printable
 
+from ._model_files import ModelFileError
+from ._scene_file import SCENE_FIELDS, SceneFileError, read_scene
 from ._usage import UsageError
-from .model_files import ModelFileError
-from .scene_file import SCENE_FIELDS, SceneFileError, read_scene
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -90,18 +90,18 @@ def build_parser() -> argparse.ArgumentParser:
         prog="twinarm", description="Dual-arm motion planning served over Zenoh, logged to MCAP."
     )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    from .serve import add_parser as _serve_parser
+    from ._serve import add_parser as _serve_parser
 
     _serve_parser(commands)
     _plan_parser(commands)
     _model_parser(commands)
     _replay_parser(commands)
     _log_parser(commands)
-    from .ik import add_parser as _ik_parser
+    from ._ik import add_parser as _ik_parser
 
     _ik_parser(commands)
-    from .evaluate import add_parser as _evaluate_parser
-    from .evaluate import add_render_parser as _render_parser
+    from ._evaluate import add_parser as _evaluate_parser
+    from ._evaluate import add_render_parser as _render_parser
 
     _evaluate_parser(commands)
     _render_parser(commands)
@@ -329,7 +329,7 @@ def format_clearance(clearance: messages.Clearance) -> str:
 
 
 def _model_parser(commands: Any) -> None:
-    from .model_files import add_parsers
+    from ._model_files import add_parsers
 
     p = commands.add_parser(
         "model",
@@ -401,7 +401,7 @@ def _replay_parser(commands: Any) -> None:
 
 
 def _run_replay(args: argparse.Namespace) -> int:
-    from .replay import replay
+    from ._replay import replay
 
     if args.tolerance < 0:
         raise UsageError(f"--tolerance must not be negative, got {args.tolerance}")

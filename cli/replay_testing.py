@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .replay import ReplayCase, load_cases, replay_case_local
+from ._replay import ReplayCase, load_cases, replay_case_local
 
 
 @dataclass(frozen=True)

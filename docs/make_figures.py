@@ -21,7 +21,7 @@ import numpy as np
 from twinarm.evaluation import render
 from twinarm.evaluation.scenarios import crossing_scenarios
 from twinarm.planner import RobotModel, preset
-from twinarm.schemas.codec import JSON
+from twinarm.schemas._codec import JSON
 from twinarm.service.handler import Handler
 
 DOCS = Path(__file__).resolve().parent

@@ -2,7 +2,7 @@
 
 ``python docs/make_live_view_figure.py`` (needs the ``plot`` extra). The plan is the service's
 reply to the tests' sample request on the default preset; the frames are the
-``foxglove.SceneUpdate`` messages of ``twinarm.log.scene`` that ``twinarm serve --foxglove``
+``foxglove.SceneUpdate`` messages of ``twinarm.log._scene`` that ``twinarm serve --foxglove``
 streams on ``/scene``, five of them drawn from their own JSON (cylinders as their axes, spheres as
 dots), earlier frames fainter.
 """
@@ -18,9 +18,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from twinarm.log.scene import scene_messages
+from twinarm.log._scene import scene_messages
 from twinarm.planner import preset
-from twinarm.schemas.codec import JSON
+from twinarm.schemas._codec import JSON
 from twinarm.service.handler import Handler
 
 DOCS = Path(__file__).resolve().parent

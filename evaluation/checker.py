@@ -6,9 +6,9 @@ Everything here is written from first principles and works from the plain model 
 The test suite checks the planner with it (``from twinarm.evaluation import checker``);
 ``twinarm evaluate`` checks every plan with :func:`check_trajectory`.
 
-Conventions (design section 3): the kinematics of :mod:`.forward_kinematics`; the collision
-world of :mod:`.world_model` (link capsules, tool, held objects, surroundings, request obstacles;
-the pairs arm_arm, world and self); the distances of :mod:`.world_geometry` (golden-section
+Conventions (design section 3): the kinematics of :mod:`._forward_kinematics`; the collision
+world of :mod:`._world_model` (link capsules, tool, held objects, surroundings, request obstacles;
+the pairs arm_arm, world and self); the distances of :mod:`._world_geometry` (golden-section
 search with a certified bound, not the planner's closed forms). The legacy axis functions
 (:func:`arm_points`, :func:`segment_distance`, :func:`link_distance`) measure between the arm's
 kinematic points base, shoulder (frame-2 origin), elbow (frame 4), wrist (frame 6) and hand end
@@ -25,15 +25,15 @@ from typing import Any
 
 import numpy as np
 
-from . import world_geometry
-from .forward_kinematics import (  # noqa: F401 (the checker's public kinematics)
+from . import _world_geometry as world_geometry
+from ._forward_kinematics import (  # noqa: F401 (the checker's public kinematics)
     JOINTS_PER_ARM,
     base_transform,
     dh_transform,
     frames,
     rpy_matrix,
 )
-from .world_model import KINDS, Placed, World, WorldError, surface_gap  # noqa: F401
+from ._world_model import KINDS, Placed, World, WorldError, surface_gap  # noqa: F401
 
 ARM_COUNT = 2
 JOINT_COUNT = ARM_COUNT * JOINTS_PER_ARM
@@ -63,7 +63,7 @@ accelerations at its ends by this fraction of the joint's (scaled) acceleration 
 CLEARANCE_SAMPLE_TOLERANCE = 1e-9
 """Dimensionless: a sampled gap may fall short of the least allowed gap by this fraction of the
 longest arm's chain length (:func:`length_scale`; rounding only, and far above the
-golden-section bound of :mod:`.world_geometry`, 4e-14 of a segment's length)."""
+golden-section bound of :mod:`._world_geometry`, 4e-14 of a segment's length)."""
 CLEARANCE_BETWEEN_SAMPLES_FRACTION = 1e-3
 """Dimensionless: between samples the gap is certified to be at least gap * (1 - this fraction)
 (or gap - the length share below, whichever is lower); the subdivision stops once proved."""
@@ -142,7 +142,7 @@ def hand_forearm_angle(arm_doc: Mapping[str, Any], q: np.ndarray) -> np.ndarray:
 
 
 segment_distance = world_geometry.segment_segment_distance_closed_form
-"""The exact closed-form segment distance (:mod:`.world_geometry`), kept under its old name."""
+"""The exact closed-form segment distance (:mod:`._world_geometry`), kept under its old name."""
 
 
 # --- link distance ------------------------------------------------------------------------------
@@ -211,7 +211,7 @@ def least_gaps(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Shape (N,) least gap of ``kind`` at configurations q (N, 14) and (N,) the index of the
     closest pair in ``world.pairs[kind]``; ``placed``: the bodies already placed at q;
-    ``closed_form``: as for :meth:`.world_model.World.gaps`."""
+    ``closed_form``: as for :meth:`._world_model.World.gaps`."""
     gaps = world.gaps(world.place(q) if placed is None else placed, kind, closed_form)
     pair = np.argmin(gaps, axis=1)
     return gaps[np.arange(len(gaps)), pair], pair
@@ -292,10 +292,10 @@ def _clearance_between_samples(
 
     Argument. Along q(lam) = q_k + lam (q_{k+1} - q_k), lam in [0, 1], the velocity of any point
     p of a body is sum_j (z_j x (p - o_j)) dq_j with |z_j x (p - o_j)| at most the body's reach
-    for joint j (:attr:`.world_model.Body.reach`). So over a sub-interval of width w each body
+    for joint j (:attr:`._world_model.Body.reach`). So over a sub-interval of width w each body
     of a pair stays within Hausdorff distance w B of where it was, and the least gap D(lam) of the
     kind is Lipschitz with constant K, the largest sum of both bodies' bounds over the pairs
-    (:meth:`.world_model.World.pair_rates`). On a sub-interval [lam_a, lam_b] with end values
+    (:meth:`._world_model.World.pair_rates`). On a sub-interval [lam_a, lam_b] with end values
     D_a, D_b, D >= (D_a + D_b - K w) / 2. A sub-interval is certified when that bound is at least
     gap - shortfall, shortfall = max(CLEARANCE_BETWEEN_SAMPLES_FRACTION * gap,
     CLEARANCE_BETWEEN_SAMPLES_LENGTH_SHARE * length scale); otherwise it is bisected and the
@@ -389,7 +389,7 @@ def trajectory_clearances(
 ) -> list[Clearance]:
     """The least gap of each kind (arm_arm, world, self) over a sampled motion, with the bodies
     and the time (see :func:`collision_check`); ``safety_distance`` only steers where the check
-    between samples looks (in the document's meaning, see :func:`.world_model.surface_gap`)."""
+    between samples looks (in the document's meaning, see :func:`._world_model.surface_gap`)."""
     world = World(model_doc, obstacles, held)
     gap = surface_gap(model_doc, safety_distance)
     times = np.asarray(time_from_start, dtype=float)
@@ -661,14 +661,14 @@ def check_with_clearances(
 
     Args:
         model_doc: the model document (version 2, or version 1 mapped as
-            :mod:`.world_model` says).
+            :mod:`._world_model` says).
         start, goal: shape (14,), rad.
         time_from_start: shape (N,), s.
         positions: shape (N, 14), rad.
         velocities: shape (N, 14), rad/s.
         accelerations: shape (N, 14), rad/s^2.
         safety_distance: the least allowed surface gap, model units (``None``: the model's), in
-            the document's meaning (:func:`.world_model.surface_gap`).
+            the document's meaning (:func:`._world_model.surface_gap`).
         velocity_scale, acceleration_scale: fractions of the limits that apply.
         sample_period: s.
         obstacles: the request's obstacle shape documents (world frame).

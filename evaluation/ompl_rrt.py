@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from . import baseline, checker
-from .extras import EVAL, install_hint
+from ._extras import EVAL, install_hint
 
 RESOLUTION = 0.002
 """Edge checking step, as a fraction of the state space's maximum extent (dimensionless):

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .extras import PLOT, install_hint
+from ._extras import PLOT, install_hint
 from .runner import Outcome
 
 BINS = 40

@@ -1,7 +1,7 @@
 """A plan drawn as a PNG: the arms' bodies at several instants in their world, wrist paths, gaps.
 
 Left: a 3D view of both arms at :data:`INSTANTS` instants evenly spread over the motion, as the
-model document describes them (:mod:`twinarm.log.bodies`): each link a capsule of its own radius
+model document describes them (:mod:`twinarm.log._bodies`): each link a capsule of its own radius
 (a cylinder around its axis and a sphere at each end), the tool's and the held objects' shapes
 (capsules, spheres, boxes) on the flange; later instants drawn more opaque. Around them the
 model's surroundings (grey; a plane such as the table top as a square of the view's size) and the
@@ -22,8 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from twinarm.log import bodies as placing
-from twinarm.log.scene import DEGENERATE
+from twinarm.log import _bodies as placing
+from twinarm.log._scene import DEGENERATE
 
 from . import checker
 
@@ -59,7 +59,7 @@ def load_logged_reply(path: str | Path, index: int) -> tuple[dict[str, Any], dic
     """The ``index``-th (from 0) plan reply of a service log, the log's model document, and its
     request's ``obstacles`` and ``held`` (empty when it had none)."""
     from twinarm.log.reader import exchanges, read_log
-    from twinarm.schemas.codec import codec
+    from twinarm.schemas._codec import codec
 
     contents = read_log(path)
     replies = [e for e in exchanges(contents) if e.kind == "plan" and e.ok and e.reply]
@@ -93,7 +93,7 @@ def gap_series(
 ) -> dict[str, np.ndarray]:
     """The least surface gap of each kind checked (``arm_arm``, ``world``, ``self``) at each
     sample, by the independent checker: each shape (N,), model units."""
-    from .world_model import World
+    from ._world_model import World
 
     scene = scene or {}
     world = World(model_doc, scene.get("obstacles", ()), scene.get("held", ((), ())))

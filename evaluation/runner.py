@@ -109,7 +109,7 @@ def evaluate_scenario(
         start=scenario.start.tolist(),
         goal=scenario.goal.tolist(),
     )
-    from twinarm.planner.world import shapes_from_documents  # the world's planner API
+    from twinarm.planner._world import shapes_from_documents  # the world's planner API
 
     obstacles = list(scenario.obstacles)
     began = time.perf_counter()
@@ -190,7 +190,7 @@ POSE_TOLERANCE = 1e-9
 
 def _pose_violations(model_doc: dict[str, Any], end: Any, poses: Any) -> list[str]:
     """The checker's message on a pose-goal plan whose end misses its poses."""
-    from .pose_goals import pose_errors
+    from ._pose_goals import pose_errors
 
     position, angle = pose_errors(model_doc, end, poses)
     if position <= POSE_TOLERANCE and angle <= POSE_TOLERANCE:

@@ -11,7 +11,7 @@ decided by the independent checker (:mod:`.checker`) on the model document:
   against the surroundings, e.g. the table, and the scenario's obstacles, each arm against
   itself) at least the model's surface gap apart (:func:`.checker.first_collisions`); for a
   version-1 model document without obstacles, as before the world: the link axes of the two
-  arms at least ``safety_distance`` apart (:mod:`.scenarios_v1`, the same scenarios bit for
+  arms at least ``safety_distance`` apart (:mod:`._scenarios_v1`, the same scenarios bit for
   bit as before);
 * both wrists inside the shared workspace: each within :data:`REACH_SHARE` of the reach
   (upper arm + forearm) of *both* shoulders (not for ``uniform_scenarios``).
@@ -28,7 +28,7 @@ Families (the model is a :class:`~twinarm.planner.RobotModel` or its document):
     hands' radii), so moving the arms independently would collide. The start is drawn as above;
     the wrists are sent through two points that close around a meeting point near the midpoint
     of the start's wrists at an instant ``u`` near 1/2, so each wrist ends roughly where the
-    other began; the goal keeps another draw's hand directions (by :mod:`.reaching`).
+    other began; the goal keeps another draw's hand directions (by :mod:`._reaching`).
 ``uniform``
     Start and goal each drawn uniformly over the whole joint position limits, rejected until
     valid, without the shared-workspace condition: the whole joint ranges, above the table.
@@ -45,7 +45,7 @@ Families (the model is a :class:`~twinarm.planner.RobotModel` or its document):
     each) inside one of its arm's compartments, pointing in.
 ``pose``
     The ``random`` family's scenarios with the goal given as hand poses: the tool frames of the
-    drawn goal configuration by the checker's own kinematics (:mod:`.pose_goals`); the planner
+    drawn goal configuration by the checker's own kinematics (:mod:`._pose_goals`); the planner
     chooses the goal configuration. Not in the default suite (``twinarm evaluate --families
     pose``).
 
@@ -72,8 +72,8 @@ from typing import Any
 import numpy as np
 
 from . import checker
-from .reaching import reach
-from .world_model import is_version_1
+from ._reaching import reach
+from ._world_model import is_version_1
 
 JOINT_COUNT = checker.JOINT_COUNT
 
@@ -395,10 +395,10 @@ class Validity:
     def rejections(self, q: np.ndarray, *, shared_workspace: bool = True) -> list[str | None]:
         """For each configuration of q (N, 14) rad, why it is not valid, or ``None``; the
         cheap conditions first, the collision check only on the configurations they keep.
-        A version-1 document without obstacles: :func:`.scenarios_v1.rejection` (as before the
+        A version-1 document without obstacles: :func:`._scenarios_v1.rejection` (as before the
         world)."""
         if self.legacy is not None:
-            from . import scenarios_v1
+            from . import _scenarios_v1 as scenarios_v1
 
             return [
                 scenarios_v1.rejection(
@@ -537,7 +537,7 @@ def crossing_scenarios(
     while len(scenarios) < count:
         start = sampler.configuration()
         if legacy is not None:  # version 1: as before, by the planner's closed-form IK
-            from . import scenarios_v1
+            from . import _scenarios_v1 as scenarios_v1
 
             axis_distance = sampler.validity.axis_distance
             goal = scenarios_v1.crossing_goal(sampler, legacy, start, axis_distance=axis_distance)
@@ -957,9 +957,9 @@ def _in_ball(rng: np.random.Generator, radius: float) -> np.ndarray:
 
 
 def pose_scenarios(model: Any, count: int, seed: int) -> list[Scenario]:
-    """``count`` scenarios of the ``pose`` family (:mod:`.pose_goals`): the ``random`` family's
+    """``count`` scenarios of the ``pose`` family (:mod:`._pose_goals`): the ``random`` family's
     with the goal also given as the tool-frame poses of the drawn goal configuration."""
-    from .pose_goals import pose_scenarios as draw
+    from ._pose_goals import pose_scenarios as draw
 
     return draw(model, count, seed)
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .extras import EVAL, install_hint
+from ._extras import EVAL, install_hint
 
 WAYPOINT_STRIDE = 5
 """Every this-many-th sample of a piece is a TOPP-RA waypoint (plus the piece's last)."""

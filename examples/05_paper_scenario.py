@@ -8,7 +8,7 @@ start wrist is (100, 80, -10), and the second start hand (100, 77.52, -29.85) (p
 which is 39.9 from that wrist instead of h = 20). Table I gives no goal elbows and no joint 7:
 joint 7 is 0, and the goal elbows are first the paper's stage 2 (Table II's P_e,e, which make
 the upper arms intersect), then the planner's stage 2, whose coincident-centres case puts one
-elbow over and one under (``twinarm.planner.elbows``). Where the rounded Table I hand bends the
+elbow over and one under (``twinarm.planner.method``). Where the rounded Table I hand bends the
 hand-forearm angle below 90 deg, the hand is turned onto the 90 deg limit.
 """
 
@@ -17,12 +17,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from twinarm.planner import PlanningError, PlanOptions, plan, preset
-from twinarm.planner.elbows import elbow_circles, over_side, strategy_elbows
-from twinarm.planner.hands import side_of, strategy_hand
-from twinarm.planner.inverse_kinematics import solve
-from twinarm.planner.model import ArmModel, RobotModel
-from twinarm.planner.wrists import plan_wrists
+from twinarm.planner import ArmModel, PlanningError, PlanOptions, RobotModel, plan, preset
+from twinarm.planner.method import (
+    elbow_circles,
+    over_side,
+    plan_wrists,
+    side_of,
+    solve,
+    strategy_elbows,
+    strategy_hand,
+)
 
 START_WRISTS = np.array([[0.0, 80.0, -10.0], [100.0, 80.0, -10.0]])
 START_HANDS = np.array([[0.0, 82.48, 9.85], [100.0, 77.52, -29.85]])

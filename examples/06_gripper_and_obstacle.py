@@ -27,8 +27,7 @@ import tempfile
 from pathlib import Path
 
 from twinarm.clients import Box, PlannerClient, PlannerError, Sphere
-from twinarm.planner import preset
-from twinarm.planner.presets import example_gripper
+from twinarm.planner import example_gripper, preset
 
 GRIPPER = example_gripper()
 """The presets' example gripper, in the flange frame (m): a palm 8 x 18 x 10 cm and two

@@ -21,9 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from twinarm.planner import preset
-from twinarm.planner.urdf import pose
-from twinarm.planner.urdf_export import export_urdf
-from twinarm.planner.urdf_import import ArmSpec, import_urdf
+from twinarm.planner.urdf import ArmSpec, export_urdf, import_urdf, pose
 
 CONFIGURATIONS = 1000
 """Random joint vectors at which the flanges are compared."""

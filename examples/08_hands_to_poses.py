@@ -27,8 +27,7 @@ import tempfile
 from pathlib import Path
 
 from twinarm.clients import Box, PlannerClient, PlannerError
-from twinarm.planner import preset
-from twinarm.planner.presets import example_gripper
+from twinarm.planner import example_gripper, preset
 
 GRIPPER = example_gripper()
 """The gripper of example 06 (the presets' example), in the flange frame (m)."""

@@ -18,9 +18,9 @@ from mcap import records
 from mcap.exceptions import McapError
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
-from twinarm.schemas.codec import JSON, codec
+from twinarm.schemas._codec import JSON, codec
+from twinarm.schemas._text import printable
 from twinarm.schemas.messages import SCHEMA_VERSION
-from twinarm.schemas.text import printable
 
 from .recorder import (
     DIGEST_ROLE,
@@ -293,7 +293,7 @@ def _quoted(text: str | None) -> str:
 
 def shown(value: Any) -> Any:
     """``value`` with every string in it (mapping keys included) made safe for a terminal by
-    :func:`~twinarm.schemas.text.printable`; other values as they are."""
+    :func:`~twinarm.schemas._text.printable`; other values as they are."""
     if isinstance(value, str):
         return printable(value)
     if isinstance(value, dict):

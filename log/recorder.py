@@ -25,7 +25,7 @@ exchange would take the folder past the cap (the current file is then finished, 
 indexed, with a ``twinarm.log_stopped`` metadata record saying why and from which query on), or
 when a write fails (a full disk: the file is closed as far as it can be, and ``twinarm log
 recover`` completes it). What to do then is the service's decision: it keeps serving and reports
-it (see ``twinarm.service.journal``). Logging resumes by itself, in a new file, when space comes
+it (see ``twinarm.service._journal``). Logging resumes by itself, in a new file, when space comes
 back: at most every :data:`RETRY_INTERVAL_S` the recorder measures the folder again (after a
 stop at the cap: resumed once it is back under :data:`RESUME_BELOW_CAP` of the cap) or the free
 space of its file system (after a failed write: resumed once there is room for a new file).
@@ -58,7 +58,7 @@ from typing import IO, Any, Final
 
 import msgspec
 from mcap.writer import CompressionType, IndexType, Writer
-from twinarm.schemas.codec import JSON, MSGPACK
+from twinarm.schemas._codec import JSON, MSGPACK
 from twinarm.schemas.generate import load_schema_bytes
 from twinarm.schemas.messages import SCHEMA_VERSION
 
@@ -332,9 +332,9 @@ class Recorder:
 
     def record_scene(self, messages: list[tuple[int, bytes]]) -> bool:
         """Write ``(time_ns, foxglove.SceneUpdate JSON)`` messages on the ``scene`` channel
-        (:mod:`.scene`; ``log_time`` = ``publish_time`` = ``time_ns``) and flush. Returns
+        (:mod:`._scene`; ``log_time`` = ``publish_time`` = ``time_ns``) and flush. Returns
         False, writing nothing, while logging is stopped."""
-        from . import scene
+        from . import _scene as scene
 
         with self._lock:
             if self._closed:

@@ -1,6 +1,6 @@
 """The stable error codes of the contract (the ``code`` of an :class:`ErrorReply`).
 
-The planner's codes (the same words as ``twinarm.planner.errors``, repeated here so that a client
+The planner's codes (the same words as ``twinarm.planner._errors``, repeated here so that a client
 needs no planner) and the service's own. A client adds :data:`UNAVAILABLE` for "no reply".
 """
 

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal, TypeAlias
 import msgspec
 from msgspec import Meta
 
-from .option_bounds import OPTION_BOUNDS, STRATEGIES
+from ._option_bounds import OPTION_BOUNDS, STRATEGIES
 
 SCHEMA_VERSION = 2
 """Version of this contract; a request may name it, every reply and error carries it. Version 2
@@ -35,7 +35,7 @@ ARM_COUNT = 2
 ARM_JOINTS = 7
 JOINT_COUNT = ARM_COUNT * ARM_JOINTS
 """Joints of both arms: the first arm's 7, then the second's. The wire contract's own statement
-of the layout (the planner's is ``twinarm.planner.layout``; the contract imports no planner)."""
+of the layout (the planner's is ``twinarm.planner._layout``; the contract imports no planner)."""
 
 JOINT_POSITION_BOUND = 100.0
 """Largest |joint position| (rad) the contract admits; the model's limits are checked later."""
@@ -79,13 +79,13 @@ if TYPE_CHECKING:  # built at run time from the generated table, which msgspec r
     Timeout: TypeAlias = float
 else:
     Strategy = Literal[STRATEGIES]
-    """The candidates a request may ask for (:data:`~.option_bounds.STRATEGIES`)."""
+    """The candidates a request may ask for (:data:`~._option_bounds.STRATEGIES`)."""
     Method = Literal[STRATEGIES[1:]]
     """The candidates a plan may come from: the strategies but ``auto``."""
 
     def _option(name: str) -> Any:
         """The type of plan option ``name``: a float bounded as
-        :data:`~.option_bounds.OPTION_BOUNDS` says."""
+        :data:`~._option_bounds.OPTION_BOUNDS` says."""
         bound = OPTION_BOUNDS[name]
         low = {"gt": bound["low"]} if bound["low_open"] else {"ge": bound["low"]}
         what = f"{bound['description']}, in {bound['interval']}"
@@ -166,8 +166,8 @@ class PlanOptions(_Message, omit_defaults=True):
     """Options of a plan request; an absent option keeps the planner's default.
 
     Each number option's bounds, unit, meaning and default are those of
-    :data:`~.option_bounds.OPTION_BOUNDS` (the planner's table); ``strategy`` is one of
-    :data:`~.option_bounds.STRATEGIES` (default ``auto``: least intervention first).
+    :data:`~._option_bounds.OPTION_BOUNDS` (the planner's table); ``strategy`` is one of
+    :data:`~._option_bounds.STRATEGIES` (default ``auto``: least intervention first).
     """
 
     safety_distance: SafetyDistance | None = None
@@ -181,7 +181,7 @@ class PlanOptions(_Message, omit_defaults=True):
 
 QUATERNION_NORM_TOLERANCE = 1e-6
 """Largest | |orientation| - 1 | of a pose goal's quaternion (the planner checks it; the planner's
-``twinarm.planner.pose_goals.QUATERNION_NORM_TOLERANCE`` is the same)."""
+``twinarm.planner._pose_goals.QUATERNION_NORM_TOLERANCE`` is the same)."""
 ArmAngle = Annotated[float, Meta(ge=-ANGLE_BOUND, le=ANGLE_BOUND)]
 """An arm angle, rad (the elbow's angle about the shoulder-wrist axis)."""
 Quaternion = Annotated[list[Real], Meta(min_length=4, max_length=4)]

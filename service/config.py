@@ -49,7 +49,7 @@ DEFAULT_MAX_PENDING = 256
 ``BUSY`` error."""
 DEFAULT_EXPRESS_MS = 25.0
 """The express lane's bound (ms) on the ``direct`` attempt it makes for an ``auto`` or
-``direct`` query before the bulk lane plans it in full (``twinarm.service.workers``); a
+``direct`` query before the bulk lane plans it in full (``twinarm.service._workers``); a
 ``direct`` plan of the README's sample takes ~0.5 ms, a refused one of a crossing ~2 ms."""
 DEFAULT_WORKER_MAX_RSS_MB = 256.0
 """A planner process whose resident memory (MiB) is past this after a query is replaced by a
@@ -92,7 +92,7 @@ class ServiceConfig:
     """Everything ``twinarm serve`` needs: the one statement of every setting, its type, its
     bounds (``msgspec.Meta``) and its meaning (the Meta's description). The configuration
     file's schema (:func:`load_config_file`) and the ``twinarm serve`` flags (:data:`FLAGS`,
-    ``twinarm.cli.serve``) are derived from it; :meth:`validated` checks the bounds.
+    ``twinarm.cli._serve``) are derived from it; :meth:`validated` checks the bounds.
 
     Relations between settings, and what only code can say (a namespace, an address, the
     least reply limit), are checked by :meth:`validated` alone.
@@ -124,7 +124,7 @@ class ServiceConfig:
         bool,
         Meta(
             description="also log a foxglove.SceneUpdate channel of both arms moving through "
-            "every plan (for Foxglove's 3D panel; twinarm.log.scene)"
+            "every plan (for Foxglove's 3D panel; twinarm.log._scene)"
         ),
     ] = False
     foxglove: Annotated[
@@ -179,7 +179,7 @@ class ServiceConfig:
         Meta(
             ge=0,
             le=MAX_WORKERS,
-            description="planner processes (twinarm.service.workers); 0 plans on a thread "
+            description="planner processes (twinarm.service._workers); 0 plans on a thread "
             "of the service",
         ),
     ] = DEFAULT_WORKERS
@@ -235,7 +235,7 @@ class ServiceConfig:
         """This configuration, or a :class:`ConfigError` naming the bad setting."""
         check_namespace(self.namespace)
         if self.foxglove is not None:
-            from .live_view import parse_address
+            from ._live_view import parse_address
 
             try:
                 parse_address(self.foxglove)

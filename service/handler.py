@@ -8,9 +8,9 @@ local replay both use it, so a replayed request goes through exactly the code th
 Beyond what the Structs check, a request is refused when a map holds a key twice (decoders keep
 the last one), when it nests deeper than the decoder's recursion limit, or when a number is
 subnormal; a plan whose reply would exceed ``max_reply`` bytes is refused before it is encoded.
-Messages have their control characters escaped (``twinarm.schemas.text``).
+Messages have their control characters escaped (``twinarm.schemas._text``).
 
-Two ways to answer a plan query (``twinarm.service.workers`` runs them in different lanes):
+Two ways to answer a plan query (``twinarm.service._workers`` runs them in different lanes):
 
 * :meth:`Handler.plan`: the full answer.
 * :meth:`Handler.express`: an answer only where it is cheap and is exactly the full one: a
@@ -40,10 +40,10 @@ from typing import Any
 
 import msgspec
 from twinarm.planner import PlanningError, RobotModel
-from twinarm.planner.candidates import RETRIED_CODES
-from twinarm.planner.result import Plan, PlanOptions
+from twinarm.planner._candidates import RETRIED_CODES
+from twinarm.planner._result import Plan, PlanOptions
 from twinarm.schemas import codes, messages
-from twinarm.schemas.codec import (
+from twinarm.schemas._codec import (
     JSON,
     MSGPACK,
     UnsupportedEncodingError,
@@ -51,10 +51,10 @@ from twinarm.schemas.codec import (
     duplicate_key,
     resolve_encoding,
 )
-from twinarm.schemas.text import printable
+from twinarm.schemas._text import printable
 
+from ._convert import plan_options, plan_reply, request_world
 from .config import DEFAULT_DEADLINE_S, DEFAULT_MAX_PAYLOAD, DEFAULT_MAX_REPLY_MB, MIB
-from .convert import plan_options, plan_reply, request_world
 
 LOG = logging.getLogger("twinarm.service")
 
@@ -332,8 +332,8 @@ class Handler:
     # --- inverse kinematics -------------------------------------------------------------------
 
     def ik(self, payload: bytes | None, declared: str | None) -> Outcome:
-        """Answer a ``<ns>/ik`` query (``twinarm.service.ik_query``); never raises."""
-        from .ik_query import answer_ik
+        """Answer a ``<ns>/ik`` query (``twinarm.service._ik_query``); never raises."""
+        from ._ik_query import answer_ik
 
         try:
             return answer_ik(self, payload or b"", declared)

@@ -4,7 +4,7 @@ kinematics: the poses that ik queries and pose goals of the tests ask for."""
 from __future__ import annotations
 
 import numpy as np
-from twinarm.evaluation import forward_kinematics as checker_fk
+from twinarm.evaluation import _forward_kinematics as checker_fk
 from twinarm.planner import preset
 
 DRAWN = np.array([0.4, 0.6, 0.2, -1.3, 0.3, 0.9, 0.5, -0.4, 0.6, -0.2, -1.3, -0.3, 0.9, -0.5])

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from typing import Any
 
 import zenoh
-from twinarm.clients.session import service_config
+from twinarm.clients._session import service_config
 
 ECHO_CODE = "ECHOED"
 """The code of the error reply the echo answers with by default."""

@@ -58,8 +58,8 @@ def start_service(tmp_path: Path, endpoint: str) -> Iterator[Callable[..., Any]]
 
     They plan on a thread of the test's process (``workers=0``) unless ``workers`` is given:
     starting planner processes takes a second or two."""
+    from twinarm.service._server import PlanningService
     from twinarm.service.config import ServiceConfig
-    from twinarm.service.server import PlanningService
 
     started: list[PlanningService] = []
 

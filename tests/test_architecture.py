@@ -4,6 +4,7 @@ package of twinarm, and the log format needs neither service nor command line.""
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -68,7 +69,7 @@ def test_importing_the_planner_loads_no_other_twinarm_package() -> None:
 def test_the_service_front_loads_no_compiler() -> None:
     """The process holding the Zenoh session imports the service and the planner, not numba:
     the kernels load in the planner processes (see tests/service/test_workers.py)."""
-    loaded = loaded_packages("import twinarm.service.server, twinarm.cli.main")
+    loaded = loaded_packages("import twinarm.service._server, twinarm.cli.main")
     assert "twinarm.planner" in loaded and not loaded & {"numba", "llvmlite"}
 
 
@@ -93,3 +94,42 @@ def test_every_public_module_says_what_it_exports_and_every_package_is_typed() -
             if not any(isinstance(t, ast.Name) and t.id == "__all__" for t in targets):
                 missing.append(name)
     assert missing == []
+
+
+PUBLIC_MODULES = {
+    "planner": {"method", "urdf"},
+    "planner/kernels": set(),
+    "schemas": {"codes", "generate", "messages"},
+    "log": {"reader", "recorder"},
+    "service": {"config", "handler"},
+    "clients": set(),
+    "cli": {"main", "replay_testing"},
+    "evaluation": {
+        "baseline",
+        "checker",
+        "ompl_rrt",
+        "plots",
+        "render",
+        "report",
+        "runner",
+        "scenarios",
+        "suite",
+        "toppra_ratio",
+    },
+}
+"""Each package's public modules besides its ``__init__``: every other module is internal and
+says so by its underscore name (the msgspec way), its public names re-exported by these."""
+
+
+@pytest.mark.parametrize("package", sorted(PUBLIC_MODULES))
+def test_a_module_is_internal_unless_it_is_one_of_its_packages_public_ones(package: str) -> None:
+    public = {file.stem for file in (ROOT / package).glob("*.py") if not file.name.startswith("_")}
+    assert public == PUBLIC_MODULES[package]
+
+
+def test_the_examples_and_the_guides_use_public_modules_only() -> None:
+    internal = re.compile(r"twinarm\.[\w.]*\._(?!_)\w+")
+    texts = [*sorted((ROOT / "examples").glob("*.py")), ROOT / "README.md"]
+    texts += [ROOT / "docs" / name for name in ("contract.md", "urdf.md", "security.md")]
+    found = {str(text.relative_to(ROOT)): internal.findall(text.read_text()) for text in texts}
+    assert {name: hits for name, hits in found.items() if hits} == {}

@@ -71,7 +71,7 @@ def test_every_relative_link_points_at_a_file_and_heading(page: Path) -> None:
 
 
 def test_the_plan_options_table_is_written_from_the_planners() -> None:
-    from twinarm.planner.options import OPTION_BOUNDS, STRATEGIES
+    from twinarm.planner._options import OPTION_BOUNDS, STRATEGIES
 
     rows = ["| option | type | meaning |", "| --- | --- | --- |"]
     rows += [

@@ -1,24 +1,24 @@
 """The planner's compiled loops (numba): forward kinematics and the collision world's gaps.
 
 Importing this package loads no numba: the planner's numpy-facing modules
-(:mod:`..kinematics`, :mod:`..scene`, :mod:`..distance`, :mod:`..verification`) import its
+(:mod:`.._kinematics`, :mod:`.._scene`, :mod:`.._distance`, :mod:`.._verification`) import its
 modules at their first call, so a process that only parses requests (the service's Zenoh
 front) never loads the compiler. Each module compiles its kernels as it is imported (explicit
 signatures: nothing compiles later, on a first plan), or loads them from numba's on-disk cache.
 
-* :mod:`.jit`: the decorators (no fastmath, no parallel reductions, IEEE division: the same
+* :mod:`._jit`: the decorators (no fastmath, no parallel reductions, IEEE division: the same
   bits in every process and run; a cache folder that cannot be written costs a compile at every
   start, never a failure).
-* :mod:`.chains`: both arms' DH chains, frame by frame.
-* :mod:`.gaps`: the distances between two primitives (segments, boxes, half-spaces).
-* :mod:`.pairs`: a scene's primitives and every checked pair's gap, at many configurations.
+* :mod:`._chains`: both arms' DH chains, frame by frame.
+* :mod:`._gaps`: the distances between two primitives (segments, boxes, half-spaces).
+* :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
 sources when it can be written, else the user's cache folder (``~/.cache/numba``).
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as plain Python (debugging, coverage).
 
 numba keys a cached kernel by its own source file only: after editing a module whose functions
-another module's kernels call (:mod:`.gaps`, :func:`.chains.arm_chain`), delete the cache (the
+another module's kernels call (:mod:`._gaps`, :func:`._chains.arm_chain`), delete the cache (the
 ``*.nbi`` and ``*.nbc`` files) or touch the calling module. An install writes every file anew.
 """
 
@@ -34,7 +34,7 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import chains, gaps, pairs  # noqa: F401  (compiled as they are imported)
+    from . import _chains, _gaps, _pairs  # noqa: F401  (compiled as they are imported)
 
     return time.perf_counter() - began
 
@@ -47,7 +47,7 @@ def compiled(name: str) -> ModuleType:
     its first use; later calls cost a dictionary look-up, not an import statement."""
     module = _LOADED.get(name)
     if module is None:
-        module = importlib.import_module(f"{__name__}.{name}")
+        module = importlib.import_module(f"{__name__}._{name}")  # the internal module
         _LOADED[name] = module
     return module
 

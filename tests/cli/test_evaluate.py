@@ -53,7 +53,7 @@ def test_checker_imports_nothing_of_the_planner() -> None:
 
 
 def test_the_ompl_scenarios_are_spread_over_every_family() -> None:
-    from twinarm.cli.evaluate import spread
+    from twinarm.cli._evaluate import spread
     from twinarm.evaluation.suite import family_counts
 
     picked = spread(3000, 50)

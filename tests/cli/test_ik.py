@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 from twinarm.cli.main import main
-from twinarm.clients.client import pose_documents
-from twinarm.evaluation.pose_goals import goal_poses
+from twinarm.clients._client import pose_documents
+from twinarm.evaluation._pose_goals import goal_poses
 from twinarm.planner import preset
 
 DRAWN = np.array([0.4, 0.6, 0.2, -1.3, 0.3, 0.9, 0.5, -0.4, 0.6, -0.2, -1.3, -0.3, 0.9, -0.5])

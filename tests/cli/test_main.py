@@ -9,8 +9,8 @@ import pytest
 from mcap.reader import make_reader
 from twinarm.cli.main import main
 from twinarm.planner import PlanningError
-from twinarm.planner.errors import UNREACHABLE
-from twinarm.schemas.codec import JSON, encode
+from twinarm.planner._errors import UNREACHABLE
+from twinarm.schemas._codec import JSON, encode
 
 ZEROS = ["0"] * 14
 
@@ -248,7 +248,7 @@ def hostile_log(start_service, endpoint, tmp_path: Path) -> Path:
     """A service's log of a query declaring :data:`HOSTILE` as its encoding and of a plan
     request whose id holds it, under a file name that holds it too."""
     import zenoh
-    from twinarm.clients.session import client_config
+    from twinarm.clients._session import client_config
 
     service = start_service()
     with zenoh.open(client_config(connect=[endpoint])) as session:

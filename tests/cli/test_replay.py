@@ -7,10 +7,10 @@ import math
 from pathlib import Path
 
 import pytest
-from twinarm.cli.replay import compare, load_cases, replay, replay_case_local
+from twinarm.cli._replay import compare, load_cases, replay, replay_case_local
 from twinarm.cli.replay_testing import RefusedLog, assert_replays, replay_params
 from twinarm.log.reader import read_log, write_log
-from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.schemas._codec import JSON, MSGPACK, encode
 
 GOLDEN = Path(__file__).parent / "golden" / "golden.mcap"
 

@@ -9,11 +9,11 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+from twinarm.cli._replay import load_cases, replay
 from twinarm.cli.main import main
-from twinarm.cli.replay import load_cases, replay
 from twinarm.log.reader import read_log, write_log
 from twinarm.log.recorder import Exchange, Recorder, run_info
-from twinarm.schemas.codec import JSON, encode
+from twinarm.schemas._codec import JSON, encode
 from twinarm.schemas.messages import SCHEMA_VERSION
 
 ZEROS = [0.0] * 14

@@ -11,8 +11,8 @@ from pathlib import Path
 import msgspec
 import pytest
 from echo_queryable import Echo, echo_on
+from twinarm.cli._scene_file import SceneFileError, read_scene
 from twinarm.cli.main import main
-from twinarm.cli.scene_file import SceneFileError, read_scene
 
 SCENE = {
     "obstacles": [

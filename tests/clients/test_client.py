@@ -12,7 +12,7 @@ import pytest
 import zenoh
 from twinarm.clients import PlannerClient, PlannerError, ServiceUnavailable
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.errors import OUT_OF_LIMITS
+from twinarm.planner._errors import OUT_OF_LIMITS
 from twinarm.schemas import messages
 
 pytestmark = pytest.mark.network
@@ -120,7 +120,7 @@ def test_plan_returns_numpy_arrays_equal_to_the_local_plan(
     start_service()
     client = client_factory(encoding=encoding)
     result = client.plan(SAMPLE_START, SAMPLE_GOAL, id="e2e", sample_period=0.02)
-    from twinarm.planner.result import PlanOptions
+    from twinarm.planner._result import PlanOptions
 
     local = planner(preset(), SAMPLE_START, SAMPLE_GOAL, PlanOptions(sample_period=0.02))
     assert result.id == "e2e"
@@ -192,7 +192,7 @@ def test_a_malformed_endpoint_is_named_with_the_form_it_needs(endpoint) -> None:
 
 
 def test_the_sdk_speaks_the_contracts_version() -> None:
-    from twinarm.clients.client import SDK_SCHEMA_VERSION
+    from twinarm.clients._client import SDK_SCHEMA_VERSION
 
     assert SDK_SCHEMA_VERSION == messages.SCHEMA_VERSION == 2
 

@@ -13,7 +13,7 @@ import pytest
 import zenoh
 from twinarm.clients import PlannerClient
 from twinarm.log.reader import exchanges, read_log
-from twinarm.schemas.codec import JSON, codec, encode
+from twinarm.schemas._codec import JSON, codec, encode
 
 pytestmark = pytest.mark.network
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from echo_queryable import ECHO_CODE, Echo, echo_on
 from twinarm.clients import Box, Capsule, Plane, PlannerClient, PlannerError, Sphere
-from twinarm.clients.client import SDK_SCHEMA_VERSION
+from twinarm.clients._client import SDK_SCHEMA_VERSION
 
 pytestmark = pytest.mark.network
 

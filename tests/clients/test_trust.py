@@ -13,7 +13,7 @@ from collections.abc import Iterator
 import pytest
 import zenoh
 from twinarm.clients import PlannerClient, ServiceUnavailable
-from twinarm.schemas.codec import JSON
+from twinarm.schemas._codec import JSON
 
 pytestmark = pytest.mark.network
 

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from twinarm.evaluation import duration_comparison, ompl_rrt
-from twinarm.evaluation.duration_comparison import Row
+from twinarm.evaluation import _duration_comparison as duration_comparison
+from twinarm.evaluation import ompl_rrt
+from twinarm.evaluation._duration_comparison import Row
 from twinarm.evaluation.scenarios import Scenario
 from twinarm.evaluation.suite import spread
 from twinarm.planner import preset

@@ -7,7 +7,7 @@ import sys
 import tomllib
 from pathlib import Path
 
-from twinarm.evaluation import extras
+from twinarm.evaluation import _extras as extras
 
 PYPROJECT = Path(__file__).resolve().parents[2] / "pyproject.toml"
 HIDE_MATPLOTLIB = "import sys; sys.modules['matplotlib'] = None; "

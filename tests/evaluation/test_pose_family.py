@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from twinarm.evaluation import pose_goals, runner
+from twinarm.evaluation import _pose_goals as pose_goals
+from twinarm.evaluation import runner
 from twinarm.evaluation.scenarios import FAMILIES, Scenario
 from twinarm.planner import preset
 

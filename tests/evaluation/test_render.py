@@ -12,7 +12,7 @@ import pytest
 from picture_documents import dual_arm_document, frames, in_frame
 from twinarm.cli.main import main
 from twinarm.evaluation import baseline, render
-from twinarm.log import bodies
+from twinarm.log import _bodies as bodies
 
 pytest.importorskip("matplotlib")
 
@@ -151,7 +151,7 @@ def test_a_non_reply_is_refused(tmp_path: Path) -> None:
 def test_a_logged_reply_comes_with_its_requests_obstacles(tmp_path: Path, reply_file: Path) -> None:
     """The scene drawn for a logged plan is the one its request carried."""
     from twinarm.log.recorder import Exchange, Recorder, run_info
-    from twinarm.schemas.codec import JSON, MSGPACK, encode
+    from twinarm.schemas._codec import JSON, MSGPACK, encode
 
     document = dual_arm_document()
     reply = render.load_reply(reply_file)

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 from twinarm.evaluation import checker
-from twinarm.evaluation.world_model import World, WorldError
+from twinarm.evaluation._world_model import World, WorldError
 from twinarm.planner import preset
 from world_documents import dual_iiwa14_v2, gripper, paper_v2, version_1
 

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from twinarm.evaluation import world_geometry as geo
-from twinarm.evaluation.forward_kinematics import rpy_matrix
+from twinarm.evaluation import _world_geometry as geo
+from twinarm.evaluation._forward_kinematics import rpy_matrix
 
 EXACT = 1e-12
 """Model units: agreement expected up to rounding."""

@@ -1,6 +1,6 @@
 """The evaluation runner against the planner of the collision world (contract version 2).
 
-These tests need ``twinarm.planner.world`` (``shapes_from_documents``) and ``plan(...,
+These tests need ``twinarm.planner._world`` (``shapes_from_documents``) and ``plan(...,
 obstacles=..., held=...)``: the runner hands every scenario's obstacle documents to the planner
 through them. ``twinarm evaluate`` end to end on tiny suites: the report, the exit status, planted
 bugs; and the obstacles arriving at ``plan`` as the planner's shapes.
@@ -20,7 +20,7 @@ from twinarm.evaluation import baseline, runner, suite
 from twinarm.evaluation.scenarios import Scenario
 from twinarm.planner import PlanningError, preset
 
-world = pytest.importorskip("twinarm.planner.world")
+world = pytest.importorskip("twinarm.planner._world")
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
-from twinarm.cli.replay import load_cases
+from twinarm.cli._replay import load_cases
 from twinarm.evaluation import checker
 from twinarm.log.reader import read_log, write_log
 from twinarm.planner import PlanOptions, RobotModel, load_model, plan, preset
@@ -253,8 +253,8 @@ def test_paper_scenario_plan_passes_the_independent_checker() -> None:
 def test_the_urdf_round_trip_writes_the_export_and_the_import_and_their_differences(
     tmp_path: Path,
 ) -> None:
-    from twinarm.planner.urdf_export import export_urdf
-    from twinarm.planner.urdf_import import ArmSpec, import_urdf
+    from twinarm.planner._urdf_export import export_urdf
+    from twinarm.planner._urdf_import import ArmSpec, import_urdf
 
     result = run(URDF_ROUND_TRIP, str(tmp_path))
     assert result.returncode == 0, result.stderr
@@ -278,7 +278,7 @@ def test_the_urdf_round_trip_writes_the_export_and_the_import_and_their_differen
 def test_the_gripper_plans_around_the_post_and_the_pillar_is_refused() -> None:
     """The example's plan is the planner's for its model and obstacle, and the independent
     checker accepts it with the gripper and the post; the pillar is refused at the start."""
-    from twinarm.planner.world import shapes_from_documents
+    from twinarm.planner._world import shapes_from_documents
 
     result = run(GRIPPER)
     assert result.returncode == 0, result.stdout + result.stderr
@@ -310,7 +310,7 @@ def test_the_gripper_plans_around_the_post_and_the_pillar_is_refused() -> None:
 def test_both_hands_reach_their_poses_above_the_box() -> None:
     """The example's plan is the planner's for its model, poses and box; the independent
     checker accepts it and its end puts both tool frames on their poses (the checker's FK)."""
-    from twinarm.evaluation.pose_goals import pose_errors
+    from twinarm.evaluation._pose_goals import pose_errors
 
     result = run(HANDS_TO_POSES)
     assert result.returncode == 0, result.stdout + result.stderr

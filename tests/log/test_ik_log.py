@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 from mcap.reader import make_reader
-from twinarm.cli.replay import replay
-from twinarm.evaluation.pose_goals import goal_poses
+from twinarm.cli._replay import replay
+from twinarm.evaluation._pose_goals import goal_poses
 from twinarm.log.reader import exchanges, read_log, summarize
 from twinarm.log.recorder import Exchange, Recorder, run_info
 from twinarm.planner import preset
-from twinarm.schemas.codec import JSON, encode
+from twinarm.schemas._codec import JSON, encode
 from twinarm.schemas.generate import load_schema_bytes
 from twinarm.service.handler import Handler
 

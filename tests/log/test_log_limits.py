@@ -17,7 +17,7 @@ from pathlib import Path
 
 from twinarm.clients import PlannerClient
 from twinarm.log.reader import exchanges, format_summary, read_log, summarize
-from twinarm.schemas.codec import JSON, encode
+from twinarm.schemas._codec import JSON, encode
 
 QUERIES = 120
 CAP_MB = 0.06

@@ -18,7 +18,7 @@ from mcap.stream_reader import StreamReader
 from node_packages import node_with
 from twinarm.log.reader import LogContents, read_log
 from twinarm.log.recorder import COMPRESSIONS
-from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.schemas._codec import JSON, MSGPACK, encode
 
 pytestmark = pytest.mark.node
 

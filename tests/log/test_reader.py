@@ -9,7 +9,7 @@ from mcap.reader import make_reader
 from twinarm.log.reader import exchanges, format_summary, read_log, recover, summarize
 from twinarm.log.recorder import Exchange, Recorder, run_info
 from twinarm.planner import preset
-from twinarm.schemas.codec import JSON, MSGPACK, encode
+from twinarm.schemas._codec import JSON, MSGPACK, encode
 from twinarm.schemas.messages import SCHEMA_VERSION
 
 

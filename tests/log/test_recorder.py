@@ -22,7 +22,7 @@ from twinarm.log.recorder import (
     run_info,
 )
 from twinarm.planner import preset
-from twinarm.schemas.codec import JSON, MSGPACK
+from twinarm.schemas._codec import JSON, MSGPACK
 from twinarm.schemas.generate import load_schema_bytes
 from twinarm.schemas.messages import SCHEMA_VERSION
 

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from picture_documents import GRIPPER, dual_arm_document, frames, in_frame
 from twinarm.evaluation import baseline
-from twinarm.log import scene
+from twinarm.log import _scene as scene
 from twinarm.log.reader import read_log
 from twinarm.planner import preset
 

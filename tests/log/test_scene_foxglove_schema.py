@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from node_packages import node_with
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
-from twinarm.log import scene
+from twinarm.log import _scene as scene
 from twinarm.log.reader import read_log
 from twinarm.planner import preset
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import preset
-from twinarm.planner.arm_angle_limits import arm_angle_joints, feasible_arm_angles
-from twinarm.planner.inverse_kinematics import arm_angle, branches_of, solve_arm_angle
+from twinarm.planner._arm_angle_limits import arm_angle_joints, feasible_arm_angles
+from twinarm.planner._inverse_kinematics import arm_angle, branches_of, solve_arm_angle
 
 MODELS = {name: preset(name) for name in ("paper", "dual-iiwa14")}
 GRID = np.linspace(-np.pi, np.pi, 7201)

@@ -9,10 +9,10 @@ import pytest
 from twinarm.evaluation.checker import link_distance as checker_link_distance
 from twinarm.evaluation.checker import segment_distance as checker_segment_distance
 from twinarm.planner import RobotModel, preset
-from twinarm.planner.distance import segment_distance
-from twinarm.planner.kinematics import pair_points, points
-from twinarm.planner.layout import ARMS
-from twinarm.planner.verification import link_distances, pair_distances
+from twinarm.planner._distance import segment_distance
+from twinarm.planner._kinematics import pair_points, points
+from twinarm.planner._layout import ARMS
+from twinarm.planner._verification import link_distances, pair_distances
 
 SAMPLES = 2000
 """Random configurations per preset."""

@@ -12,11 +12,12 @@ from old_world import axis_model
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import random_scenarios
-from twinarm.planner import PlanningError, PlanOptions, candidates, plan, preset
-from twinarm.planner.errors import IN_COLLISION, INVALID_INPUT, NO_COLLISION_FREE_PATH
-from twinarm.planner.line_profile import bang_bang_duration
-from twinarm.planner.result import STRATEGIES, VERIFIED
-from twinarm.planner.scene import build_scene
+from twinarm.planner import PlanningError, PlanOptions, plan, preset
+from twinarm.planner import _candidates as candidates
+from twinarm.planner._errors import IN_COLLISION, INVALID_INPUT, NO_COLLISION_FREE_PATH
+from twinarm.planner._line_profile import bang_bang_duration
+from twinarm.planner._result import STRATEGIES, VERIFIED
+from twinarm.planner._scene import build_scene
 from twinarm.schemas import messages
 
 MODEL = preset("dual-iiwa14")

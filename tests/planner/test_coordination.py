@@ -1,4 +1,4 @@
-"""Tests of the coordination diagram (planner/coordination.py).
+"""Tests of the coordination diagram (planner/_coordination.py).
 
 First the algorithm alone: the dynamic programme on hand-made boolean grids (expected paths and
 costs derived by hand in the comments), then the whole search against a checker whose obstacles
@@ -17,8 +17,9 @@ import world_checker
 from old_world import version_1_document
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios
-from twinarm.planner import RobotModel, coordination, preset
-from twinarm.planner.coordination import (
+from twinarm.planner import RobotModel, preset
+from twinarm.planner import _coordination as coordination
+from twinarm.planner._coordination import (
     MOVES,
     Coordination,
     configurations_at,
@@ -31,7 +32,7 @@ from twinarm.planner.coordination import (
     step_costs,
     straight_line_durations,
 )
-from twinarm.planner.validity import Validity
+from twinarm.planner._validity import Validity
 
 SQUARE_SAMPLES = 2001
 """Points per returned segment at which the rectangle obstacles are checked."""

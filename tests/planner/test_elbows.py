@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import preset
-from twinarm.planner.elbows import (
+from twinarm.planner._elbows import (
     COINCIDENT_CENTRES,
     elbow_circles,
     over_side,

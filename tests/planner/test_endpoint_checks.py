@@ -13,8 +13,8 @@ import world_checker
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.evaluation.scenarios import READY_POSTURES
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
-from twinarm.planner.errors import IN_COLLISION, OUT_OF_LIMITS
-from twinarm.planner.verification import LIMIT_TOLERANCE, check_limits
+from twinarm.planner._errors import IN_COLLISION, OUT_OF_LIMITS
+from twinarm.planner._verification import LIMIT_TOLERANCE, check_limits
 
 MODEL = preset("dual-iiwa14")
 START = np.array(SAMPLE_START)

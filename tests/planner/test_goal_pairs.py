@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 from twinarm.planner import preset
-from twinarm.planner.goal_pairs import line_durations, line_limits, rank_pairs
-from twinarm.planner.line_profile import bang_bang_duration
-from twinarm.planner.pose_solutions import ArmSolutions
+from twinarm.planner._goal_pairs import line_durations, line_limits, rank_pairs
+from twinarm.planner._line_profile import bang_bang_duration
+from twinarm.planner._pose_solutions import ArmSolutions
 
 
 def solutions(q: np.ndarray) -> ArmSolutions:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from twinarm.planner.hands import plane_normal, side_of, strategy_hand
+from twinarm.planner._hands import plane_normal, side_of, strategy_hand
 
 DIRECTION_TOLERANCE = 1e-12
 """Unitless: unit length and perpendicularity of hand directions."""

@@ -14,8 +14,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, RobotModel, preset
-from twinarm.planner.errors import UNREACHABLE
-from twinarm.planner.inverse_kinematics import (
+from twinarm.planner._errors import UNREACHABLE
+from twinarm.planner._inverse_kinematics import (
     arm_angle,
     branches_of,
     elbow_at_arm_angle,

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 from twinarm.planner import preset
-from twinarm.planner.kinematics import pair_points
-from twinarm.planner.scene import build_scene
-from twinarm.planner.world import shapes_from_documents
+from twinarm.planner._kinematics import pair_points
+from twinarm.planner._scene import build_scene
+from twinarm.planner._world import shapes_from_documents
 
 OBSTACLES = [
     {"type": "box", "name": "crate", "center": [0.6, 0.0, 0.25], "half_sizes": [0.1, 0.2, 0.15]},
@@ -23,9 +23,9 @@ SCRIPT = """
 import sys
 import numpy as np
 from twinarm.planner import preset
-from twinarm.planner.kinematics import pair_points
-from twinarm.planner.scene import build_scene
-from twinarm.planner.world import shapes_from_documents
+from twinarm.planner._kinematics import pair_points
+from twinarm.planner._scene import build_scene
+from twinarm.planner._world import shapes_from_documents
 model = preset("dual-iiwa14")
 scene = build_scene(model, shapes_from_documents({obstacles!r}, "o", True))
 q = np.array({q!r})
@@ -76,7 +76,7 @@ def test_a_cache_folder_that_cannot_be_written_still_plans(tmp_path: Path) -> No
 NO_CACHE_FOLDER = """
 import numba.core.caching as caching
 caching.CacheImpl._locator_classes = []  # no folder numba could write: as in a read-only image
-from twinarm.planner.kernels.jit import kernel
+from twinarm.planner.kernels._jit import kernel
 def plus_one(x):
     return x + 1.0
 print(kernel("float64(float64)")(plus_one)(1.0))

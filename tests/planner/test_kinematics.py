@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import RobotModel, preset
-from twinarm.planner.kinematics import (
+from twinarm.planner._kinematics import (
     BASE,
     ELBOW,
     HAND,

@@ -10,7 +10,7 @@ import pytest
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import random_scenarios
 from twinarm.planner import preset
-from twinarm.planner.line_profile import (
+from twinarm.planner._line_profile import (
     REVERSAL_S,
     _ramp_integrals,
     bang_bang_duration,

@@ -1,4 +1,4 @@
-"""The scene's per-body motion bounds (:attr:`~twinarm.planner.scene.Scene.body_reach`) against
+"""The scene's per-body motion bounds (:attr:`~twinarm.planner._scene.Scene.body_reach`) against
 the independent checker's kinematics: along straight joint-space lines, no point of a link or a
 tool shape moves farther than its bound, the bound is not vacuous, and static bodies do not
 move."""
@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import preset
-from twinarm.planner.layout import ARMS
-from twinarm.planner.model import RobotModel
-from twinarm.planner.presets import example_gripper
-from twinarm.planner.scene import build_scene
+from twinarm.planner._layout import ARMS
+from twinarm.planner._model import RobotModel
+from twinarm.planner._presets import example_gripper
+from twinarm.planner._scene import build_scene
 
 LINES = 120
 """Random straight joint-space lines per preset."""

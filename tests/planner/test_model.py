@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import pytest
 from twinarm.planner import PlanningError, RobotModel, load_model, preset
-from twinarm.planner.errors import INVALID_MODEL
-from twinarm.planner.model import rpy_to_matrix
+from twinarm.planner._errors import INVALID_MODEL
+from twinarm.planner._model import rpy_to_matrix
 
 HALF_PI = math.pi / 2
 EXACT = 1e-12
@@ -54,7 +54,7 @@ def set_dh(arm: int, row: int, column: int, value: float) -> Callable[[dict[str,
     return edit
 
 
-# --- S-R-S rules (planner/model.py _check_srs) --------------------------------------------------
+# --- S-R-S rules (planner/_model.py _check_srs) --------------------------------------------------
 
 SRS_CASES = [
     # Every a must be 0, on every row (here rows 1, 3 and 7).

@@ -11,13 +11,13 @@ from old_world import version_1_document
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanOptions, plan, preset
-from twinarm.planner.clearance_repair import keep_clear, toward_strategy
-from twinarm.planner.elbows import strategy_elbows
-from twinarm.planner.limit_repair import respect_limits
-from twinarm.planner.model import RobotModel
-from twinarm.planner.offsets import LimitCorrection
-from twinarm.planner.path import ArmPath, arm_path
-from twinarm.planner.wrists import plan_wrists
+from twinarm.planner._clearance_repair import keep_clear, toward_strategy
+from twinarm.planner._elbows import strategy_elbows
+from twinarm.planner._limit_repair import respect_limits
+from twinarm.planner._model import RobotModel
+from twinarm.planner._offsets import LimitCorrection
+from twinarm.planner._path import ArmPath, arm_path
+from twinarm.planner._wrists import plan_wrists
 
 
 def _axis_model() -> RobotModel:

@@ -15,7 +15,7 @@ from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import READY_POSTURES
 from twinarm.planner import Plan, PlanningError, PlanOptions, plan, preset
-from twinarm.planner.errors import IN_COLLISION, INVALID_INPUT, OUT_OF_LIMITS
+from twinarm.planner._errors import IN_COLLISION, INVALID_INPUT, OUT_OF_LIMITS
 
 ENDPOINT = 1e-9
 """rad: first and last samples vs start and goal."""
@@ -123,7 +123,7 @@ def test_out_of_limit_joint_is_named() -> None:
     ],
 )
 def test_bad_options_are_refused_by_the_type(options: dict[str, Any], message: str) -> None:
-    """Options are checked once, where they are made (the bounds of planner.options)."""
+    """Options are checked once, where they are made (the bounds of planner._options)."""
     with pytest.raises(PlanningError) as caught:
         PlanOptions(**options)
     assert (caught.value.code, caught.value.message) == (INVALID_INPUT, message)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from twinarm.planner.polyline import BLEND_SHARE, Polyline
+from twinarm.planner._polyline import BLEND_SHARE, Polyline
 
 VELOCITY = np.linspace(1.0, 2.0, 14)
 RNG = np.random.default_rng(7)

@@ -1,5 +1,5 @@
 """Goals as hand poses: the closed-form IK solutions and the chosen goal, checked with the
-checker's own forward kinematics (``twinarm.evaluation.forward_kinematics``), never the
+checker's own forward kinematics (``twinarm.evaluation._forward_kinematics``), never the
 planner's."""
 
 from __future__ import annotations
@@ -8,15 +8,15 @@ import math
 
 import numpy as np
 import pytest
-from twinarm.evaluation import forward_kinematics as checker_fk
+from twinarm.evaluation import _forward_kinematics as checker_fk
 from twinarm.planner import PlanningError, RobotModel, plan, preset
-from twinarm.planner.errors import (
+from twinarm.planner._errors import (
     ALL_SOLUTIONS_IN_COLLISION,
     INVALID_INPUT,
     NO_SOLUTION_WITHIN_LIMITS,
     UNREACHABLE,
 )
-from twinarm.planner.pose_goals import ik_query
+from twinarm.planner._pose_goals import ik_query
 
 POSE_TOLERANCE = 1e-9
 """Model units and rad: the issue's bound on a chosen goal's pose error."""

@@ -13,8 +13,8 @@ import pytest
 import world_checker
 from twinarm.evaluation import checker
 from twinarm.planner import PRESETS, PlanningError, RobotModel, preset
-from twinarm.planner.errors import INVALID_MODEL
-from twinarm.planner.presets import dual_iiwa14_document, paper_document
+from twinarm.planner._errors import INVALID_MODEL
+from twinarm.planner._presets import dual_iiwa14_document, paper_document
 
 EXACT = 1e-12
 """Model units / rad: agreement expected up to floating-point rounding."""

@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from twinarm.evaluation import checker
 from twinarm.planner import CODES, PlanningError, PlanOptions, RobotModel, plan, preset
-from twinarm.planner.result import MAX_BUDGET_S
+from twinarm.planner._result import MAX_BUDGET_S
 
 PLAN_TIMEOUT_S = 20
 """s: longest one plan() may take here (they take ~0.1-1 s)."""

@@ -1,11 +1,11 @@
-"""The hands' retreat (planner/retreat.py), judged by the checker's own kinematics."""
+"""The hands' retreat (planner/_retreat.py), judged by the checker's own kinematics."""
 
 from __future__ import annotations
 
 import numpy as np
 from twinarm.evaluation import checker as oracle
 from twinarm.planner import preset
-from twinarm.planner.retreat import RETREAT_SHARE, RETREAT_STEPS, retreat
+from twinarm.planner._retreat import RETREAT_SHARE, RETREAT_STEPS, retreat
 
 ALONG_TOLERANCE = 0.01
 """Share of the retreat distance by which the wrist and the hand end may miss their targets (the

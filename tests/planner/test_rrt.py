@@ -1,4 +1,4 @@
-"""RRT-Connect and shortcutting (planner/rrt.py): toy 2-D problems through an exact checker, and
+"""RRT-Connect and shortcutting (planner/_rrt.py): toy 2-D problems through an exact checker, and
 crossing scenarios of the embedded models judged by the independent checker."""
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import world_checker
 from old_world import version_1_document, version_1_model
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import Scenario, crossing_scenarios, uniform_scenarios
-from twinarm.planner.errors import INVALID_INPUT, PlanningError
-from twinarm.planner.model import RobotModel
-from twinarm.planner.rrt import connect, path_time, piece_times, shortcut
-from twinarm.planner.validity import Validity
+from twinarm.planner._errors import INVALID_INPUT, PlanningError
+from twinarm.planner._model import RobotModel
+from twinarm.planner._rrt import connect, path_time, piece_times, shortcut
+from twinarm.planner._validity import Validity
 
 UNIT_BOX = np.array([[0.0, 1.0], [0.0, 1.0]])
 WALL_WITH_GAP = np.array([[0.45, 0.0, 0.55, 0.45], [0.45, 0.55, 0.55, 1.0]])

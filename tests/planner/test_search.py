@@ -1,4 +1,4 @@
-"""The fallback's search (planner/search.py) on shelf scenarios: arm by arm, retreats, rounds;
+"""The fallback's search (planner/_search.py) on shelf scenarios: arm by arm, retreats, rounds;
 the paths judged by the independent checker."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ import pytest
 from twinarm.evaluation import checker as oracle
 from twinarm.evaluation.scenarios import shelf_scenarios
 from twinarm.planner import PlanOptions, plan, preset
-from twinarm.planner.candidates import Request
-from twinarm.planner.layout import ARMS
-from twinarm.planner.planning import request_scene
-from twinarm.planner.result import MAX_BUDGET_S
-from twinarm.planner.search import ArmEdges, arm_validity, find_path, overlapped
-from twinarm.planner.validity import Validity
+from twinarm.planner._candidates import Request
+from twinarm.planner._layout import ARMS
+from twinarm.planner._planning import request_scene
+from twinarm.planner._result import MAX_BUDGET_S
+from twinarm.planner._search import ArmEdges, arm_validity, find_path, overlapped
+from twinarm.planner._validity import Validity
 
 EDGES = 64
 """Random one-arm edges compared between the one-arm and the full validity."""

@@ -21,7 +21,7 @@ import world_checker
 from twinarm.evaluation import checker
 from twinarm.evaluation.scenarios import crossing_scenarios, random_scenarios, uniform_scenarios
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
-from twinarm.planner.result import MAX_BUDGET_S
+from twinarm.planner._result import MAX_BUDGET_S
 
 SUITE_SIZE = 20
 SEED = 3

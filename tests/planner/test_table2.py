@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import preset
-from twinarm.planner.elbows import strategy_elbows
-from twinarm.planner.hands import side_of, strategy_hand
-from twinarm.planner.wrists import WristPath, plan_wrists
+from twinarm.planner._elbows import strategy_elbows
+from twinarm.planner._hands import side_of, strategy_hand
+from twinarm.planner._wrists import WristPath, plan_wrists
 
 TABLE = 0.01
 """Model units: Table II is printed to 2 decimals (so |error| <= 0.005, allowed 0.01)."""

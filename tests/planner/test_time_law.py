@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.samples import MAX_SAMPLES
-from twinarm.planner.time_law import parameterise
+from twinarm.planner._samples import MAX_SAMPLES
+from twinarm.planner._time_law import parameterise
 
 # --- parameterise on synthetic paths ------------------------------------------------------------
 
@@ -185,8 +185,9 @@ def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) ->
     round), and both pass the checker."""
     from old_world import version_1_document, version_1_model
     from twinarm.evaluation.scenarios import crossing_scenarios
-    from twinarm.planner import PlanOptions, candidates, plan
-    from twinarm.planner import time_law as law
+    from twinarm.planner import PlanOptions, plan
+    from twinarm.planner import _candidates as candidates
+    from twinarm.planner import _time_law as law
 
     monkeypatch.setattr(candidates, "shortened", lambda request, motion: motion)
 

@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 import pytest
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.urdf_export import export_urdf
-from twinarm.planner.urdf_import import ArmSpec, import_urdf
+from twinarm.planner._urdf_export import export_urdf
+from twinarm.planner._urdf_import import ArmSpec, import_urdf
 from urdf_robots import (
     dh_frames,
     iiwa_with_gripper,

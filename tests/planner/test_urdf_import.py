@@ -11,8 +11,8 @@ import xml.etree.ElementTree as ElementTree
 import numpy as np
 import pytest
 from twinarm.planner import PlanningError
-from twinarm.planner.urdf_import import DEFAULT_ACCELERATION_PER_VELOCITY, ArmSpec, import_urdf
-from twinarm.planner.urdf_shapes import covering_capsule
+from twinarm.planner._urdf_import import DEFAULT_ACCELERATION_PER_VELOCITY, ArmSpec, import_urdf
+from twinarm.planner._urdf_shapes import covering_capsule
 from urdf_robots import (
     dh_frames,
     homogeneous,
@@ -381,7 +381,7 @@ def test_an_imported_document_loads_in_the_planner() -> None:
 
 def test_allowed_contacts_are_bodies_fixed_together_or_overlapping_at_the_zero_pose() -> None:
     from twinarm.planner import preset
-    from twinarm.planner.urdf_export import export_urdf
+    from twinarm.planner._urdf_export import export_urdf
 
     text = export_urdf(preset("dual-iiwa14").to_document())
     specs = [ArmSpec(n, f"{n}_link_0", f"{n}_link_7") for n in ("left", "right")]

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import world_checker
 from twinarm.evaluation import checker
+from twinarm.planner import _validity as validity_module
 from twinarm.planner import preset
-from twinarm.planner import validity as validity_module
-from twinarm.planner.errors import INVALID_INPUT, PlanningError
-from twinarm.planner.model import RobotModel
-from twinarm.planner.scene import build_scene
-from twinarm.planner.validity import MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, Validity
-from twinarm.planner.verification import closest_approach
+from twinarm.planner._errors import INVALID_INPUT, PlanningError
+from twinarm.planner._model import RobotModel
+from twinarm.planner._scene import build_scene
+from twinarm.planner._validity import MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, Validity
+from twinarm.planner._verification import closest_approach
 
 PRESET_NAMES = ("dual-iiwa14", "paper")
 DRAWS = 1000

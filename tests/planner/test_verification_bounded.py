@@ -17,10 +17,10 @@ from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from thin_arms import COLUMNS, arms_alone
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
-from twinarm.planner.errors import IN_COLLISION, WORK_LIMIT
-from twinarm.planner.layout import ARMS
-from twinarm.planner.scene import build_scene
-from twinarm.planner.verification import (
+from twinarm.planner._errors import IN_COLLISION, WORK_LIMIT
+from twinarm.planner._layout import ARMS
+from twinarm.planner._scene import build_scene
+from twinarm.planner._verification import (
     MAX_REFINED_ROWS,
     SUBDIVISIONS,
     closest_approach,

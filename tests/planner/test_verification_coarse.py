@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 import world_checker
 from twinarm.evaluation.scenarios import crossing_scenarios, uniform_scenarios
-from twinarm.planner import PlanningError, RobotModel, plan, preset, verification
-from twinarm.planner.line_profile import line_samples
-from twinarm.planner.scene import build_scene
-from twinarm.planner.verification import COARSE_SAMPLES, closest_approach
+from twinarm.planner import PlanningError, RobotModel, plan, preset
+from twinarm.planner import _verification as verification
+from twinarm.planner._line_profile import line_samples
+from twinarm.planner._scene import build_scene
+from twinarm.planner._verification import COARSE_SAMPLES, closest_approach
 
 PERIOD = 0.01
 """s: the default sample period."""

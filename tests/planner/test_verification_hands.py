@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, RobotModel, preset
-from twinarm.planner.errors import OUT_OF_LIMITS
-from twinarm.planner.verification import arm_points, check_hands
+from twinarm.planner._errors import OUT_OF_LIMITS
+from twinarm.planner._verification import arm_points, check_hands
 
 LIMIT = 1.2
 """rad (68.75 deg): a hand-forearm limit other than the paper's, set on the right arm only."""

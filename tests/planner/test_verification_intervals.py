@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 import world_checker
 from twinarm.planner import RobotModel, preset
-from twinarm.planner.polyline import Polyline
-from twinarm.planner.scene import build_scene
-from twinarm.planner.time_law import parameterise
-from twinarm.planner.verification import closest_approach
+from twinarm.planner._polyline import Polyline
+from twinarm.planner._scene import build_scene
+from twinarm.planner._time_law import parameterise
+from twinarm.planner._verification import closest_approach
 
 
 def version_1_model() -> RobotModel:

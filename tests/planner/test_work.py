@@ -12,8 +12,8 @@ from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from thin_arms import COLUMNS, arms_alone
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, PlanOptions, RobotModel, plan, preset
-from twinarm.planner.errors import DEADLINE_EXCEEDED, NO_COLLISION_FREE_PATH, WORK_LIMIT
-from twinarm.planner.work import Meter
+from twinarm.planner._errors import DEADLINE_EXCEEDED, NO_COLLISION_FREE_PATH, WORK_LIMIT
+from twinarm.planner._work import Meter
 
 MODEL = preset("dual-iiwa14")
 DOCUMENT = MODEL.to_document()
@@ -163,7 +163,7 @@ def test_a_safety_distance_of_zero_lets_the_arms_come_closer() -> None:
 
 
 def test_the_time_law_calls_its_checkpoint_before_each_round() -> None:
-    from twinarm.planner.time_law import parameterise
+    from twinarm.planner._time_law import parameterise
 
     start, goal = np.array(SAMPLE_START), np.array(SAMPLE_GOAL)
 

@@ -11,11 +11,11 @@ import pytest
 import world_checker
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from twinarm.planner import PlanningError, PlanOptions, RobotModel, plan, preset
-from twinarm.planner.errors import INVALID_INPUT, INVALID_MODEL, NO_COLLISION_FREE_PATH
-from twinarm.planner.kernels import pairs as compiled
-from twinarm.planner.presets import example_gripper
-from twinarm.planner.scene import build_scene
-from twinarm.planner.world import Box, Capsule, Plane, Sphere, shapes_from_documents
+from twinarm.planner._errors import INVALID_INPUT, INVALID_MODEL, NO_COLLISION_FREE_PATH
+from twinarm.planner._presets import example_gripper
+from twinarm.planner._scene import build_scene
+from twinarm.planner._world import Box, Capsule, Plane, Sphere, shapes_from_documents
+from twinarm.planner.kernels import _pairs as compiled
 
 EXACT = 1e-9
 """Model units: agreement of exact gaps (rounding)."""
@@ -355,7 +355,7 @@ def test_a_held_object_is_checked_and_moves_with_the_hand() -> None:
 def test_coordinated_refuses_an_arm_whose_own_line_hits_an_obstacle() -> None:
     """The left arm swings outward over a box at its wrist's halfway point: no timing helps,
     and the refusal says which arm."""
-    from twinarm.planner.kinematics import pair_points
+    from twinarm.planner._kinematics import pair_points
 
     model = preset("dual-iiwa14")
     start = np.array(SAMPLE_START)

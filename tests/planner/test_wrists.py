@@ -7,8 +7,13 @@ import math
 import numpy as np
 import pytest
 from twinarm.planner import PlanningError
-from twinarm.planner.errors import NO_COLLISION_FREE_PATH
-from twinarm.planner.wrists import MAX_PUSH_DEPTH, moving_points_closest_approach, plan_wrists, push
+from twinarm.planner._errors import NO_COLLISION_FREE_PATH
+from twinarm.planner._wrists import (
+    MAX_PUSH_DEPTH,
+    moving_points_closest_approach,
+    plan_wrists,
+    push,
+)
 
 DISTANCE_TOLERANCE = 1e-9
 """Model units: closed-form distances vs hand-derived ones."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import msgspec
 import numpy as np
 import pytest
-from twinarm.schemas.arrays import decode_msgpack_floats, encode_msgpack_floats
+from twinarm.schemas._arrays import decode_msgpack_floats, encode_msgpack_floats
 
 RNG = np.random.default_rng(7)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from twinarm.schemas import codes
-from twinarm.schemas.codec import JSON, MSGPACK, UnsupportedEncodingError, encode, resolve_encoding
+from twinarm.schemas._codec import JSON, MSGPACK, UnsupportedEncodingError, encode, resolve_encoding
 
 
 @pytest.mark.parametrize(
@@ -34,7 +34,7 @@ def test_an_unsupported_encoding_is_named() -> None:
 
 
 def test_the_contract_repeats_every_planner_code() -> None:
-    from twinarm.planner.errors import CODES
+    from twinarm.planner._errors import CODES
 
     assert codes.PLANNER_CODES == CODES
 
@@ -68,7 +68,7 @@ def test_codes_are_unique_upper_case_words() -> None:
 )
 @pytest.mark.parametrize("encoding", [JSON, MSGPACK])
 def test_no_duplicate_key_in_ordinary_payloads(value, found, encoding: str) -> None:
-    from twinarm.schemas.codec import duplicate_key
+    from twinarm.schemas._codec import duplicate_key
 
     if encoding == JSON and any(isinstance(v, bytes) for v in value.values()):
         value = {k: v for k, v in value.items() if not isinstance(v, bytes)}
@@ -85,7 +85,7 @@ def test_no_duplicate_key_in_ordinary_payloads(value, found, encoding: str) -> N
     ],
 )
 def test_a_duplicate_json_key_is_found_with_its_path(data: bytes, found) -> None:
-    from twinarm.schemas.codec import duplicate_key
+    from twinarm.schemas._codec import duplicate_key
 
     assert duplicate_key(data, JSON) == found
 
@@ -106,6 +106,6 @@ def test_a_duplicate_json_key_is_found_with_its_path(data: bytes, found) -> None
     ],
 )
 def test_a_duplicate_msgpack_key_is_found_with_its_path(data: bytes, found) -> None:
-    from twinarm.schemas.codec import duplicate_key
+    from twinarm.schemas._codec import duplicate_key
 
     assert duplicate_key(data, MSGPACK) == found

@@ -7,7 +7,7 @@ import math
 import msgspec
 import pytest
 from twinarm.schemas import messages
-from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.schemas._codec import JSON, MSGPACK, decode, encode
 
 ZEROS = [0.0] * 14
 

@@ -10,9 +10,10 @@ from pathlib import Path
 import msgspec
 import pytest
 from twinarm.planner import PlanningError
-from twinarm.planner.options import OPTION_BOUNDS, STRATEGIES, Bound, PlanOptions
-from twinarm.schemas import messages, option_bounds
-from twinarm.schemas.codec import JSON, decode, encode
+from twinarm.planner._options import OPTION_BOUNDS, STRATEGIES, Bound, PlanOptions
+from twinarm.schemas import _option_bounds as option_bounds
+from twinarm.schemas import messages
+from twinarm.schemas._codec import JSON, decode, encode
 
 HERE = Path(__file__).resolve().parent
 
@@ -30,7 +31,7 @@ def _generator():
 def test_the_contracts_copy_is_the_planners_table() -> None:
     generator = _generator()
     assert generator.TARGET.read_text(encoding="utf-8") == generator.render(), (
-        "schemas/option_bounds.py is stale: python tests/schemas/make_option_bounds.py"
+        "schemas/_option_bounds.py is stale: python tests/schemas/make_option_bounds.py"
     )
     assert option_bounds.STRATEGIES == STRATEGIES
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from twinarm.schemas.text import MESSAGE_LIMIT, printable
+from twinarm.schemas._text import MESSAGE_LIMIT, printable
 
 
 @pytest.mark.parametrize(

@@ -6,8 +6,8 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+from twinarm.cli._serve import config_of
 from twinarm.cli.main import build_parser
-from twinarm.cli.serve import config_of
 from twinarm.service.config import (
     SETTING_BOUNDS,
     ConfigError,

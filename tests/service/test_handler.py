@@ -11,9 +11,9 @@ import msgspec
 import pytest
 from hostile_queries import DEGENERATE
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.errors import OUT_OF_LIMITS
+from twinarm.planner._errors import OUT_OF_LIMITS
 from twinarm.schemas import messages
-from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.schemas._codec import JSON, MSGPACK, decode, encode
 from twinarm.service.handler import Handler
 
 ZEROS = [0.0] * 14
@@ -168,7 +168,7 @@ def test_options_reach_the_planner_with_defaults_kept() -> None:
 
     handler = Handler(preset(), planner=recording_planner)
     handler.plan(encode(request(goal=[0.5] * 14, options={"velocity_scale": 0.25}), JSON), JSON)
-    from twinarm.planner.result import PlanOptions
+    from twinarm.planner._result import PlanOptions
 
     assert seen == [(ZEROS, [0.5] * 14, PlanOptions(velocity_scale=0.25))]
 
@@ -183,7 +183,7 @@ def test_model_document_in_the_asked_encoding(handler: Handler, declared, encodi
 
 def test_a_messagepack_reply_is_the_generic_encoding_of_the_json_one(planner) -> None:
     from sample_requests import SAMPLE_GOAL, SAMPLE_START
-    from twinarm.planner.result import PlanOptions
+    from twinarm.planner._result import PlanOptions
 
     plan = planner(preset(), SAMPLE_START, SAMPLE_GOAL, PlanOptions())
     handler = Handler(preset(), planner=lambda *_args, **_kwargs: plan)
@@ -360,7 +360,7 @@ def test_a_request_with_obstacles_plans_around_them_end_to_end(planning: Handler
 
 def test_a_goal_inside_an_obstacle_is_refused_naming_it(planning: Handler) -> None:
     """The left hand ends inside a box around its goal: IN_COLLISION, with both bodies."""
-    from twinarm.planner.kinematics import pair_points
+    from twinarm.planner._kinematics import pair_points
 
     hand = pair_points(preset(), __import__("numpy").array([WORLD_GOAL]))[0, 0, 4]
     box = {"type": "box", "name": "box", "center": hand.tolist(), "half_sizes": [0.05] * 3}

@@ -21,7 +21,7 @@ from hostile_queries import (
 )
 from twinarm.log.reader import error_code, exchanges, read_log, summarize
 from twinarm.schemas import codes, messages
-from twinarm.schemas.codec import codec, decode, encode, resolve_encoding
+from twinarm.schemas._codec import codec, decode, encode, resolve_encoding
 from twinarm.service.handler import REPLY_OVERHEAD_BYTES, REPLY_SAMPLE_BYTES
 
 FUZZ_SEED = 20261216
@@ -110,7 +110,7 @@ SLOW_OPTIONS = {"velocity_scale": SLOW, "acceleration_scale": SLOW}
 def sampled_motion(period: float) -> tuple[int, float]:
     """Samples and duration, s, of the sample request's slowed plan at ``period``."""
     from twinarm.planner import plan, preset
-    from twinarm.planner.result import PlanOptions
+    from twinarm.planner._result import PlanOptions
 
     result = plan(
         preset(),

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from drawn_poses import poses
-from twinarm.cli.replay import replay
+from twinarm.cli._replay import replay
 from twinarm.clients import PlannerError
-from twinarm.evaluation import forward_kinematics as checker_fk
+from twinarm.evaluation import _forward_kinematics as checker_fk
 from twinarm.log.reader import exchanges, read_log
 from twinarm.planner import preset
 from twinarm.schemas import codes
-from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.schemas._codec import JSON, MSGPACK, decode, encode
 from twinarm.service.handler import Handler
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
-from twinarm.log.scene import scene_messages
+from twinarm.log._scene import scene_messages
 
 SUBPROTOCOL = "foxglove.sdk.v1"
 """The WebSocket subprotocol of foxglove-sdk >= 0.30 (formerly foxglove.websocket.v1)."""
@@ -105,7 +105,7 @@ def test_a_viewer_sees_the_channels_and_a_plans_messages(start_service, client_f
 
 
 def expected_frames(model: Any, plan: Any) -> int:
-    """The number of scene frames of ``plan`` (twinarm.log.scene's sampling)."""
+    """The number of scene frames of ``plan`` (twinarm.log._scene's sampling)."""
     return len(scene_messages(model, plan.time_from_start, plan.positions, 0))
 
 

@@ -10,10 +10,10 @@ from typing import Any
 import msgspec
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from twinarm.log._scene import scene_messages
 from twinarm.log.reader import read_log
-from twinarm.log.scene import scene_messages
-from twinarm.schemas.codec import ENCODINGS, JSON
-from twinarm.service.scenery import request_scenery
+from twinarm.schemas._codec import ENCODINGS, JSON
+from twinarm.service._scenery import request_scenery
 
 BALL = {"type": "sphere", "name": "ball", "center": [2.5, 2.5, 0.5], "radius": 0.1}
 """An obstacle of the request, far from both arms (m)."""

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 import zenoh
 from twinarm.clients import PlannerClient, ServiceUnavailable
-from twinarm.clients.session import client_config
+from twinarm.clients._session import client_config
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "03_secured_service"
 CA_SCRIPT_TIMEOUT_S = 60
@@ -221,10 +221,10 @@ class ServiceRuntime:
     """The in-process service on the example ACL, with its session's witnesses."""
 
     def __init__(self, workdir: Path, endpoint: str) -> None:
-        from twinarm.clients.session import service_config
+        from twinarm.clients._session import service_config
         from twinarm.planner import plan
+        from twinarm.service._server import PlanningService
         from twinarm.service.config import ServiceConfig
-        from twinarm.service.server import PlanningService
 
         self.passwords = write_credentials(workdir)
         self.endpoint = endpoint
@@ -456,8 +456,8 @@ def test_two_instances_behind_a_router_holding_the_rules(workdir: Path, endpoint
     """The set-up docs/security.md gives for several instances: the example's rules in a Zenoh
     router, the instances connecting to it in client mode as twinarm-service."""
     from sample_requests import SAMPLE_GOAL, SAMPLE_START
+    from twinarm.service._server import PlanningService
     from twinarm.service.config import ServiceConfig
-    from twinarm.service.server import PlanningService
 
     passwords = write_credentials(workdir)
     router_config = zenoh.Config.from_file("acl-service.json5")

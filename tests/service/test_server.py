@@ -17,9 +17,9 @@ import zenoh
 from twinarm.clients import PlannerClient, PlannerError
 from twinarm.log.reader import error_code, exchanges, read_log
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.errors import NO_COLLISION_FREE_PATH
+from twinarm.planner._errors import NO_COLLISION_FREE_PATH
 from twinarm.schemas import messages
-from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.schemas._codec import JSON, MSGPACK, decode, encode
 
 pytestmark = pytest.mark.network
 
@@ -330,7 +330,7 @@ def test_serve_exits_0_promptly_on_a_signal_with_a_complete_log(
 def test_the_default_session_listens_on_loopback_only_without_scouting() -> None:
     """What ``twinarm serve`` without flags opens, read from its Zenoh configuration rather than
     by binding the fixed default port, which another program may hold."""
-    from twinarm.clients.session import DEFAULT_ENDPOINT, service_config
+    from twinarm.clients._session import DEFAULT_ENDPOINT, service_config
     from twinarm.service.config import ServiceConfig
 
     defaults = ServiceConfig().validated()
@@ -466,7 +466,7 @@ def sample_request(**fields: object) -> dict[str, object]:
 def test_a_plan_in_each_encoding_is_bit_identical_to_the_local_one(
     start_service, client_factory, planner, encoding
 ) -> None:
-    from twinarm.cli.replay import compare
+    from twinarm.cli._replay import compare
     from twinarm.service.handler import Handler
 
     start_service()

@@ -14,11 +14,11 @@ from drawn_poses import poses
 from twinarm.clients import PlannerClient, PlannerError
 from twinarm.log.reader import error_code, exchanges, read_log
 from twinarm.planner import PlanningError, preset
-from twinarm.planner.errors import IN_COLLISION, NO_COLLISION_FREE_PATH
+from twinarm.planner._errors import IN_COLLISION, NO_COLLISION_FREE_PATH
 from twinarm.schemas import messages
-from twinarm.schemas.codec import JSON, MSGPACK, decode, encode
+from twinarm.schemas._codec import JSON, MSGPACK, decode, encode
+from twinarm.service._workers import BULK, EXPRESS, PlannerPool
 from twinarm.service.handler import Handler
-from twinarm.service.workers import BULK, EXPRESS, PlannerPool
 
 pytestmark = pytest.mark.network
 
@@ -75,7 +75,7 @@ FULL_OPTIONS = [{"strategy": "coordinated"}, {"strategy": "paper"}]
 
 
 def test_worker_processes_answer_with_the_bytes_of_the_local_handler(planner) -> None:
-    from twinarm.cli.replay import compare
+    from twinarm.cli._replay import compare
 
     pool = PlannerPool(preset(), 2, max_payload=64 * 1024, max_reply=8 * 1024 * 1024)
     try:
@@ -251,7 +251,7 @@ def test_an_express_attempt_past_its_bound_is_killed_and_the_query_planned_in_fu
 
 
 def test_a_direct_plan_past_the_express_bound_stops_and_is_planned_in_full(planner) -> None:
-    from twinarm.cli.replay import compare
+    from twinarm.cli._replay import compare
 
     pool = PlannerPool(preset(), 1, 64 * 1024, 8 * 1024 * 1024, express_s=1e-6)
     try:

@@ -12,7 +12,7 @@ import re
 import pytest
 from hostile_queries import MSGPACK, WORLD_MALFORMED, fuzz_world_queries, request, sphere
 from twinarm.schemas import codes
-from twinarm.schemas.codec import codec, resolve_encoding
+from twinarm.schemas._codec import codec, resolve_encoding
 
 WORLD_FUZZ_SEED = 20261219
 WORLD_FUZZ_COUNT = 400
@@ -31,8 +31,8 @@ def service_and_client(tmp_path_factory):
     """One in-process service (no log) and one client for the whole module."""
     from loopback import free_port
     from twinarm.clients import PlannerClient
+    from twinarm.service._server import PlanningService
     from twinarm.service.config import ServiceConfig
-    from twinarm.service.server import PlanningService
 
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     config = ServiceConfig(listen=(endpoint,), log=False, workers=0)

@@ -22,9 +22,9 @@ sys.path.insert(0, str(HERE.parent.parent))  # tests/, for sample_requests
 
 from sample_requests import SAMPLE_GOAL, SAMPLE_START  # noqa: E402
 from twinarm.clients import PlannerClient  # noqa: E402
-from twinarm.schemas.codec import JSON, MSGPACK, encode  # noqa: E402
+from twinarm.schemas._codec import JSON, MSGPACK, encode  # noqa: E402
+from twinarm.service._server import PlanningService  # noqa: E402
 from twinarm.service.config import ServiceConfig  # noqa: E402
-from twinarm.service.server import PlanningService  # noqa: E402
 
 COARSE = {"sample_period": 0.1}
 """Samples every 0.1 s keep the log small (a default 0.01 s plan is ~200 KB of JSON)."""

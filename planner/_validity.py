@@ -1,0 +1,365 @@
+"""Batched validity of configurations and straight joint-space edges, for search.
+
+Search (sampling planners, coordination diagrams) asks "is this configuration valid?" and "is
+the straight joint-space edge between these two valid everywhere?" for many at once. A
+:class:`Validity` answers for whole arrays with no per-configuration Python loop. It is a filter
+for search, not the judge: :mod:`twinarm.planner._verification` still checks every returned plan.
+
+Valid means, as in the verification:
+
+* every joint within its position limits (:data:`~twinarm.planner._verification.POSITION_TOLERANCE`
+  of slack);
+* on each arm whose model sets ``min_hand_forearm_angle``, a hand-forearm angle of at least that
+  (:func:`~twinarm.planner._verification.least_hand_cosines`);
+* every checked pair of bodies of the scene (:class:`~twinarm.planner._scene.Scene`: arm against
+  arm, against the surroundings and obstacles, against itself) at least ``clearance`` apart
+  (surface gap).
+
+An edge ``q0 -> q1`` is the joint-space line ``q0 + lam (q1 - q0)``, lam in [0, 1]:
+
+* within limits everywhere if both ends are (the limits are a box, a convex set);
+* the hand-forearm angle is exact, not sampled: on an S-R-S arm the forearm direction is frame
+  4's z axis and the hand direction frame 6's, so the cosine of their angle is
+  ``-sin(alpha_5) sin(alpha_6) cos(theta_6) + cos(alpha_5) cos(alpha_6)``, a function of joint 6
+  alone, which moves linearly along the edge. Between its minima (theta_6 at a multiple of 2 pi
+  or an odd multiple of pi, by the sign) that function is unimodal, so an edge whose ends are
+  valid is valid everywhere unless joint 6 passes such a minimum;
+* the gaps are certified with the pairs' motion bounds of
+  :func:`~twinarm.planner._verification.closest_approach`: a pair whose gap is ``d0, d1`` at the
+  ends of an interval of width ``w`` of an edge with the pair's bound ``B`` over the whole edge
+  (:meth:`~twinarm.planner._scene.Scene.bounds`) keeps ``(d0 + d1 - w B) / 2``; the interval is
+  safe if every pair keeps ``clearance``. Uncertain intervals of all edges at once are cut
+  into :data:`SUBDIVISIONS` pieces, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after which an
+  edge still uncertain is refused; an edge with a cut point below ``clearance`` is refused at once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ._errors import INVALID_INPUT, PlanningError
+from ._kinematics import pair_points
+from ._layout import JOINT_COUNT, JOINTS_PER_ARM
+from ._model import RobotModel
+from ._scene import Scene, build_scene
+from ._verification import (
+    POSITION_TOLERANCE,
+    hand_direction_cosines,
+    least_hand_cosines,
+)
+
+SUBDIVISIONS = 8
+"""Pieces each uncertified interval of an edge is cut into."""
+MAX_SUBDIVISION_DEPTH = 4
+"""Levels of subdivision before an edge still uncertified counts as invalid: the finest interval
+is 8^-4 = 1/4096 of the edge."""
+MAX_CERTIFY_ROWS = 1 << 19
+"""Configurations one checker may evaluate between the ends of edges over its life (each with
+every pair of the scene; 1 << 17 cut a seeded wide crossing search of the collision world
+short, which 1 << 19 plans; the request's budget and deadline bound its time): once they are
+spent, an edge still uncertain counts as invalid. A clearance that the links keep only just,
+over many edges, then ends the search instead of subdividing every edge to the deepest level
+(a search is a filter: refusing an edge it could not certify is never unsafe)."""
+CERTIFY_BATCH = 2048
+"""Edges, and intervals of one subdivision level, certified in one round of numpy calls: a call
+that certifies many edges near the clearance works through them in rounds this large, each to
+its deepest level before the next, so its memory stays bounded however many there are."""
+HAND_JOINT = 5
+"""Index within an arm of joint 6, the only joint that changes the hand-forearm angle."""
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class _Intervals:
+    """Intervals of edges being certified: interval k lies on edge ``edge[k]`` (K,) from
+    ``start[k]`` (a fraction of the edge), with every pair's gap ``d_start``, ``d_end`` (P, K)
+    at its two ends."""
+
+    edge: np.ndarray
+    start: np.ndarray
+    d_start: np.ndarray
+    d_end: np.ndarray
+
+    def where(self, which: np.ndarray | slice) -> _Intervals:
+        """The intervals ``which`` (a mask or a slice over K)."""
+        return _Intervals(
+            self.edge[which], self.start[which], self.d_start[:, which], self.d_end[:, which]
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Validity:
+    """Validity of configurations and straight edges of ``model`` at a least surface gap.
+
+    Attributes:
+        model: the robot.
+        clearance: least surface gap of every checked pair, model units (>= 0).
+        scene: the bodies and pairs checked; ``None``: the model's own (its arms, tools and
+            surroundings, no obstacles).
+        checkpoint: called at the start of every batched question and before each round of
+            subdivision; it stops the work by raising (e.g. when the request's deadline has
+            passed). ``None``: never stops.
+    """
+
+    model: RobotModel
+    clearance: float
+    scene: Scene | None = None
+    checkpoint: Callable[[], None] | None = field(default=None, compare=False)
+    _spent: list[int] = field(default_factory=lambda: [0], init=False, repr=False, compare=False)
+    """Configurations evaluated between edge ends so far (one mutable count)."""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.clearance, int | float) and math.isfinite(self.clearance)):
+            raise PlanningError(
+                INVALID_INPUT, f"clearance must be a finite number, got {self.clearance!r}"
+            )
+        if not self.clearance >= 0:
+            raise PlanningError(INVALID_INPUT, f"clearance must be >= 0, got {self.clearance!r}")
+        if self.scene is None:
+            object.__setattr__(self, "scene", build_scene(self.model))
+
+    @property
+    def _scene(self) -> Scene:
+        assert self.scene is not None
+        return self.scene
+
+    @classmethod
+    def for_request(
+        cls,
+        model: RobotModel,
+        safety_distance: float | None = None,
+        margin: float = 0.0,
+        scene: Scene | None = None,
+    ) -> Validity:
+        """The validity of a request: ``clearance = safety * (1 + margin)``, where ``safety`` is
+        ``safety_distance`` or, if ``None``, the model's; ``margin`` is dimensionless (e.g. 0.05
+        keeps search 5 % clear of what the verification will demand)."""
+        safety = model.safety_distance if safety_distance is None else safety_distance
+        return cls(model, float(safety) * (1.0 + margin), scene)
+
+    def _check(self) -> None:
+        """Call the checkpoint, if any."""
+        if self.checkpoint is not None:
+            self.checkpoint()
+
+    def _points(self, q: np.ndarray) -> np.ndarray:
+        """Characteristic points (N, 2, 5, 3) of q (N, 14), both arms in one batch
+        (:func:`~twinarm.planner._kinematics.pair_points`)."""
+        return pair_points(self.model, q)
+
+    @cached_property
+    def _limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Shapes (14,), (14,), rad: position limits widened by the verification's slack."""
+        limits = self.model.position_limits
+        return limits[:, 0] - POSITION_TOLERANCE, limits[:, 1] + POSITION_TOLERANCE
+
+    @cached_property
+    def _least_hand_cosines(self) -> np.ndarray:
+        """Shape (2,): least allowed forearm-hand direction cosine per arm (-inf: no limit)."""
+        return least_hand_cosines(self.model)
+
+    @cached_property
+    def _hand_dips(self) -> tuple[tuple[int, float], ...]:
+        """Per arm with a hand limit that joint 6 can break: (column of joint 6 in q, theta_6 of
+        the cosine's minima modulo 2 pi, rad)."""
+        dips = []
+        for i, arm in enumerate(self.model.arms):
+            alpha5, alpha6 = arm.dh[HAND_JOINT - 1, 1], arm.dh[HAND_JOINT, 1]
+            gain = -math.sin(alpha5) * math.sin(alpha6)
+            lowest = math.cos(alpha5) * math.cos(alpha6) - abs(gain)
+            if lowest < self._least_hand_cosines[i]:
+                minimum = math.pi if gain > 0 else 0.0
+                column = JOINTS_PER_ARM * i + HAND_JOINT
+                dips.append((column, minimum - float(arm.dh[HAND_JOINT, 3])))
+        return tuple(dips)
+
+    def distances(self, q: np.ndarray) -> np.ndarray:
+        """Least surface gap of the checked pairs, shape (N,), model units, of configurations
+        q (N, 14), rad (+inf without pairs)."""
+        q = _configurations(q, "q")
+        return self._scene.least(self._scene.geometry(q))
+
+    def configurations(self, q: np.ndarray) -> np.ndarray:
+        """Shape (N,) bool: configurations q (N, 14), rad, within limits, hand-forearm limits
+        and every pair at least ``clearance`` apart."""
+        q = _configurations(q, "q")
+        self._check()
+        p = self._points(q)
+        return self._in_limits(q) & self._hands_ok(p) & (self._least(q) >= self.clearance)
+
+    def edges(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Shape (M,) bool: the straight joint-space edge from q0[k] to q1[k] (each (M, 14),
+        rad) is valid everywhere (see the module docstring)."""
+        q0, q1 = _configurations(q0, "q0"), _configurations(q1, "q1")
+        if q0.shape != q1.shape:
+            raise PlanningError(
+                INVALID_INPUT,
+                f"q0 and q1 must have the same shape, got {list(q0.shape)} and {list(q1.shape)}",
+            )
+        count = q0.shape[0]
+        self._check()
+        ends = np.concatenate([q0, q1])
+        p = self._points(ends)
+        gaps = self._gaps(ends)  # (P, 2M)
+        least = gaps.min(axis=0) if gaps.shape[0] else np.full(2 * count, np.inf)
+        ends_ok = self._in_limits(ends) & self._hands_ok(p) & (least >= self.clearance)
+        valid = ends_ok[:count] & ends_ok[count:] & self._hand_path_ok(q0, q1)
+        step = q1 - q0
+        if gaps.shape[0]:
+            self._certify(q0, step, gaps[:, :count], gaps[:, count:], valid)
+        return valid
+
+    def _certify(
+        self,
+        q0: np.ndarray,
+        step: np.ndarray,
+        d0: np.ndarray,
+        d1: np.ndarray,
+        valid: np.ndarray,
+    ) -> None:
+        """Clear ``valid`` (M,) of the edges q0 -> q0 + step whose gaps cannot be certified to
+        stay >= ``clearance``; d0, d1 (P, M): every pair's gap at the ends. The edges are
+        worked through in rounds of at most :data:`CERTIFY_BATCH`, in order, so that the
+        memory of one round stays bounded however many edges are asked about."""
+        motion = self._scene.bounds(np.abs(step))  # (P, M)
+        edges = np.flatnonzero(valid)
+        for first in range(0, edges.size, CERTIFY_BATCH):
+            batch = edges[first : first + CERTIFY_BATCH]
+            self._certify_edges(q0, step, d0, d1, motion, batch, valid)
+
+    def _certify_edges(
+        self,
+        q0: np.ndarray,
+        step: np.ndarray,
+        d0: np.ndarray,
+        d1: np.ndarray,
+        motion: np.ndarray,
+        edge: np.ndarray,
+        valid: np.ndarray,
+    ) -> None:
+        """:meth:`_certify` of the edges ``edge`` (indices into ``valid``); ``motion`` (P, M)
+        the pairs' motion bounds over each edge."""
+        whole = _Intervals(edge, np.zeros(edge.size), d0[:, edge], d1[:, edge])
+        self._refine(q0, step, motion, whole, 1.0, 0, valid)
+
+    def _refine(
+        self,
+        q0: np.ndarray,
+        step: np.ndarray,
+        motion: np.ndarray,
+        intervals: _Intervals,
+        width: float,
+        depth: int,
+        valid: np.ndarray,
+    ) -> None:
+        """Certify ``intervals``, each ``width`` of its edge, at subdivision ``depth``. Those a
+        motion bound cannot certify are cut, :data:`CERTIFY_BATCH` at a time and each batch to
+        the deepest level before the next, so that the intervals alive at once stay bounded
+        however many a level has (breadth first, a whole level held every pair's gap at the
+        ends of all of them)."""
+        spread = width * motion[:, intervals.edge]
+        kept = (intervals.d_start + intervals.d_end - spread).min(axis=0) / 2
+        uncertain = intervals.where(kept < self.clearance)
+        if uncertain.edge.size and depth == MAX_SUBDIVISION_DEPTH:
+            valid[uncertain.edge] = False
+            return
+        for first in range(0, uncertain.edge.size, CERTIFY_BATCH):
+            batch = uncertain.where(slice(first, first + CERTIFY_BATCH))
+            self._subdivide(q0, step, motion, batch, width, depth, valid)
+
+    def _subdivide(
+        self,
+        q0: np.ndarray,
+        step: np.ndarray,
+        motion: np.ndarray,
+        intervals: _Intervals,
+        width: float,
+        depth: int,
+        valid: np.ndarray,
+    ) -> None:
+        """Cut uncertain ``intervals`` (as :meth:`_refine` takes them) into
+        :data:`SUBDIVISIONS` pieces, check the configurations between them, and refine the
+        pieces one level down; an interval whose edge another has refused meanwhile is
+        dropped."""
+        intervals = intervals.where(valid[intervals.edge])
+        edge, start = intervals.edge, intervals.start
+        if edge.size == 0:
+            return
+        self._check()
+        rows = edge.size * (SUBDIVISIONS - 1)
+        if self._spent[0] + rows > MAX_CERTIFY_ROWS:
+            valid[edge] = False  # not certified within the checker's work bound
+            return
+        self._spent[0] += rows
+        pairs = motion.shape[0]
+        cuts = np.arange(1, SUBDIVISIONS) / SUBDIVISIONS
+        lam = start[:, None] + width * cuts[None, :]
+        q = (q0[edge][:, None] + lam[:, :, None] * step[edge][:, None]).reshape(-1, JOINT_COUNT)
+        inner = self._gaps(q).reshape(pairs, edge.size, -1)  # (P, E, 7)
+        valid[edge[(inner.min(axis=0) < self.clearance).any(axis=1)]] = False
+        ends = np.concatenate(
+            [intervals.d_start[:, :, None], inner, intervals.d_end[:, :, None]], axis=2
+        )
+        width /= SUBDIVISIONS
+        pieces = _Intervals(
+            np.repeat(edge, SUBDIVISIONS),
+            (start[:, None] + width * np.arange(SUBDIVISIONS)[None, :]).reshape(-1),
+            ends[:, :, :-1].reshape(pairs, -1),
+            ends[:, :, 1:].reshape(pairs, -1),
+        )
+        del ends, inner, q, lam
+        self._refine(q0, step, motion, pieces.where(valid[pieces.edge]), width, depth + 1, valid)
+
+    def _gaps(self, q: np.ndarray) -> np.ndarray:
+        """Shape (P, N): every pair's gap at configurations q (N, 14)."""
+        return self._scene.gaps(self._scene.geometry(q))
+
+    def _least(self, q: np.ndarray) -> np.ndarray:
+        """Shape (N,): the least gap of configurations q (N, 14)."""
+        return self._scene.least(self._scene.geometry(q))
+
+    def _in_limits(self, q: np.ndarray) -> np.ndarray:
+        """Shape (N,) bool: q (N, 14) within the position limits."""
+        lower, upper = self._limits
+        return np.asarray(((q >= lower) & (q <= upper)).all(axis=1))
+
+    def _hands_ok(self, p: np.ndarray) -> np.ndarray:
+        """Shape (N,) bool: both hand-forearm angles of points p (N, 2, 5, 3) within limits."""
+        if np.all(np.isneginf(self._least_hand_cosines)):
+            return np.ones(p.shape[0], dtype=bool)
+        return np.asarray((hand_direction_cosines(p) >= self._least_hand_cosines).all(axis=1))
+
+    def _hand_path_ok(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """Shape (M,) bool: no limited arm's joint 6 passes a minimum of its hand cosine."""
+        ok = np.ones(q0.shape[0], dtype=bool)
+        for column, minimum in self._hand_dips:
+            lo = np.minimum(q0[:, column], q1[:, column]) - minimum
+            hi = np.maximum(q0[:, column], q1[:, column]) - minimum
+            ok &= np.floor(hi / TWO_PI) < np.ceil(lo / TWO_PI)
+        return ok
+
+
+def _configurations(q: np.ndarray, name: str) -> np.ndarray:
+    """q as a float array of shape (N, 14); ``INVALID_INPUT`` naming it otherwise."""
+    q = np.asarray(q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != JOINT_COUNT:
+        raise PlanningError(
+            INVALID_INPUT, f"{name} must have shape (N, {JOINT_COUNT}), got {list(q.shape)}"
+        )
+    return q
+
+
+__all__ = [
+    "CERTIFY_BATCH",
+    "HAND_JOINT",
+    "MAX_CERTIFY_ROWS",
+    "MAX_SUBDIVISION_DEPTH",
+    "SUBDIVISIONS",
+    "TWO_PI",
+    "Validity",
+]

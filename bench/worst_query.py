@@ -30,6 +30,8 @@ THIN_COLUMNS = 0.58
 """m: the columns' surface gap on the thin arms alone (``tests/thin_arms.py``), their least."""
 THIN_NEAR = THIN_COLUMNS - 1e-4
 """m: just below it."""
+THIN_NEAREST = THIN_COLUMNS - 1e-7
+"""m: nearer still (within what the check between samples can resolve on the sample motion)."""
 SLOWEST = {"velocity_scale": 1e-3, "acceleration_scale": 1e-3}
 MOST_SAMPLES = {**SLOWEST, "sample_period": 0.006}
 """38 280 samples of the sample motion, near the most allowed (40 000)."""
@@ -86,6 +88,23 @@ EXTRA = {
         "thin",
         "sample",
         {"safety_distance": THIN_NEAR, "strategy": "coordinated"},
+    ),
+    "thin-near-columns-auto": ("thin", "sample", {"safety_distance": THIN_NEAR}),
+    "thin-near-columns-direct": (
+        "thin",
+        "sample",
+        {"safety_distance": THIN_NEAR, "strategy": "direct"},
+    ),
+    "thin-near-columns-fallback": (
+        "thin",
+        "sample",
+        {"safety_distance": THIN_NEAR, "strategy": "fallback"},
+    ),
+    "thin-nearest-columns-auto": ("thin", "sample", {"safety_distance": THIN_NEAREST}),
+    "thin-nearest-columns-fallback": (
+        "thin",
+        "sample",
+        {"safety_distance": THIN_NEAREST, "strategy": "fallback"},
     ),
     "thin-near-columns-paper-slowest": (
         "thin",

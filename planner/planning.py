@@ -6,8 +6,10 @@ when it verifies (nothing is shorter than the straight joint line); else the sho
 ``coordinated`` and ``paper``; else ``fallback``. A named strategy tries that candidate alone.
 
 Every request's work is bounded: the candidates' sample counts and the verification's
-subdivision by fixed limits (``WORK_LIMIT``), the fallback's search by ``options.budget``, and
-all of it by the caller's deadline (``DEADLINE_EXCEEDED``, :mod:`.work`).
+subdivision by fixed limits (``WORK_LIMIT``; before any candidate where the safety distance is
+one the verification could not show any motion keeps, at a gap that no joint changes:
+:mod:`.fixed_gaps`), the fallback's search by ``options.budget``, and all of it by the caller's
+deadline (``DEADLINE_EXCEEDED``, :mod:`.work`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from .errors import (
     PlanningError,
     Refusal,
 )
+from .fixed_gaps import fixed_gap_refusal
 from .geometry import xyz
 from .layout import ARM_COUNT, JOINT_COUNT
 from .line_profile import bang_bang_duration
@@ -138,6 +141,10 @@ def plan(
         meter=meter,
     )
     _check_samples(request)
+    refusal = fixed_gap_refusal(scene, q_start, q_goal, safety)
+    if refusal is not None:
+        _check_endpoints(scene, q_start, q_goal, safety)  # a start or goal in collision first
+        raise refusal
     rounds = AUTO_ORDER if options.strategy == "auto" else ((options.strategy,),)
     attempts: list[Attempt] = []
     stages: dict[str, float] = {}

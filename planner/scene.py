@@ -329,6 +329,11 @@ class Scene:
         """Shape (14, B): each body's motion bound per joint (model units per rad)."""
         return _body_reach(self)
 
+    @cached_property
+    def fixed_ends(self) -> np.ndarray:
+        """Shape (C, 2) bool: the capsule ends that no joint moves (:func:`_fixed_ends`)."""
+        return _fixed_ends(self)
+
 
 _NO_POINTS = np.empty((0, 0, 2, 3))
 """The compiled gaps' closest points, not asked for."""
@@ -710,6 +715,23 @@ def _chain(model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         found = (length, on_axis)
         _CHAIN[model] = found
     return found
+
+
+def _fixed_ends(scene: Scene) -> np.ndarray:
+    """Shape (C, 2) bool: whether each capsule end is in the same place at every configuration:
+    a static capsule's ends; a moving capsule's end in its arm's base frame (frame 0), or at no
+    offset from a frame origin on the axis of every joint before that frame (:func:`_on_axis`),
+    such as a shoulder. Other ends count as moving, even where they are not (sound for
+    :mod:`.fixed_gaps`, which takes fewer fixed parts for it)."""
+    _, on_axis = _chain(scene.model)
+    fixed = np.ones((scene.cap_arm.size, 2), dtype=bool)
+    moving = np.flatnonzero(scene.cap_arm >= 0)
+    arm = scene.cap_arm[moving]
+    for e in range(2):
+        frame = scene.cap_frames[moving, e]
+        origin = ~scene.cap_offsets[moving, e].any(axis=1)
+        fixed[moving, e] = (frame == 0) | (origin & on_axis[arm, :, frame].all(axis=1))
+    return fixed
 
 
 def _body_reach(scene: Scene) -> np.ndarray:

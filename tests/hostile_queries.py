@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import msgspec
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from thin_arms import COLUMNS as THIN_COLUMNS
 
 JSON = "application/json"
 MSGPACK = "application/msgpack"
@@ -585,6 +586,33 @@ DEGENERATE: list[DegenerateQuery] = [
 ]
 """The degenerate class: legal options at their bounds and safety distances equal to fixed
 distances of the model, each with the code it must get (the default model, the sample
+request)."""
+
+THIN_DEGENERATE: list[DegenerateQuery] = [
+    # a safety gap at the columns' gap, which the shoulders keep too: no motion that moves the
+    # upper arms can be verified there, refused before any candidate (the fallback once searched
+    # for its whole budget)
+    DegenerateQuery("thin-columns", {"safety_distance": THIN_COLUMNS}, "WORK_LIMIT"),
+    DegenerateQuery(
+        "thin-columns-fallback-largest-budget",
+        {"safety_distance": THIN_COLUMNS, "strategy": "fallback", "budget": 60.0},
+        "WORK_LIMIT",
+    ),
+    DegenerateQuery(
+        "thin-just-below-columns", {"safety_distance": THIN_COLUMNS - 1e-7}, "WORK_LIMIT"
+    ),
+    DegenerateQuery(
+        "thin-just-below-columns-slowest",
+        {"safety_distance": THIN_COLUMNS - 1e-7, **_SLOWEST},
+        "WORK_LIMIT",
+    ),
+    DegenerateQuery("thin-below-columns", {"safety_distance": THIN_COLUMNS - 1e-4}, None),
+    DegenerateQuery(
+        "thin-just-above-columns", {"safety_distance": THIN_COLUMNS + 1e-7}, "IN_COLLISION"
+    ),
+]
+"""The degenerate class on dual-iiwa14's thin arms alone (``tests/thin_arms.py``), whose least
+gap between the arms is their fixed columns' gap: each with the code it must get (the sample
 request)."""
 
 _DEGENERATE_VALUES: dict[str, list[object]] = {

@@ -93,3 +93,38 @@ def test_static_bodies_have_no_motion_bound() -> None:
     static = scene.body_arm < 0
     assert static.any()
     assert not scene.body_reach[:, static].any()
+
+
+@pytest.mark.parametrize("name", ["paper", "dual-iiwa14"])
+def test_the_fixed_capsule_ends_do_not_move_and_the_columns_and_shoulders_are_fixed(
+    name: str,
+) -> None:
+    """:attr:`~twinarm.planner.scene.Scene.fixed_ends` against the checker's kinematics: an end
+    flagged fixed is in one place at random configurations; both ends of each base column and
+    the shoulder end of each upper arm are flagged, no hand end is."""
+    model = with_gripper(name)
+    document = model.to_document()
+    scene = build_scene(model)
+    fixed = scene.fixed_ends  # (C, 2)
+    limits = model.position_limits
+    q = np.random.default_rng(5).uniform(limits[:, 0], limits[:, 1], (LINES, 14))
+    length = max(float(checker.joint_reach(arm)[0]) for arm in document["arms"])
+    for body in np.flatnonzero(scene.cap_arm >= 0):
+        arm = int(scene.cap_arm[body])
+        f = checker.frames(document["arms"][arm], q[:, ARMS[arm]])  # (N, 8, 4, 4)
+        for e in range(2):
+            frame = int(scene.cap_frames[body, e])
+            point = f[:, frame, :3, 3] + f[:, frame, :3, :3] @ scene.cap_offsets[body, e]
+            spread = float(np.linalg.norm(point - point[:1], axis=1).max())
+            if fixed[body, e]:
+                assert spread <= ROUNDING * length, (scene.ids[body], e)
+            else:
+                assert spread > 0.01 * length, (scene.ids[body], e)  # none is missed here
+    flagged = {(scene.ids[c], e) for c, e in zip(*np.nonzero(fixed), strict=True)}
+    for arm in model.arms:
+        first, last = (f"{arm.name}.{arm.links[k].name}" for k in (0, -1))
+        if first.endswith(".column"):
+            assert {(first, 0), (first, 1), (f"{arm.name}.{arm.links[1].name}", 0)} <= flagged
+        else:
+            assert (first, 0) in flagged  # a shoulder
+        assert (last, 1) not in flagged

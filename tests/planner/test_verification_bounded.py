@@ -19,6 +19,7 @@ from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
 from twinarm.planner.errors import IN_COLLISION, WORK_LIMIT
 from twinarm.planner.layout import ARMS
+from twinarm.planner.line_profile import line_samples
 from twinarm.planner.scene import build_scene
 from twinarm.planner.verification import (
     MAX_REFINED_ROWS,
@@ -29,6 +30,14 @@ from twinarm.planner.verification import (
 MODEL = arms_alone()
 SLOW = {"velocity_scale": 0.01, "acceleration_scale": 0.01, "strategy": "direct"}
 """The reported request's options (besides the safety distance): 2344 samples."""
+FIXED_GAP_MESSAGE = (
+    "options.safety_distance = 0.58 m is too close to the fixed gap 0.58 m between "
+    "left.upper_arm and right.upper_arm (the gap of their parts that no joint moves, which they "
+    "never exceed): the check between samples cannot show that a motion from start to goal, "
+    "which moves them, keeps it; choose a safety distance below 0.579998014 m (the farther "
+    "below, the less the check subdivides)"
+)
+"""The refusal of the reported request on the thin arms, before any candidate."""
 
 
 def refusal(options: PlanOptions) -> PlanningError:
@@ -58,16 +67,30 @@ def test_the_columns_keep_their_distance_in_every_configuration(name: str) -> No
         np.testing.assert_array_equal(p[:, :2], np.broadcast_to(p[:1, :2], p[:, :2].shape))
 
 
-def test_the_reported_request_is_refused_with_bounded_work() -> None:
+def test_the_reported_request_is_refused_before_any_candidate() -> None:
+    """At the columns' gap, which the shoulders keep too, no motion that moves the upper arms
+    can be verified (:mod:`twinarm.planner.fixed_gaps`): refused before the check below runs."""
     error = refusal(PlanOptions(safety_distance=COLUMNS, **SLOW))
     assert error.code == WORK_LIMIT
-    assert error.message == (
+    assert error.message == FIXED_GAP_MESSAGE
+    assert error.detail["field"] == "options.safety_distance"
+    assert "tried" not in error.detail
+
+
+def test_the_check_between_samples_refuses_the_reported_motion_with_bounded_work() -> None:
+    """The reported request's straight line, checked as its direct candidate would check it."""
+    limits = MODEL.velocity_limits * SLOW["velocity_scale"], MODEL.acceleration_limits * 0.01
+    samples = line_samples(np.array(SAMPLE_START), np.array(SAMPLE_GOAL), *limits, 0.01)
+    with pytest.raises(PlanningError) as caught:
+        closest_approach(build_scene(MODEL), samples.positions, COLUMNS)
+    assert caught.value.code == WORK_LIMIT
+    assert caught.value.message == (
         f"the check between samples would need more than {MAX_REFINED_ROWS} configurations "
         "(18744 sample intervals still uncertain after 1 subdivisions): the bodies stay only "
         "just at options.safety_distance = 0.58 over much of the motion; choose a safety "
         "distance farther from it"
     )
-    assert error.detail["field"] == "options.safety_distance"
+    assert caught.value.detail["field"] == "options.safety_distance"
 
 
 def test_a_safety_distance_just_below_the_columns_plans() -> None:

@@ -9,7 +9,7 @@ import math
 
 import msgspec
 import pytest
-from hostile_queries import DEGENERATE
+from hostile_queries import DEGENERATE, THIN_DEGENERATE
 from twinarm.planner import PlanningError, preset
 from twinarm.planner.errors import OUT_OF_LIMITS
 from twinarm.schemas import messages
@@ -218,6 +218,27 @@ def test_a_degenerate_request_gets_its_code(planning_handler: Handler, query) ->
     assert answer_code(planning_handler.plan(payload, MSGPACK)) in query.allowed()
 
 
+@pytest.fixture(scope="module")
+def thin_handler() -> Handler:
+    """A handler of dual-iiwa14's thin arms alone with the real planner."""
+    from thin_arms import arms_alone
+
+    return Handler(arms_alone())
+
+
+@pytest.mark.parametrize("query", THIN_DEGENERATE, ids=[q.name for q in THIN_DEGENERATE])
+def test_a_degenerate_request_of_the_thin_arms_gets_its_code(thin_handler: Handler, query) -> None:
+    from hostile_queries import request
+
+    payload = encode(request(id=query.name, options=query.options), MSGPACK)
+    outcome = thin_handler.plan(payload, MSGPACK)
+    assert answer_code(outcome) in query.allowed()
+    if query.code == "WORK_LIMIT":
+        error = error_of(outcome)
+        assert "options.safety_distance" in error.message
+        assert error.detail["field"] == "options.safety_distance"
+
+
 REPORTED_24_GB = {
     "safety_distance": 0.7,
     "strategy": "direct",
@@ -246,8 +267,10 @@ def test_the_reported_24_gb_request_is_refused_at_once_as_in_collision(
 
 
 def test_the_reported_24_gb_request_is_refused_naming_the_option() -> None:
-    """The report's request at the columns' gap of the thin arms alone (whose least gap it is):
-    the check between samples refuses it with bounded work and names the option."""
+    """The report's request at the columns' gap of the thin arms alone (whose least gap it is,
+    and the shoulders'): refused before any candidate, naming the option, the pair and the
+    fixed gap (the check between samples would refuse it too, with bounded work:
+    tests/planner/test_verification_bounded.py)."""
     from hostile_queries import request as sample
     from thin_arms import COLUMNS, arms_alone
 
@@ -255,12 +278,14 @@ def test_the_reported_24_gb_request_is_refused_naming_the_option() -> None:
     error = error_of(Handler(arms_alone()).plan(encode(sample(options=options), JSON), JSON))
     assert (error.code, error.message) == (
         "WORK_LIMIT",
-        "the check between samples would need more than 131072 configurations (18744 sample "
-        "intervals still uncertain after 1 subdivisions): the bodies stay only just at "
-        "options.safety_distance = 0.58 over much of the motion; choose a safety distance "
-        "farther from it",
+        "options.safety_distance = 0.58 m is too close to the fixed gap 0.58 m between "
+        "left.upper_arm and right.upper_arm (the gap of their parts that no joint moves, which "
+        "they never exceed): the check between samples cannot show that a motion from start to "
+        "goal, which moves them, keeps it; choose a safety distance below 0.579998014 m (the "
+        "farther below, the less the check subdivides)",
     )
     assert error.detail["field"] == "options.safety_distance"
+    assert error.detail["bodies"] == ["left.upper_arm", "right.upper_arm"]
 
 
 @pytest.mark.parametrize("timeout", [0.0, 600.5])

@@ -1,0 +1,141 @@
+"""Fixed gaps (:mod:`twinarm.planner.fixed_gaps`): the gaps that no configuration exceeds,
+against the independent checker's geometry, and the refusal, before any candidate, of a safety
+distance at one of them that the check between samples cannot keep."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sample_requests import SAMPLE_GOAL, SAMPLE_START
+from thin_arms import COLUMNS, arms_alone
+from twinarm.evaluation import checker
+from twinarm.planner import PlanningError, PlanOptions, plan, preset
+from twinarm.planner.fixed_gaps import fixed_gap_refusal, fixed_gaps
+from twinarm.planner.scene import build_scene
+from twinarm.planner.verification import closest_approach
+
+START, GOAL = np.array(SAMPLE_START), np.array(SAMPLE_GOAL)
+CONFIGURATIONS = 400
+"""Random configurations at which the checker's gaps are compared with the fixed gaps."""
+ROUNDING = 1e-12
+"""Model units: rounding between the planner's and the checker's gaps."""
+NEAR = 1e-4
+"""m: a margin below the columns' gap that the check between samples resolves (the bench's
+``THIN_NEAR``)."""
+NEARER = 1e-7
+"""m: one it cannot, on the sample motion."""
+
+
+@pytest.fixture(scope="module")
+def thin():
+    return arms_alone()
+
+
+def checker_gaps(model, q: np.ndarray) -> dict[frozenset[str], np.ndarray]:
+    """Per checked pair (its two ids), its gaps (N,) at configurations q (N, 14), by the
+    independent checker."""
+    world = checker.World(model.to_document())
+    placed = world.place(q)
+    found = {}
+    for kind in world.kinds():
+        gaps = world.gaps(placed, kind)
+        for p, (i, j) in enumerate(world.pairs[kind]):
+            found[frozenset((world.bodies[i].id, world.bodies[j].id))] = gaps[:, p]
+    return found
+
+
+@pytest.mark.parametrize("name", ["thin", "dual-iiwa14", "paper"])
+def test_no_configuration_keeps_a_pair_farther_apart_than_its_fixed_gap(thin, name) -> None:
+    model = thin if name == "thin" else preset(name)
+    scene = build_scene(model)
+    gaps = fixed_gaps(scene)
+    limits = model.position_limits
+    q = np.random.default_rng(3).uniform(limits[:, 0], limits[:, 1], (CONFIGURATIONS, 14))
+    oracle = checker_gaps(model, q)
+    finite = np.flatnonzero(np.isfinite(gaps))
+    assert finite.size >= 3  # the columns' and the shoulders' pairs at least
+    for row in finite:
+        ids = frozenset(scene.ids[i] for i in scene.pair_bodies[row])
+        assert oracle[ids].max() <= gaps[row] + ROUNDING, sorted(ids)
+
+
+def test_the_thin_arms_fixed_gaps_are_the_columns_gap(thin) -> None:
+    """Columns and shoulders stand the columns' gap apart (``tests/thin_arms.py``), the other
+    pairs have none; arms turned outward keep it exactly (checker)."""
+    scene = build_scene(thin)
+    gaps = fixed_gaps(scene)
+    named = {
+        frozenset(scene.ids[i] for i in scene.pair_bodies[row]): float(gaps[row])
+        for row in np.flatnonzero(np.isfinite(gaps))
+    }
+    columns = {"left.column", "right.column"}
+    assert set(named) == {
+        frozenset((left, right))
+        for left in ("left.column", "left.upper_arm")
+        for right in ("right.column", "right.upper_arm")
+    }
+    assert all(abs(gap - COLUMNS) <= ROUNDING for gap in named.values())
+    outward = np.array([[np.pi / 2, 0.4, 0, -1.6, 0, 1, 0, -np.pi / 2, 0.4, 0, -1.6, 0, 1, 0]])
+    oracle = checker_gaps(thin, outward)
+    assert oracle[frozenset(columns)][0] == pytest.approx(COLUMNS, abs=ROUNDING)
+    assert oracle[frozenset(("left.upper_arm", "right.upper_arm"))][0] == pytest.approx(
+        COLUMNS, abs=ROUNDING
+    )
+
+
+@pytest.mark.parametrize("strategy", ["auto", "direct", "fallback"])
+@pytest.mark.parametrize("margin", [0.0, NEARER])
+def test_the_thin_arms_at_the_columns_gap_are_refused_before_any_candidate(
+    thin, strategy: str, margin: float
+) -> None:
+    with pytest.raises(PlanningError) as raised:
+        plan(thin, START, GOAL, PlanOptions(safety_distance=COLUMNS - margin, strategy=strategy))
+    error = raised.value
+    assert error.code == "WORK_LIMIT"
+    assert "tried" not in error.detail  # no candidate ran
+    assert error.detail["field"] == "options.safety_distance"
+    assert error.detail["fixed_gap"] == pytest.approx(COLUMNS, abs=ROUNDING)
+    assert error.detail["bodies"] == ["left.upper_arm", "right.upper_arm"]
+    assert error.message.startswith(f"options.safety_distance = {COLUMNS - margin:.9g} m ")
+    assert "left.upper_arm and right.upper_arm" in error.message
+    below = error.detail["below"]
+    assert COLUMNS - 1e-5 < below < COLUMNS - NEARER
+    assert f"choose a safety distance below {below:.9g} m" in error.message
+
+
+def test_the_check_between_samples_itself_cannot_keep_a_refused_safety_distance(thin) -> None:
+    """The straight line at a margin the refusal names too small is not verified either."""
+    scene = build_scene(thin)
+    line = START + np.linspace(0.0, 1.0, 300)[:, None] * (GOAL - START)
+    with pytest.raises(PlanningError) as raised:
+        closest_approach(scene, line, COLUMNS - NEARER)
+    assert raised.value.code in {"WORK_LIMIT", "NO_COLLISION_FREE_PATH"}
+    closest_approach(scene, line, COLUMNS - NEAR)  # and keeps the one a little below
+
+
+def test_a_safety_distance_a_little_below_the_columns_gap_is_planned(thin) -> None:
+    result = plan(thin, START, GOAL, PlanOptions(safety_distance=COLUMNS - NEAR))
+    assert result.report.method == "direct"
+    assert result.report.clearance.gap >= COLUMNS - NEAR
+
+
+def test_the_refusal_starts_at_the_safety_distance_it_names(thin) -> None:
+    scene = build_scene(thin)
+    below = fixed_gap_refusal(scene, START, GOAL, COLUMNS).detail["below"]
+    assert fixed_gap_refusal(scene, START, GOAL, below) is None
+    assert fixed_gap_refusal(scene, START, GOAL, np.nextafter(below, 1.0)) is not None
+    assert fixed_gap_refusal(scene, START, START, COLUMNS) is None  # nothing moves
+
+
+def test_a_start_in_collision_is_refused_as_such_above_the_gap(thin) -> None:
+    with pytest.raises(PlanningError) as raised:
+        plan(thin, START, GOAL, PlanOptions(safety_distance=COLUMNS + 1e-3))
+    assert raised.value.code == "IN_COLLISION"
+
+
+def test_the_default_model_sample_request_is_not_refused() -> None:
+    """dual-iiwa14's least fixed gap (upper arms against the table, 0.228 m) is far above its
+    safety distances in use; the sample request at the default one plans as before."""
+    scene = build_scene(preset())
+    assert float(fixed_gaps(scene).min()) > 0.2
+    assert fixed_gap_refusal(scene, START, GOAL, preset().safety_distance) is None

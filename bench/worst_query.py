@@ -4,8 +4,8 @@
 
 Each query of the degenerate class (``tests/hostile_queries.py``: the outward motion at safety
 gaps equal to fixed gaps of the model, options at their bounds, combined) and a few more found
-to be the slowest (the report's exact request; the same at the columns' gap of the thin arms
-alone, ``tests/thin_arms.py``, where the verification's bound is still reached) runs through
+to be the slowest (the report's exact request; the same at and near the columns' gap of the
+thin arms alone, ``tests/thin_arms.py``, refused at it before any candidate) runs through
 the service's handler (``twinarm.service.handler.Handler``, in process, the real planner) in a
 child process of its own: the child plans the sample request once (imports, caches), reads its
 resident set size (idle), resets the peak (``/proc/self/clear_refs``), answers the query and
@@ -31,7 +31,11 @@ THIN_COLUMNS = 0.58
 THIN_NEAR = THIN_COLUMNS - 1e-4
 """m: just below it."""
 THIN_NEAREST = THIN_COLUMNS - 1e-7
-"""m: nearer still (within what the check between samples can resolve on the sample motion)."""
+"""m: nearer still: within the margin the check between samples can resolve on the sample
+motion (``planner/fixed_gaps.py``: below 0.579998014 m), refused before any candidate."""
+THIN_WINDOW = THIN_COLUMNS - 1e-5
+"""m: between that margin and the one the straight line's check resolves (about 3e-5): a motion
+with more samples could be verified, so every candidate is tried and none is."""
 SLOWEST = {"velocity_scale": 1e-3, "acceleration_scale": 1e-3}
 MOST_SAMPLES = {**SLOWEST, "sample_period": 0.006}
 """38 280 samples of the sample motion, near the most allowed (40 000)."""
@@ -106,6 +110,12 @@ EXTRA = {
         "sample",
         {"safety_distance": THIN_NEAREST, "strategy": "fallback"},
     ),
+    "thin-window-columns-auto": ("thin", "sample", {"safety_distance": THIN_WINDOW}),
+    "thin-window-columns-coordinated": (
+        "thin",
+        "sample",
+        {"safety_distance": THIN_WINDOW, "strategy": "coordinated"},
+    ),
     "thin-near-columns-paper-slowest": (
         "thin",
         "sample",
@@ -121,8 +131,8 @@ EXTRA = {
 }
 """Queries found slow by trying every strategy at degenerate options (name: model, motion,
 options). In the collision world a safety gap at the default model's fixed gaps is refused at
-the ends; the thin arms alone, whose least gap is their columns', still reach the
-verification's bound."""
+the ends; on the thin arms alone, whose least gap is their columns', at the columns' gap
+(``WORK_LIMIT`` before any candidate, ``planner/fixed_gaps.py``) and just below it."""
 LONG = {
     "thin-columns-fallback-largest-budget": (
         "thin",

@@ -18,12 +18,15 @@ distance ``s = F - e`` for such a pair on a motion that moves it, when ``e`` is 
   ``R = |goal - start| . pair_reach`` (each joint moves at least from its start to its goal), so
   the check needs at least ``R / (2 e)`` pieces, and it ends with at most
   :data:`CERTIFIED_PIECES`;
-* nor is the pair set aside: its bounding-box lower bound is at most ``F`` less the spread of its
-  bodies, at least half the pair's largest bound over one sample interval, itself at least
-  ``R / (2 (MAX_SAMPLES + 1))``, which exceeds ``e`` too.
+* nor is the pair set aside: its bounding-box lower bound is at most ``F`` less the spreads of
+  its two bodies, together at least half the pair's largest bound over one sample interval, so
+  at least ``R / (2 (MAX_SAMPLES + 1))``, which exceeds ``e`` too.
 
-So a motion from start to goal can be verified only if ``e >= R`` x :data:`RESOLUTION`, whichever
-candidate proposes it: :func:`fixed_gap_refusal` refuses the others before any candidate runs.
+So a motion from start to goal can be verified only if ``e >= R`` x :data:`RESOLUTION` for every
+such pair, whichever candidate proposes it: :func:`fixed_gap_refusal` refuses the other
+requests before any candidate runs. Above that margin, up to the one a candidate's own motion
+resolves (about 3e-5 m for the thin arms' straight line, not a bound: a motion with more
+samples resolves more), each candidate is tried and runs to its own bounds.
 """
 
 from __future__ import annotations
@@ -39,15 +42,15 @@ from .scene import Geometry, Scene
 from .verification import MAX_REFINED_ROWS, SUBDIVISIONS, body_label
 
 CERTIFIED_PIECES = (MAX_SAMPLES + 1) + (SUBDIVISIONS - 1) * (MAX_REFINED_ROWS // (SUBDIVISIONS + 1))
-"""Most pieces a motion's check between samples can end with: at most ``MAX_SAMPLES + 1``
-sample intervals (one more than a plan's samples allow, for the rounding of its clock), and each
-subdivision, which adds ``SUBDIVISIONS + 1`` of the at most ``MAX_REFINED_ROWS`` configurations,
-cuts one piece into ``SUBDIVISIONS`` (141 942)."""
+"""Most pieces a motion's check between samples can end with (141 942): at most
+``MAX_SAMPLES + 1`` sample intervals (a plan has at most ``MAX_SAMPLES + 1`` samples; one more
+for the rounding of its clock), and each subdivision, which adds ``SUBDIVISIONS + 1`` of the at
+most ``MAX_REFINED_ROWS`` configurations, cuts one piece into ``SUBDIVISIONS``."""
 RESOLUTION = 1.0 / (2 * CERTIFIED_PIECES)
 """Dimensionless: the least margin below a fixed gap that the check between samples can keep
 certifiably, per model unit of the pair's least motion bound ``R`` from start to goal (model
-units per model unit; 3.52e-6: 0.99 um on the thin arms' sample motion, whose upper arm moves
-the shoulders' pairs by R = 0.282 m)."""
+units per model unit; 3.52e-6). On the thin arms' sample motion: 0.99 um for a column against
+the other arm's upper arm (R = 0.282 m), 1.99 um for the two upper arms (R = 0.564 m)."""
 GAP_ROUNDING = 1e-9
 """Dimensionless: the rounding allowed for, relative to ``F + R``, between a fixed gap and the
 kernels' gaps at the samples (float64: about 1e-16 of the coordinates, the pair's gap and

@@ -115,7 +115,13 @@ def decode(data: bytes, kind: type[T], encoding: str) -> T:
 
 def duplicate_key(data: bytes, encoding: str) -> tuple[str, str] | None:
     """The path of the first map (``$``, ``$.options``) that holds a key twice, and the key;
-    ``None`` if every key is unique. ``data`` must be a payload that decoded without error."""
+    ``None`` if every key is unique. ``data`` must be a payload that decoded without error.
+
+    A payload that msgspec writes back byte for byte from its own decoding has no duplicated
+    key (:func:`_rewritten_alike`: 1 us, against 10-15 us for the walk below, for a plan
+    request); any other payload is walked."""
+    if _rewritten_alike(data, encoding):
+        return None
     if encoding == JSON:
         try:
             tree = json.loads(data, object_pairs_hook=_Map.from_pairs)
@@ -127,6 +133,19 @@ def duplicate_key(data: bytes, encoding: str) -> tuple[str, str] | None:
         except (IndexError, struct.error, ValueError):
             return None
     return _first_duplicate(tree, "$")
+
+
+def _rewritten_alike(data: bytes, encoding: str) -> bool:
+    """Whether msgspec, decoding ``data`` without a type and encoding the result, writes
+    ``data`` again. Then no map of it gives a key twice: a decoded map keeps one entry per key,
+    so a map that gave one twice is written back with fewer entries (MessagePack: a smaller
+    count in its header; JSON: fewer members), and the bytes differ where it begins."""
+    try:
+        if encoding == JSON:
+            return msgspec.json.encode(msgspec.json.decode(data)) == data
+        return msgspec.msgpack.encode(msgspec.msgpack.decode(data)) == data
+    except (msgspec.DecodeError, msgspec.EncodeError, TypeError, ValueError, OverflowError):
+        return False
 
 
 class _Map(dict[Any, Any]):

@@ -79,6 +79,8 @@ def test_no_duplicate_key_in_ordinary_payloads(value, found, encoding: str) -> N
     "data, found",
     [
         (b'{"start": [], "start": []}', ("$", "start")),
+        (b'{"start":[],"start":[]}', ("$", "start")),  # as msgspec writes, no spaces
+        (b'{"a":{"b":1,"b":1}}', ("$.a", "b")),
         (b'{"options": {"sample_period": 1, "sample_period": 2}}', ("$.options", "sample_period")),
         (b'{"a": [{"x": 1}, {"y": 1, "y": 2}]}', ("$.a[1]", "y")),
         (b'{"a": {"b": 1, "b": 1}, "a": 2}', ("$", "a")),

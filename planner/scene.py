@@ -185,7 +185,7 @@ class Scene:
         return np.ascontiguousarray(np.concatenate(table).astype(np.int64).reshape(-1, 4))
 
     @cached_property
-    def _kernel_bodies(self) -> tuple[np.ndarray, ...]:
+    def kernel_bodies(self) -> tuple[np.ndarray, ...]:
         """The bodies as the compiled primitives take them (contiguous, int64 indices)."""
         return (
             np.array(self.cap_arm, dtype=np.int64),
@@ -196,7 +196,7 @@ class Scene:
         )
 
     @cached_property
-    def _kernel_shapes(self) -> tuple[np.ndarray, ...]:
+    def kernel_shapes(self) -> tuple[np.ndarray, ...]:
         """The radii, half sizes and half-spaces as the compiled gaps take them."""
         return (
             np.array(self.cap_radius, dtype=float),
@@ -218,7 +218,7 @@ class Scene:
         box_r = np.empty((3, 3, self.box_arm.size, count))
         rows, bases = pair_constants(self.model)
         _pairs().primitives(
-            q, rows, bases, *self._kernel_bodies, FLANGE_FRAME, cap_a, cap_d, box_c, box_r
+            q, rows, bases, *self.kernel_bodies, FLANGE_FRAME, cap_a, cap_d, box_c, box_r
         )
         return Geometry(cap_a=cap_a, cap_d=cap_d, box_c=box_c, box_r=box_r, q=q)
 
@@ -234,7 +234,7 @@ class Scene:
             g.cap_d,
             g.box_c,
             g.box_r,
-            *self._kernel_shapes,
+            *self.kernel_shapes,
             out,
             _NO_POINTS,
         )
@@ -262,7 +262,7 @@ class Scene:
             g.cap_d[one],
             g.box_c[one],
             g.box_r[one],
-            *self._kernel_shapes,
+            *self.kernel_shapes,
             np.empty((1, 1)),
             points,
         )
@@ -292,7 +292,7 @@ class Scene:
             pair_swapped=self.pair_swapped[keep],
             pair_reach=self.pair_reach[:, keep],
         )
-        for known in ("body_reach", "_kernel_bodies", "_kernel_shapes"):  # the same bodies
+        for known in ("body_reach", "kernel_bodies", "kernel_shapes"):  # the same bodies
             if known in self.__dict__:
                 subset.__dict__[known] = self.__dict__[known]
         subset.__dict__["pair_rank"] = self.pair_rank[keep]  # the same order of the pairs kept
@@ -318,7 +318,7 @@ class Scene:
             g.cap_d,
             g.box_c,
             g.box_r,
-            *self._kernel_shapes,
+            *self.kernel_shapes,
             writable(spread),
             out,
         )

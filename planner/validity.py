@@ -43,9 +43,10 @@ from functools import cached_property
 import numpy as np
 
 from .errors import INVALID_INPUT, PlanningError
-from .kinematics import pair_points
+from .kernels import compiled, writable
+from .kinematics import pair_constants, pair_points
 from .layout import JOINT_COUNT, JOINTS_PER_ARM
-from .model import RobotModel
+from .model import FLANGE_FRAME, RobotModel
 from .scene import Scene, build_scene
 from .verification import (
     POSITION_TOLERANCE,
@@ -65,31 +66,13 @@ short, which 1 << 19 plans; the request's budget and deadline bound its time): o
 spent, an edge still uncertain counts as invalid. A clearance that the links keep only just,
 over many edges, then ends the search instead of subdividing every edge to the deepest level
 (a search is a filter: refusing an edge it could not certify is never unsafe)."""
-CERTIFY_BATCH = 2048
-"""Edges, and intervals of one subdivision level, certified in one round of numpy calls: a call
-that certifies many edges near the clearance works through them in rounds this large, each to
-its deepest level before the next, so its memory stays bounded however many there are."""
+CHECKPOINT_ROWS = 4096
+"""Configurations certified between two calls of the checkpoint: a call ends with the edge
+during which it reached them (one edge needs at most 7 (1 + 8 + 64 + 512) = 4095; at about
+0.7 us a configuration, the checkpoint is called every 3-6 ms)."""
 HAND_JOINT = 5
 """Index within an arm of joint 6, the only joint that changes the hand-forearm angle."""
 TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class _Intervals:
-    """Intervals of edges being certified: interval k lies on edge ``edge[k]`` (K,) from
-    ``start[k]`` (a fraction of the edge), with every pair's gap ``d_start``, ``d_end`` (P, K)
-    at its two ends."""
-
-    edge: np.ndarray
-    start: np.ndarray
-    d_start: np.ndarray
-    d_end: np.ndarray
-
-    def where(self, which: np.ndarray | slice) -> _Intervals:
-        """The intervals ``which`` (a mask or a slice over K)."""
-        return _Intervals(
-            self.edge[which], self.start[which], self.d_start[:, which], self.d_end[:, which]
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,97 +206,39 @@ class Validity:
         valid: np.ndarray,
     ) -> None:
         """Clear ``valid`` (M,) of the edges q0 -> q0 + step whose gaps cannot be certified to
-        stay >= ``clearance``; d0, d1 (P, M): every pair's gap at the ends. The edges are
-        worked through in rounds of at most :data:`CERTIFY_BATCH`, in order, so that the
-        memory of one round stays bounded however many edges are asked about."""
-        motion = self._scene.bounds(np.abs(step))  # (P, M)
-        edges = np.flatnonzero(valid)
-        for first in range(0, edges.size, CERTIFY_BATCH):
-            batch = edges[first : first + CERTIFY_BATCH]
-            self._certify_edges(q0, step, d0, d1, motion, batch, valid)
-
-    def _certify_edges(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        d0: np.ndarray,
-        d1: np.ndarray,
-        motion: np.ndarray,
-        edge: np.ndarray,
-        valid: np.ndarray,
-    ) -> None:
-        """:meth:`_certify` of the edges ``edge`` (indices into ``valid``); ``motion`` (P, M)
-        the pairs' motion bounds over each edge."""
-        whole = _Intervals(edge, np.zeros(edge.size), d0[:, edge], d1[:, edge])
-        self._refine(q0, step, motion, whole, 1.0, 0, valid)
-
-    def _refine(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        motion: np.ndarray,
-        intervals: _Intervals,
-        width: float,
-        depth: int,
-        valid: np.ndarray,
-    ) -> None:
-        """Certify ``intervals``, each ``width`` of its edge, at subdivision ``depth``. Those a
-        motion bound cannot certify are cut, :data:`CERTIFY_BATCH` at a time and each batch to
-        the deepest level before the next, so that the intervals alive at once stay bounded
-        however many a level has (breadth first, a whole level held every pair's gap at the
-        ends of all of them)."""
-        spread = width * motion[:, intervals.edge]
-        kept = (intervals.d_start + intervals.d_end - spread).min(axis=0) / 2
-        uncertain = intervals.where(kept < self.clearance)
-        if uncertain.edge.size and depth == MAX_SUBDIVISION_DEPTH:
-            valid[uncertain.edge] = False
-            return
-        for first in range(0, uncertain.edge.size, CERTIFY_BATCH):
-            batch = uncertain.where(slice(first, first + CERTIFY_BATCH))
-            self._subdivide(q0, step, motion, batch, width, depth, valid)
-
-    def _subdivide(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        motion: np.ndarray,
-        intervals: _Intervals,
-        width: float,
-        depth: int,
-        valid: np.ndarray,
-    ) -> None:
-        """Cut uncertain ``intervals`` (as :meth:`_refine` takes them) into
-        :data:`SUBDIVISIONS` pieces, check the configurations between them, and refine the
-        pieces one level down; an interval whose edge another has refused meanwhile is
-        dropped."""
-        intervals = intervals.where(valid[intervals.edge])
-        edge, start = intervals.edge, intervals.start
-        if edge.size == 0:
-            return
-        self._check()
-        rows = edge.size * (SUBDIVISIONS - 1)
-        if self._spent[0] + rows > MAX_CERTIFY_ROWS:
-            valid[edge] = False  # not certified within the checker's work bound
-            return
-        self._spent[0] += rows
-        pairs = motion.shape[0]
-        cuts = np.arange(1, SUBDIVISIONS) / SUBDIVISIONS
-        lam = start[:, None] + width * cuts[None, :]
-        q = (q0[edge][:, None] + lam[:, :, None] * step[edge][:, None]).reshape(-1, JOINT_COUNT)
-        inner = self._gaps(q).reshape(pairs, edge.size, -1)  # (P, E, 7)
-        valid[edge[(inner.min(axis=0) < self.clearance).any(axis=1)]] = False
-        ends = np.concatenate(
-            [intervals.d_start[:, :, None], inner, intervals.d_end[:, :, None]], axis=2
-        )
-        width /= SUBDIVISIONS
-        pieces = _Intervals(
-            np.repeat(edge, SUBDIVISIONS),
-            (start[:, None] + width * np.arange(SUBDIVISIONS)[None, :]).reshape(-1),
-            ends[:, :, :-1].reshape(pairs, -1),
-            ends[:, :, 1:].reshape(pairs, -1),
-        )
-        del ends, inner, q, lam
-        self._refine(q0, step, motion, pieces.where(valid[pieces.edge]), width, depth + 1, valid)
+        stay >= ``clearance``; d0, d1 (P, M): every pair's gap at the ends (compiled:
+        :func:`.kernels.edges.certify`, in calls of about :data:`CHECKPOINT_ROWS`
+        configurations with the checkpoint between them)."""
+        scene = self._scene
+        motion = scene.bounds(np.abs(step))  # (P, M)
+        rows, bases = pair_constants(self.model)
+        bodies, shapes = scene.kernel_bodies, scene.kernel_shapes
+        edges = compiled("edges")
+        q0, step = writable(q0), writable(step)
+        progress = np.zeros(2, dtype=np.int64)
+        while progress[edges.EDGE] < valid.size:
+            self._check()
+            edges.certify(
+                q0,
+                step,
+                d0,
+                d1,
+                motion,
+                self.clearance,
+                SUBDIVISIONS,
+                MAX_SUBDIVISION_DEPTH,
+                CHECKPOINT_ROWS,
+                MAX_CERTIFY_ROWS - self._spent[0],
+                rows,
+                bases,
+                *bodies,
+                FLANGE_FRAME,
+                scene.pair_table,
+                *shapes,
+                valid,
+                progress,
+            )
+            self._spent[0] += int(progress[edges.SPENT])
 
     def _gaps(self, q: np.ndarray) -> np.ndarray:
         """Shape (P, N): every pair's gap at configurations q (N, 14)."""
@@ -355,7 +280,7 @@ def _configurations(q: np.ndarray, name: str) -> np.ndarray:
 
 
 __all__ = [
-    "CERTIFY_BATCH",
+    "CHECKPOINT_ROWS",
     "HAND_JOINT",
     "MAX_CERTIFY_ROWS",
     "MAX_SUBDIVISION_DEPTH",

@@ -302,22 +302,22 @@ def test_clearance_must_be_at_least_zero_and_finite(clearance: float) -> None:
     assert error.value.code == INVALID_INPUT
 
 
-class _Counted(Validity):
-    """A checker that counts the configurations whose gaps it computes."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "counted", [0])
-
-    def _gaps(self, q: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
-        self.counted[0] += q.shape[0]  # type: ignore[attr-defined]
-        return super()._gaps(q, p)
-
-
-def test_rounds_of_subdivision_answer_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_calls_of_the_certification_answer_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The certification runs in calls of about CHECKPOINT_ROWS configurations, the checkpoint
+    called before each: cut into calls of one edge each, it gives the same answers."""
     validity = Validity.for_request(preset("dual-iiwa14"))
     q0, q1 = _edges(validity, 1.0, 9)
     whole = validity.edges(q0, q1)
-    monkeypatch.setattr(validity_module, "CERTIFY_BATCH", 5)
-    np.testing.assert_array_equal(Validity.for_request(preset("dual-iiwa14")).edges(q0, q1), whole)
+    calls: list[None] = []
+    monkeypatch.setattr(validity_module, "CHECKPOINT_ROWS", 1)
+    model = preset("dual-iiwa14")
+    cut = Validity(model, model.safety_distance, checkpoint=lambda: calls.append(None))
+    np.testing.assert_array_equal(cut.edges(q0, q1), whole)
     assert whole.any() and (~whole).any()
+    subdivided = 0
+    for k in range(q0.shape[0]):
+        alone = Validity.for_request(model)
+        alone.edges(q0[k : k + 1], q1[k : k + 1])
+        subdivided += alone._spent[0] > 0
+    assert subdivided > 1
+    assert len(calls) >= 1 + subdivided, "a call ends with each edge that was subdivided"

@@ -1,0 +1,178 @@
+"""Straight joint-space edges certified clear, compiled: the subdivision loop of
+:meth:`twinarm.planner.validity.Validity.edges` in one kernel.
+
+An edge ``q0 -> q0 + step`` (lam in [0, 1]) is certified on an interval of width ``w`` whose
+every pair keeps ``((d_start + d_end) - w B) / 2 >= clearance`` (its gaps at the interval's
+ends, its motion bound ``B`` over the whole edge). An interval that is not certified is cut
+into ``subdivisions`` pieces: the configurations between them are evaluated (every pair's gap,
+:func:`.pairs.primitives` and :func:`.pairs.pair_gaps`), and the edge is refused at the first
+of them with a pair below the clearance; else each piece is certified in turn, depth first,
+down to ``depth`` levels, past which an interval still uncertain refuses the edge. The answer
+does not depend on the order the intervals are visited in (an edge is accepted exactly when no
+interval of the whole tree fails), so the first failure ends the edge's work.
+
+A cut point is ``q0 + lam step`` with ``lam = start + w (c / subdivisions)``, and every sum is
+taken in the order written: the same bits as the numpy expressions of the same formulas.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .jit import callee, kernel
+from .pairs import pair_gaps, primitives
+
+EDGE, SPENT = range(2)
+"""Entries of :func:`certify`'s ``progress``: the next edge to certify, configurations
+evaluated by the call."""
+
+
+@callee
+def _kept(d_start, d_end, width, motion, clearance):
+    """Whether every pair (gaps d_start, d_end (P,) at an interval's ends, motion bounds (P,))
+    keeps ``clearance`` over an interval ``width`` of its edge."""
+    for p in range(d_start.size):
+        if not ((d_start[p] + d_end[p]) - width * motion[p]) / 2 >= clearance:
+            return False
+    return True
+
+
+@callee
+def _clear(gaps, clearance):
+    """Whether every gap of gaps (P, K) is at least ``clearance``."""
+    for p in range(gaps.shape[0]):
+        for k in range(gaps.shape[1]):
+            if not gaps[p, k] >= clearance:
+                return False
+    return True
+
+
+@kernel(
+    "void(float64[:, :], float64[:, :], float64[:, :], float64[:, :], float64[:, :], float64,"
+    " int64, int64, int64, int64, float64[:, :, :], float64[:, :, :], int64[:], int64[:, :],"
+    " float64[:, :, :], int64[:], float64[:, :, :], int64, int64[:, :], float64[:],"
+    " float64[:, :], float64[:, :], float64[:], boolean[:], int64[:])"
+)
+def certify(
+    q0,
+    step,
+    d0,
+    d1,
+    motion,
+    clearance,
+    subdivisions,
+    depth,
+    allowance,
+    budget,
+    constants,
+    bases,
+    cap_arm,
+    cap_frames,
+    cap_offsets,
+    box_arm,
+    box_pose,
+    flange,
+    pairs,
+    cap_radius,
+    box_half,
+    plane_normal,
+    plane_offset,
+    valid,
+    progress,
+):
+    """Clear ``valid[e]`` of the edges ``q0[e] -> q0[e] + step[e]`` (each (M, 14), rad) that
+    cannot be certified, from edge ``progress[EDGE]`` on; edges already invalid are skipped.
+
+    d0, d1, motion (P, M): every pair's gap at the edges' ends and its motion bound over each
+    edge (model units). The scene: the chains' constants (2, 7, 5) and bases (2, 3, 4), the
+    bodies and shapes as :func:`.pairs.primitives` and :func:`.pairs.pair_gaps` take them.
+    The call stops after the edge during which it has evaluated ``allowance`` configurations
+    (so that its caller can check the clock); ``budget``: the configurations it may evaluate
+    at most, past which an edge that needs more is refused. On return ``progress`` holds the
+    next edge to certify (M when done) and the configurations evaluated."""
+    count, joints = q0.shape
+    cuts = subdivisions - 1
+    q = np.empty((cuts, joints))
+    cap_a = np.empty((3, cap_arm.size, cuts))
+    cap_d = np.empty((3, cap_arm.size, cuts))
+    box_c = np.empty((3, box_arm.size, cuts))
+    box_r = np.empty((3, 3, box_arm.size, cuts))
+    inner = np.empty((d0.shape[0], cuts))
+    no_points = np.empty((0, 0, 2, 3))  # the closest points pair_gaps can give: not asked for
+    ends = np.empty((depth + 1, subdivisions + 1, d0.shape[0]))
+    child = np.zeros(depth + 1, dtype=np.int64)
+    start = np.zeros(depth + 1)
+    width = np.ones(depth + 1)
+    spent = 0
+    e = progress[EDGE]
+    while e < count and spent < allowance:
+        if not valid[e]:
+            e += 1
+            continue
+        for p in range(d0.shape[0]):
+            ends[0, 0, p] = d0[p, e]
+            ends[0, 1, p] = d1[p, e]
+        # Level L holds the ends of the pieces of the interval of level L - 1 being certified
+        # (level 0: the whole edge, one piece); child[L] is the next piece to certify.
+        level, child[0] = 0, 0
+        while level >= 0 and valid[e]:
+            c = child[level]
+            if c == (1 if level == 0 else subdivisions):
+                level -= 1
+                continue
+            child[level] = c + 1
+            if _kept(ends[level, c], ends[level, c + 1], width[level], motion[:, e], clearance):
+                continue
+            if level == depth or spent + cuts > budget:
+                valid[e] = False
+                continue
+            spent += cuts
+            here = start[level] + width[level] * c
+            for k in range(cuts):
+                lam = here + width[level] * ((k + 1) / subdivisions)
+                for j in range(joints):
+                    q[k, j] = q0[e, j] + lam * step[e, j]
+            primitives(
+                q,
+                constants,
+                bases,
+                cap_arm,
+                cap_frames,
+                cap_offsets,
+                box_arm,
+                box_pose,
+                flange,
+                cap_a,
+                cap_d,
+                box_c,
+                box_r,
+            )
+            pair_gaps(
+                pairs,
+                cap_a,
+                cap_d,
+                box_c,
+                box_r,
+                cap_radius,
+                box_half,
+                plane_normal,
+                plane_offset,
+                inner,
+                no_points,
+            )
+            if not _clear(inner, clearance):
+                valid[e] = False
+                continue
+            below = level + 1
+            for p in range(d0.shape[0]):
+                ends[below, 0, p] = ends[level, c, p]
+                ends[below, subdivisions, p] = ends[level, c + 1, p]
+                for k in range(cuts):
+                    ends[below, k + 1, p] = inner[p, k]
+            level, child[below] = below, 0
+            start[below], width[below] = here, width[level - 1] / subdivisions
+        e += 1
+    progress[EDGE], progress[SPENT] = e, spent
+
+
+__all__ = ["EDGE", "SPENT", "certify"]

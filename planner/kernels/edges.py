@@ -1,15 +1,24 @@
 """Straight joint-space edges certified clear, compiled: the subdivision loop of
 :meth:`twinarm.planner.validity.Validity.edges` in one kernel.
 
-An edge ``q0 -> q0 + step`` (lam in [0, 1]) is certified on an interval of width ``w`` whose
-every pair keeps ``((d_start + d_end) - w B) / 2 >= clearance`` (its gaps at the interval's
-ends, its motion bound ``B`` over the whole edge). An interval that is not certified is cut
-into ``subdivisions`` pieces: the configurations between them are evaluated (every pair's gap,
-:func:`.pairs.primitives` and :func:`.pairs.pair_gaps`), and the edge is refused at the first
-of them with a pair below the clearance; else each piece is certified in turn, depth first,
-down to ``depth`` levels, past which an interval still uncertain refuses the edge. The answer
-does not depend on the order the intervals are visited in (an edge is accepted exactly when no
-interval of the whole tree fails), so the first failure ends the edge's work.
+An edge ``q0 -> q0 + step`` (lam in [0, 1]) is certified for a pair on an interval of width
+``w`` where the pair keeps ``((d_start + d_end) - w B) / 2 >= clearance`` (its gaps at the
+interval's ends, its motion bound ``B`` over the whole edge). An interval on which some pair is
+not certified is cut into ``subdivisions`` pieces: the configurations between them are
+evaluated (:func:`.pairs.primitives`, then :func:`.pairs.pair_gaps` of the pairs not
+certified), and the edge is refused at the first of them with such a pair below the clearance;
+else each piece is certified in turn, depth first, down to ``depth`` levels, past which an
+interval still uncertain refuses the edge.
+
+Two things make this cheaper than certifying every pair at every cut point, and neither changes
+an answer:
+
+* The first failure ends the edge's work: an edge is accepted exactly when no interval of the
+  whole tree fails, whatever the order they are visited in.
+* A pair certified on an interval is not evaluated on its pieces: the bound says that its gap
+  stays above ``max(d_start - B t, d_end - B (w - t))`` at ``t`` into the interval, so at the
+  cut points too, and the pieces' bounds, from gaps above those lines, are no lower. (Were the
+  pieces checked for it anyway, they would pass, to within the rounding of the gaps.)
 
 A cut point is ``q0 + lam step`` with ``lam = start + w (c / subdivisions)``, and every sum is
 taken in the order written: the same bits as the numpy expressions of the same formulas.
@@ -28,21 +37,27 @@ evaluated by the call."""
 
 
 @callee
-def _kept(d_start, d_end, width, motion, clearance):
-    """Whether every pair (gaps d_start, d_end (P,) at an interval's ends, motion bounds (P,))
-    keeps ``clearance`` over an interval ``width`` of its edge."""
-    for p in range(d_start.size):
-        if not ((d_start[p] + d_end[p]) - width * motion[p]) / 2 >= clearance:
-            return False
-    return True
+def _uncertain(ends, c, width, motion, clearance, pairs, count, out):
+    """The pairs of ``pairs[:count]`` (rows of a pair table) not certified on piece c of a level
+    (their gaps ``ends[c, row]`` and ``ends[c + 1, row]`` at its ends, its width ``width``,
+    motion bounds ``motion[row]``), written to the first rows of ``out``; their count."""
+    found = 0
+    for k in range(count):
+        row = pairs[k, 3]
+        if not ((ends[c, row] + ends[c + 1, row]) - width * motion[row]) / 2 >= clearance:
+            for i in range(4):
+                out[found, i] = pairs[k, i]
+            found += 1
+    return found
 
 
 @callee
-def _clear(gaps, clearance):
-    """Whether every gap of gaps (P, K) is at least ``clearance``."""
-    for p in range(gaps.shape[0]):
-        for k in range(gaps.shape[1]):
-            if not gaps[p, k] >= clearance:
+def _clear(gaps, pairs, count, clearance):
+    """Whether every gap of gaps (P, K) in the rows of ``pairs[:count]`` is at least
+    ``clearance``."""
+    for k in range(count):
+        for n in range(gaps.shape[1]):
+            if not gaps[pairs[k, 3], n] >= clearance:
                 return False
     return True
 
@@ -85,11 +100,12 @@ def certify(
 
     d0, d1, motion (P, M): every pair's gap at the edges' ends and its motion bound over each
     edge (model units). The scene: the chains' constants (2, 7, 5) and bases (2, 3, 4), the
-    bodies and shapes as :func:`.pairs.primitives` and :func:`.pairs.pair_gaps` take them.
-    The call stops after the edge during which it has evaluated ``allowance`` configurations
-    (so that its caller can check the clock); ``budget``: the configurations it may evaluate
-    at most, past which an edge that needs more is refused. On return ``progress`` holds the
-    next edge to certify (M when done) and the configurations evaluated."""
+    bodies, the pair table (P, 4) and the shapes as :func:`.pairs.primitives` and
+    :func:`.pairs.pair_gaps` take them. The call stops after the edge during which it has
+    evaluated ``allowance`` configurations (so that its caller can check the clock);
+    ``budget``: the configurations it may evaluate at most, past which an edge that needs more
+    is refused. On return ``progress`` holds the next edge to certify (M when done) and the
+    configurations evaluated."""
     count, joints = q0.shape
     cuts = subdivisions - 1
     q = np.empty((cuts, joints))
@@ -99,7 +115,14 @@ def certify(
     box_r = np.empty((3, 3, box_arm.size, cuts))
     inner = np.empty((d0.shape[0], cuts))
     no_points = np.empty((0, 0, 2, 3))  # the closest points pair_gaps can give: not asked for
+    # Level L: the pieces of the interval of level L - 1 being certified (level 0: the whole
+    # edge, one piece), the gaps at their ends (by pair row) of the pairs not certified on that
+    # interval, those pairs (their rows of the table), the next piece to certify.
     ends = np.empty((depth + 1, subdivisions + 1, d0.shape[0]))
+    table = np.empty((depth + 2, pairs.shape[0], 4), dtype=np.int64)
+    table[0] = pairs
+    active = np.zeros(depth + 2, dtype=np.int64)
+    active[0] = pairs.shape[0]
     child = np.zeros(depth + 1, dtype=np.int64)
     start = np.zeros(depth + 1)
     width = np.ones(depth + 1)
@@ -112,8 +135,6 @@ def certify(
         for p in range(d0.shape[0]):
             ends[0, 0, p] = d0[p, e]
             ends[0, 1, p] = d1[p, e]
-        # Level L holds the ends of the pieces of the interval of level L - 1 being certified
-        # (level 0: the whole edge, one piece); child[L] is the next piece to certify.
         level, child[0] = 0, 0
         while level >= 0 and valid[e]:
             c = child[level]
@@ -121,7 +142,18 @@ def certify(
                 level -= 1
                 continue
             child[level] = c + 1
-            if _kept(ends[level, c], ends[level, c + 1], width[level], motion[:, e], clearance):
+            below = level + 1
+            uncertain = _uncertain(
+                ends[level],
+                c,
+                width[level],
+                motion[:, e],
+                clearance,
+                table[level],
+                active[level],
+                table[below],
+            )
+            if uncertain == 0:
                 continue
             if level == depth or spent + cuts > budget:
                 valid[e] = False
@@ -148,7 +180,7 @@ def certify(
                 box_r,
             )
             pair_gaps(
-                pairs,
+                table[below, :uncertain],
                 cap_a,
                 cap_d,
                 box_c,
@@ -160,15 +192,16 @@ def certify(
                 inner,
                 no_points,
             )
-            if not _clear(inner, clearance):
+            if not _clear(inner, table[below], uncertain, clearance):
                 valid[e] = False
                 continue
-            below = level + 1
-            for p in range(d0.shape[0]):
-                ends[below, 0, p] = ends[level, c, p]
-                ends[below, subdivisions, p] = ends[level, c + 1, p]
-                for k in range(cuts):
-                    ends[below, k + 1, p] = inner[p, k]
+            for k in range(uncertain):
+                row = table[below, k, 3]
+                ends[below, 0, row] = ends[level, c, row]
+                ends[below, subdivisions, row] = ends[level, c + 1, row]
+                for n in range(cuts):
+                    ends[below, n + 1, row] = inner[row, n]
+            active[below] = uncertain
             level, child[below] = below, 0
             start[below], width[below] = here, width[level - 1] / subdivisions
         e += 1

@@ -28,9 +28,12 @@ An edge ``q0 -> q1`` is the joint-space line ``q0 + lam (q1 - q0)``, lam in [0, 
   :func:`~twinarm.planner.verification.closest_approach`: a pair whose gap is ``d0, d1`` at the
   ends of an interval of width ``w`` of an edge with the pair's bound ``B`` over the whole edge
   (:meth:`~twinarm.planner.scene.Scene.bounds`) keeps ``(d0 + d1 - w B) / 2``; the interval is
-  safe if every pair keeps ``clearance``. Uncertain intervals of all edges at once are cut
-  into :data:`SUBDIVISIONS` pieces, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after which an
-  edge still uncertain is refused; an edge with a cut point below ``clearance`` is refused at once.
+  safe if every pair keeps ``clearance``. An uncertain interval is cut into
+  :data:`SUBDIVISIONS` pieces, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after which an
+  edge still uncertain is refused; an edge with a cut point below ``clearance`` is refused at
+  once. One compiled kernel does it edge by edge (:func:`.kernels.edges.certify`: depth first,
+  the first failure ends the edge, a pair certified on an interval is not evaluated on its
+  pieces).
 """
 
 from __future__ import annotations
@@ -147,6 +150,11 @@ class Validity:
         return least_hand_cosines(self.model)
 
     @cached_property
+    def _hands_limited(self) -> bool:
+        """Whether an arm has a hand-forearm limit."""
+        return not bool(np.all(np.isneginf(self._least_hand_cosines)))
+
+    @cached_property
     def _hand_dips(self) -> tuple[tuple[int, float], ...]:
         """Per arm with a hand limit that joint 6 can break: (column of joint 6 in q, theta_6 of
         the cosine's minima modulo 2 pi, rad)."""
@@ -184,45 +192,30 @@ class Validity:
                 INVALID_INPUT,
                 f"q0 and q1 must have the same shape, got {list(q0.shape)} and {list(q1.shape)}",
             )
-        count = q0.shape[0]
         self._check()
-        ends = np.concatenate([q0, q1])
-        p = self._points(ends)
-        gaps = self._gaps(ends)  # (P, 2M)
-        least = gaps.min(axis=0) if gaps.shape[0] else np.full(2 * count, np.inf)
-        ends_ok = self._in_limits(ends) & self._hands_ok(p) & (least >= self.clearance)
-        valid = ends_ok[:count] & ends_ok[count:] & self._hand_path_ok(q0, q1)
-        step = q1 - q0
-        if gaps.shape[0]:
-            self._certify(q0, step, gaps[:, :count], gaps[:, count:], valid)
+        valid = self._in_limits(q0) & self._in_limits(q1) & self._hand_path_ok(q0, q1)
+        if self._hands_limited:
+            valid &= self._hands_ok(self._points(q0)) & self._hands_ok(self._points(q1))
+        self._certify(q0, q1, valid)
         return valid
 
-    def _certify(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        d0: np.ndarray,
-        d1: np.ndarray,
-        valid: np.ndarray,
-    ) -> None:
-        """Clear ``valid`` (M,) of the edges q0 -> q0 + step whose gaps cannot be certified to
-        stay >= ``clearance``; d0, d1 (P, M): every pair's gap at the ends (compiled:
-        :func:`.kernels.edges.certify`, in calls of about :data:`CHECKPOINT_ROWS`
-        configurations with the checkpoint between them)."""
+    def _certify(self, q0: np.ndarray, q1: np.ndarray, valid: np.ndarray) -> None:
+        """Clear ``valid`` (M,) of the edges q0 -> q1 (each (M, 14), rad) with an end closer
+        than ``clearance`` or gaps that cannot be certified to stay >= ``clearance``
+        (compiled: :func:`.kernels.edges.certify`, in calls of about :data:`CHECKPOINT_ROWS`
+        configurations, the checkpoint called between them)."""
         scene = self._scene
+        q0, q1 = writable(q0), writable(q1)
+        step = q1 - q0
         motion = scene.bounds(np.abs(step))  # (P, M)
         rows, bases = pair_constants(self.model)
-        bodies, shapes = scene.kernel_bodies, scene.kernel_shapes
         edges = compiled("edges")
-        q0, step = writable(q0), writable(step)
         progress = np.zeros(2, dtype=np.int64)
-        while progress[edges.EDGE] < valid.size:
-            self._check()
+        while True:
             edges.certify(
                 q0,
+                q1,
                 step,
-                d0,
-                d1,
                 motion,
                 self.clearance,
                 SUBDIVISIONS,
@@ -231,14 +224,17 @@ class Validity:
                 MAX_CERTIFY_ROWS - self._spent[0],
                 rows,
                 bases,
-                *bodies,
+                *scene.kernel_bodies,
                 FLANGE_FRAME,
                 scene.pair_table,
-                *shapes,
+                *scene.kernel_shapes,
                 valid,
                 progress,
             )
             self._spent[0] += int(progress[edges.SPENT])
+            if progress[edges.EDGE] == valid.size:
+                return
+            self._check()
 
     def _gaps(self, q: np.ndarray) -> np.ndarray:
         """Shape (P, N): every pair's gap at configurations q (N, 14)."""
@@ -255,7 +251,7 @@ class Validity:
 
     def _hands_ok(self, p: np.ndarray) -> np.ndarray:
         """Shape (N,) bool: both hand-forearm angles of points p (N, 2, 5, 3) within limits."""
-        if np.all(np.isneginf(self._least_hand_cosines)):
+        if not self._hands_limited:
             return np.ones(p.shape[0], dtype=bool)
         return np.asarray((hand_direction_cosines(p) >= self._least_hand_cosines).all(axis=1))
 

@@ -62,17 +62,72 @@ def _clear(gaps, pairs, count, clearance):
     return True
 
 
+@callee
+def _evaluate(
+    q,
+    constants,
+    bases,
+    cap_arm,
+    cap_frames,
+    cap_offsets,
+    box_arm,
+    box_pose,
+    flange,
+    pairs,
+    cap_radius,
+    box_half,
+    plane_normal,
+    plane_offset,
+    cap_a,
+    cap_d,
+    box_c,
+    box_r,
+    out,
+    no_points,
+):
+    """The gaps out (P, N) (at the pairs' rows) of the pairs ``pairs`` at configurations q
+    (N, 14): their primitives (cap_a ... box_r, each with N columns) then their gaps
+    (no_points: an empty (0, 0, 2, 3), no closest points)."""
+    primitives(
+        q,
+        constants,
+        bases,
+        cap_arm,
+        cap_frames,
+        cap_offsets,
+        box_arm,
+        box_pose,
+        flange,
+        cap_a,
+        cap_d,
+        box_c,
+        box_r,
+    )
+    pair_gaps(
+        pairs,
+        cap_a,
+        cap_d,
+        box_c,
+        box_r,
+        cap_radius,
+        box_half,
+        plane_normal,
+        plane_offset,
+        out,
+        no_points,
+    )
+
+
 @kernel(
-    "void(float64[:, :], float64[:, :], float64[:, :], float64[:, :], float64[:, :], float64,"
-    " int64, int64, int64, int64, float64[:, :, :], float64[:, :, :], int64[:], int64[:, :],"
+    "void(float64[:, :], float64[:, :], float64[:, :], float64[:, :], float64, int64, int64,"
+    " int64, int64, float64[:, :, :], float64[:, :, :], int64[:], int64[:, :],"
     " float64[:, :, :], int64[:], float64[:, :, :], int64, int64[:, :], float64[:],"
     " float64[:, :], float64[:, :], float64[:], boolean[:], int64[:])"
 )
 def certify(
     q0,
+    q1,
     step,
-    d0,
-    d1,
     motion,
     clearance,
     subdivisions,
@@ -95,17 +150,17 @@ def certify(
     valid,
     progress,
 ):
-    """Clear ``valid[e]`` of the edges ``q0[e] -> q0[e] + step[e]`` (each (M, 14), rad) that
-    cannot be certified, from edge ``progress[EDGE]`` on; edges already invalid are skipped.
+    """Clear ``valid[e]`` of the edges ``q0[e] -> q1[e]`` (each (M, 14), rad; ``step = q1 - q0``)
+    with a pair closer than ``clearance`` at an end or that cannot be certified, from edge
+    ``progress[EDGE]`` on; edges already invalid are skipped.
 
-    d0, d1, motion (P, M): every pair's gap at the edges' ends and its motion bound over each
-    edge (model units). The scene: the chains' constants (2, 7, 5) and bases (2, 3, 4), the
-    bodies, the pair table (P, 4) and the shapes as :func:`.pairs.primitives` and
-    :func:`.pairs.pair_gaps` take them. The call stops after the edge during which it has
-    evaluated ``allowance`` configurations (so that its caller can check the clock);
-    ``budget``: the configurations it may evaluate at most, past which an edge that needs more
-    is refused. On return ``progress`` holds the next edge to certify (M when done) and the
-    configurations evaluated."""
+    motion (P, M): every pair's motion bound over each edge (model units). The scene: the
+    chains' constants (2, 7, 5) and bases (2, 3, 4), the bodies, the pair table (P, 4) and the
+    shapes as :func:`.pairs.primitives` and :func:`.pairs.pair_gaps` take them. The call stops
+    after the edge during which it has evaluated ``allowance`` configurations between edge ends
+    (so that its caller can check the clock); ``budget``: the configurations it may evaluate
+    there at most, past which an edge that needs more is refused. On return ``progress`` holds
+    the next edge to certify (M when done) and the configurations evaluated."""
     count, joints = q0.shape
     cuts = subdivisions - 1
     q = np.empty((cuts, joints))
@@ -113,12 +168,12 @@ def certify(
     cap_d = np.empty((3, cap_arm.size, cuts))
     box_c = np.empty((3, box_arm.size, cuts))
     box_r = np.empty((3, 3, box_arm.size, cuts))
-    inner = np.empty((d0.shape[0], cuts))
+    inner = np.empty((pairs.shape[0], cuts))
     no_points = np.empty((0, 0, 2, 3))  # the closest points pair_gaps can give: not asked for
     # Level L: the pieces of the interval of level L - 1 being certified (level 0: the whole
     # edge, one piece), the gaps at their ends (by pair row) of the pairs not certified on that
     # interval, those pairs (their rows of the table), the next piece to certify.
-    ends = np.empty((depth + 1, subdivisions + 1, d0.shape[0]))
+    ends = np.empty((depth + 1, subdivisions + 1, pairs.shape[0]))
     table = np.empty((depth + 2, pairs.shape[0], 4), dtype=np.int64)
     table[0] = pairs
     active = np.zeros(depth + 2, dtype=np.int64)
@@ -132,9 +187,37 @@ def certify(
         if not valid[e]:
             e += 1
             continue
-        for p in range(d0.shape[0]):
-            ends[0, 0, p] = d0[p, e]
-            ends[0, 1, p] = d1[p, e]
+        for j in range(joints):
+            q[0, j], q[1, j] = q0[e, j], q1[e, j]
+        _evaluate(
+            q[:2],
+            constants,
+            bases,
+            cap_arm,
+            cap_frames,
+            cap_offsets,
+            box_arm,
+            box_pose,
+            flange,
+            pairs,
+            cap_radius,
+            box_half,
+            plane_normal,
+            plane_offset,
+            cap_a[:, :, :2],
+            cap_d[:, :, :2],
+            box_c[:, :, :2],
+            box_r[:, :, :, :2],
+            inner[:, :2],
+            no_points,
+        )
+        if not _clear(inner[:, :2], pairs, pairs.shape[0], clearance):
+            valid[e] = False
+            e += 1
+            continue
+        for p in range(pairs.shape[0]):
+            ends[0, 0, p] = inner[p, 0]
+            ends[0, 1, p] = inner[p, 1]
         level, child[0] = 0, 0
         while level >= 0 and valid[e]:
             c = child[level]
@@ -164,7 +247,7 @@ def certify(
                 lam = here + width[level] * ((k + 1) / subdivisions)
                 for j in range(joints):
                     q[k, j] = q0[e, j] + lam * step[e, j]
-            primitives(
+            _evaluate(
                 q,
                 constants,
                 bases,
@@ -174,21 +257,15 @@ def certify(
                 box_arm,
                 box_pose,
                 flange,
-                cap_a,
-                cap_d,
-                box_c,
-                box_r,
-            )
-            pair_gaps(
                 table[below, :uncertain],
-                cap_a,
-                cap_d,
-                box_c,
-                box_r,
                 cap_radius,
                 box_half,
                 plane_normal,
                 plane_offset,
+                cap_a,
+                cap_d,
+                box_c,
+                box_r,
                 inner,
                 no_points,
             )

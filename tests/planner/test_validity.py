@@ -304,7 +304,8 @@ def test_clearance_must_be_at_least_zero_and_finite(clearance: float) -> None:
 
 def test_calls_of_the_certification_answer_as_one(monkeypatch: pytest.MonkeyPatch) -> None:
     """The certification runs in calls of about CHECKPOINT_ROWS configurations, the checkpoint
-    called before each: cut into calls of one edge each, it gives the same answers."""
+    called at the question and between calls: cut into calls of one subdivided edge each, it
+    gives the same answers."""
     validity = Validity.for_request(preset("dual-iiwa14"))
     q0, q1 = _edges(validity, 1.0, 9)
     whole = validity.edges(q0, q1)
@@ -320,4 +321,4 @@ def test_calls_of_the_certification_answer_as_one(monkeypatch: pytest.MonkeyPatc
         alone.edges(q0[k : k + 1], q1[k : k + 1])
         subdivided += alone._spent[0] > 0
     assert subdivided > 1
-    assert len(calls) >= 1 + subdivided, "a call ends with each edge that was subdivided"
+    assert len(calls) >= subdivided, "a call ends with each edge that was subdivided"

@@ -53,7 +53,9 @@ GOAL_BIAS = 0.05
 MAX_ITERATIONS = 20_000
 """Iterations (sample, extend, connect) before :func:`connect` gives up, whatever the budget."""
 MAX_NODES = 50_000
-"""Capacity of each tree (nodes, preallocated); a full tree ends the search."""
+"""Capacity of each tree (nodes); a full tree ends the search."""
+INITIAL_ROWS = 256
+"""Nodes a tree has room for before its arrays first grow (most searches end below it)."""
 
 SHORTCUT_ROUNDS = 10
 """Rounds of random shortcuts (one validity call each) after the greedy pass."""
@@ -105,28 +107,31 @@ def path_time(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndar
 
 @dataclass
 class _Tree:
-    """A search tree in a preallocated array: ``nodes`` (capacity, D) rad, ``parents``
-    (capacity,) index of each node's parent (-1 for the root), ``count`` nodes used,
-    ``root_failures`` extensions from the root refused in a row."""
+    """A search tree: ``nodes`` (rows, D) rad of which ``count`` are used, ``parents`` (rows,)
+    index of each node's parent (-1 for the root), room for ``capacity`` nodes in all (the
+    arrays grow as nodes are added, by doubling), ``root_failures`` extensions from the root
+    refused in a row."""
 
     nodes: np.ndarray
     parents: np.ndarray
     count: int
+    capacity: int
     root_failures: int = 0
 
     @classmethod
     def rooted_at(cls, root: np.ndarray, capacity: int) -> _Tree:
-        nodes = np.empty((capacity, root.shape[0]))
+        rows = min(capacity, INITIAL_ROWS)
+        nodes = np.empty((rows, root.shape[0]))
         nodes[0] = root
-        parents = np.full(capacity, -1, dtype=np.int64)
-        return cls(nodes, parents, 1)
+        parents = np.full(rows, -1, dtype=np.int64)
+        return cls(nodes, parents, 1, capacity)
 
     @property
     def root(self) -> np.ndarray:
         return self.nodes[0]
 
     def room(self) -> int:
-        return self.nodes.shape[0] - self.count
+        return self.capacity - self.count
 
     def nearest(self, q: np.ndarray, weights: np.ndarray) -> int:
         """Index of the node nearest q (D,) in the weighted Euclidean metric."""
@@ -137,6 +142,13 @@ class _Tree:
         """Append chain (n, D) as a path of nodes hanging from ``parent``; the last one's index."""
         n = chain.shape[0]
         first = self.count
+        if first + n > self.nodes.shape[0]:
+            rows = min(self.capacity, max(2 * self.nodes.shape[0], first + n))
+            nodes = np.empty((rows, self.nodes.shape[1]))
+            nodes[:first] = self.nodes[:first]
+            parents = np.full(rows, -1, dtype=np.int64)
+            parents[:first] = self.parents[:first]
+            self.nodes, self.parents = nodes, parents
         self.nodes[first : first + n] = chain
         self.parents[first] = parent
         self.parents[first + 1 : first + n] = np.arange(first, first + n - 1)
@@ -574,6 +586,7 @@ __all__ = [
     "ESCAPE_SHARES",
     "EXTEND_STEPS",
     "GOAL_BIAS",
+    "INITIAL_ROWS",
     "MAX_ITERATIONS",
     "MAX_NODES",
     "MIN_GAIN",

@@ -501,7 +501,7 @@ def _shortcut_round(
     first, second, a, b = first[useful], second[useful], a[useful], b[useful]
     if first.size == 0:
         return None
-    elapsed = np.r_[0.0, np.cumsum(times)]
+    elapsed = np.concatenate([[0.0], np.cumsum(times)])
     old = elapsed[second + 1] - elapsed[first]
     new = (
         piece_times(path[first], a, velocity, acceleration)
@@ -551,7 +551,7 @@ def _shortcuts_valid(
     tail = ~np.all(b[which] == path[second[which] + 1], axis=1)
     q0 = np.vstack([a[which], path[first[which][head]], b[which][tail]])
     q1 = np.vstack([b[which], a[which][head], path[second[which][tail] + 1]])
-    owner = np.r_[np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)]
+    owner = np.concatenate([np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)])
     valid = np.ones(which.size, dtype=bool)
     np.logical_and.at(valid, owner, np.asarray(validity.edges(q0, q1), dtype=bool))
     return valid
@@ -567,7 +567,7 @@ def _candidates(
     candidates remove vertices (each one a stop of the motion) rather than move them."""
     pieces = path.shape[0] - 1
     lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    along = np.r_[0.0, np.cumsum(lengths)]
+    along = np.concatenate([[0.0], np.cumsum(lengths)])
     positions = np.sort(rng.uniform(0.0, along[-1], size=(batch, 2)), axis=1)
     piece = np.clip(np.searchsorted(along, positions, side="right") - 1, 0, pieces - 1)
     share = (positions - along[piece]) / np.where(lengths[piece] > 0, lengths[piece], 1.0)

@@ -62,8 +62,8 @@ SHORTCUT_ROUNDS = 10
 SHORTCUT_BATCH = 24
 """Candidate shortcuts drawn per round."""
 SHORTCUT_CHECKS = 12
-"""Candidates of a round that save most time, checked in its one validity call (long
-candidates near the other arm are the expensive ones to certify)."""
+"""Candidates of a round that save most time, checked (long candidates near the other arm are
+the expensive ones to certify)."""
 SHORTCUT_STALL_ROUNDS = 3
 """Consecutive rounds without an improvement after which shortcutting stops early."""
 VERTEX_SHARE = 0.5
@@ -395,14 +395,17 @@ def shortcut(
        edge (all candidates in one validity call).
     3. ``rounds`` rounds of random shortcuts (``np.random.default_rng(seed)``): ``batch``
        candidate pairs of points of the path per round (an end a vertex with probability
-       :data:`VERTEX_SHARE`); the :data:`SHORTCUT_CHECKS` that would save most time are
-       checked in one validity call and the valid ones that save most and do not overlap are
-       applied. Stops early after
+       :data:`VERTEX_SHARE`); of the :data:`SHORTCUT_CHECKS` that would save most time, the
+       valid ones that save most and do not overlap are applied. Their new pieces ``a -> b``
+       are checked in one validity call; then, most saving first, the outer pieces of each
+       whose new piece is valid and that overlaps none applied, one call each (a candidate
+       whose new piece is refused, or that overlaps one applied, needs no more: the outer
+       pieces, along the path near the other arm, cost most to certify). Stops early after
        :data:`SHORTCUT_STALL_ROUNDS` rounds without a gain.
     4. Collinear vertices are dropped again.
 
-    The work is bounded by ``rounds`` (at most ``rounds`` + K + 2 validity calls), not by the
-    clock, so the same input and seed always give the same bits.
+    The work is bounded by ``rounds`` (at most ``rounds`` (1 + ``checks``) + K + 2 validity
+    calls), not by the clock, so the same input and seed always give the same bits.
 
     Args:
         waypoints: shape (K, D), rad, K >= 2.
@@ -513,15 +516,17 @@ def _shortcut_round(
     if promising.size == 0:
         return None
     promising = promising[np.argsort(-gain[promising], kind="stable")[:checks]]
-    chosen = promising[_shortcuts_valid(path, validity, first, second, a, b, promising)]
-    if chosen.size == 0:
-        return None
+    middle = np.asarray(validity.edges(a[promising], b[promising]), dtype=bool)
     taken = np.zeros(pieces, dtype=bool)
     applied = []
-    for c in chosen[np.argsort(-gain[chosen], kind="stable")]:
-        if not taken[first[c] : second[c] + 1].any():
+    for c in promising[middle]:
+        if taken[first[c] : second[c] + 1].any():
+            continue  # overlaps one that saves more: never applied, valid or not
+        if _outer_pieces_valid(path, validity, int(first[c]), int(second[c]), a[c], b[c]):
             taken[first[c] : second[c] + 1] = True
             applied.append(int(c))
+    if not applied:
+        return None
     result = path
     for c in sorted(applied, key=lambda k: int(first[k]), reverse=True):
         inner = [
@@ -533,28 +538,26 @@ def _shortcut_round(
     return result
 
 
-def _shortcuts_valid(
+def _outer_pieces_valid(
     path: np.ndarray,
     validity: EdgeChecker,
-    first: np.ndarray,
-    second: np.ndarray,
+    first: int,
+    second: int,
     a: np.ndarray,
     b: np.ndarray,
-    which: np.ndarray,
-) -> np.ndarray:
-    """Shape (len(which),) bool: the shortcuts ``which`` keep every edge valid. A shortcut
-    replaces the path from vertex ``first`` to vertex ``second + 1`` by the pieces
-    ``path[first] -> a -> b -> path[second + 1]``; all their pieces that are not zero-length are
-    checked in one validity call (the outer two lie on valid pieces, but the certification of
-    a piece is not inherited by its parts)."""
-    head = ~np.all(a[which] == path[first[which]], axis=1)
-    tail = ~np.all(b[which] == path[second[which] + 1], axis=1)
-    q0 = np.vstack([a[which], path[first[which][head]], b[which][tail]])
-    q1 = np.vstack([b[which], a[which][head], path[second[which][tail] + 1]])
-    owner = np.concatenate([np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)])
-    valid = np.ones(which.size, dtype=bool)
-    np.logical_and.at(valid, owner, np.asarray(validity.edges(q0, q1), dtype=bool))
-    return valid
+) -> bool:
+    """Whether the outer pieces ``path[first] -> a`` and ``b -> path[second + 1]`` of the
+    shortcut ``a -> b`` (each (D,)) are valid, those that are not zero-length checked in one
+    validity call (they lie on valid pieces of the path, but the certification of a piece is
+    not inherited by its parts)."""
+    q0 = [q for q, keep in ((path[first], not np.array_equal(a, path[first])),) if keep]
+    q1 = [a] if q0 else []
+    if not np.array_equal(b, path[second + 1]):
+        q0.append(b)
+        q1.append(path[second + 1])
+    if not q0:
+        return True
+    return bool(np.asarray(validity.edges(np.stack(q0), np.stack(q1)), dtype=bool).all())
 
 
 def _candidates(

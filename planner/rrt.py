@@ -506,11 +506,10 @@ def _shortcut_round(
         return None
     elapsed = np.concatenate([[0.0], np.cumsum(times)])
     old = elapsed[second + 1] - elapsed[first]
-    new = (
-        piece_times(path[first], a, velocity, acceleration)
-        + piece_times(a, b, velocity, acceleration)
-        + piece_times(b, path[second + 1], velocity, acceleration)
+    to_a, a_to_b, from_b = piece_times(
+        np.stack([path[first], a, b]), np.stack([a, b, path[second + 1]]), velocity, acceleration
     )
+    new = to_a + a_to_b + from_b
     gain = old - new
     promising = np.flatnonzero(gain > MIN_GAIN)
     if promising.size == 0:

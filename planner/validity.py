@@ -64,8 +64,9 @@ MAX_SUBDIVISION_DEPTH = 4
 is 8^-4 = 1/4096 of the edge."""
 MAX_CERTIFY_ROWS = 1 << 19
 """Configurations one checker may evaluate between the ends of edges over its life (each with
-every pair of the scene; 1 << 17 cut a seeded wide crossing search of the collision world
-short, which 1 << 19 plans; the request's budget and deadline bound its time): once they are
+the pairs not certified there yet; 1 << 17 cut a seeded wide crossing search of the collision
+world short, which 1 << 19 plans; the request's budget and deadline bound its time; an edge
+refused at its first failure counts no more): once they are
 spent, an edge still uncertain counts as invalid. A clearance that the links keep only just,
 over many edges, then ends the search instead of subdividing every edge to the deepest level
 (a search is a filter: refusing an edge it could not certify is never unsafe)."""

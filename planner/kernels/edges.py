@@ -1,14 +1,15 @@
 """Straight joint-space edges certified clear, compiled: the subdivision loop of
 :meth:`twinarm.planner.validity.Validity.edges` in one kernel.
 
-An edge ``q0 -> q0 + step`` (lam in [0, 1]) is certified for a pair on an interval of width
-``w`` where the pair keeps ``((d_start + d_end) - w B) / 2 >= clearance`` (its gaps at the
-interval's ends, its motion bound ``B`` over the whole edge). An interval on which some pair is
-not certified is cut into ``subdivisions`` pieces: the configurations between them are
-evaluated (:func:`.pairs.primitives`, then :func:`.pairs.pair_gaps` of the pairs not
-certified), and the edge is refused at the first of them with such a pair below the clearance;
-else each piece is certified in turn, depth first, down to ``depth`` levels, past which an
-interval still uncertain refuses the edge.
+An edge ``q0 -> q1`` (``q0 + lam step``, lam in [0, 1], ``step = q1 - q0``; its ends are q0
+and q1 exactly) is refused if a pair is closer than the clearance at an end. It is certified
+for a pair on an interval of width ``w`` where the pair keeps ``((d_start + d_end) - w B) / 2
+>= clearance`` (its gaps at the interval's ends, its motion bound ``B`` over the whole edge).
+An interval on which some pair is not certified is cut into ``subdivisions`` pieces: the
+configurations between them are evaluated (:func:`.pairs.primitives`, then
+:func:`.pairs.pair_gaps` of the pairs not certified), and the edge is refused at the first of
+them with such a pair below the clearance; else each piece is certified in turn, depth first,
+down to ``depth`` levels, past which an interval still uncertain refuses the edge.
 
 Two things make this cheaper than certifying every pair at every cut point, and neither changes
 an answer:

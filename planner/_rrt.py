@@ -53,15 +53,17 @@ GOAL_BIAS = 0.05
 MAX_ITERATIONS = 20_000
 """Iterations (sample, extend, connect) before :func:`connect` gives up, whatever the budget."""
 MAX_NODES = 50_000
-"""Capacity of each tree (nodes, preallocated); a full tree ends the search."""
+"""Capacity of each tree (nodes); a full tree ends the search."""
+INITIAL_ROWS = 256
+"""Nodes a tree has room for before its arrays first grow (most searches end below it)."""
 
 SHORTCUT_ROUNDS = 10
 """Rounds of random shortcuts (one validity call each) after the greedy pass."""
 SHORTCUT_BATCH = 24
 """Candidate shortcuts drawn per round."""
 SHORTCUT_CHECKS = 12
-"""Candidates of a round that save most time, checked in its one validity call (long
-candidates near the other arm are the expensive ones to certify)."""
+"""Candidates of a round that save most time, checked (long candidates near the other arm are
+the expensive ones to certify)."""
 SHORTCUT_STALL_ROUNDS = 3
 """Consecutive rounds without an improvement after which shortcutting stops early."""
 VERTEX_SHARE = 0.5
@@ -105,28 +107,31 @@ def path_time(waypoints: np.ndarray, velocity: np.ndarray, acceleration: np.ndar
 
 @dataclass
 class _Tree:
-    """A search tree in a preallocated array: ``nodes`` (capacity, D) rad, ``parents``
-    (capacity,) index of each node's parent (-1 for the root), ``count`` nodes used,
-    ``root_failures`` extensions from the root refused in a row."""
+    """A search tree: ``nodes`` (rows, D) rad of which ``count`` are used, ``parents`` (rows,)
+    index of each node's parent (-1 for the root), room for ``capacity`` nodes in all (the
+    arrays grow as nodes are added, by doubling), ``root_failures`` extensions from the root
+    refused in a row."""
 
     nodes: np.ndarray
     parents: np.ndarray
     count: int
+    capacity: int
     root_failures: int = 0
 
     @classmethod
     def rooted_at(cls, root: np.ndarray, capacity: int) -> _Tree:
-        nodes = np.empty((capacity, root.shape[0]))
+        rows = min(capacity, INITIAL_ROWS)
+        nodes = np.empty((rows, root.shape[0]))
         nodes[0] = root
-        parents = np.full(capacity, -1, dtype=np.int64)
-        return cls(nodes, parents, 1)
+        parents = np.full(rows, -1, dtype=np.int64)
+        return cls(nodes, parents, 1, capacity)
 
     @property
     def root(self) -> np.ndarray:
         return self.nodes[0]
 
     def room(self) -> int:
-        return self.nodes.shape[0] - self.count
+        return self.capacity - self.count
 
     def nearest(self, q: np.ndarray, weights: np.ndarray) -> int:
         """Index of the node nearest q (D,) in the weighted Euclidean metric."""
@@ -137,6 +142,13 @@ class _Tree:
         """Append chain (n, D) as a path of nodes hanging from ``parent``; the last one's index."""
         n = chain.shape[0]
         first = self.count
+        if first + n > self.nodes.shape[0]:
+            rows = min(self.capacity, max(2 * self.nodes.shape[0], first + n))
+            nodes = np.empty((rows, self.nodes.shape[1]))
+            nodes[:first] = self.nodes[:first]
+            parents = np.full(rows, -1, dtype=np.int64)
+            parents[:first] = self.parents[:first]
+            self.nodes, self.parents = nodes, parents
         self.nodes[first : first + n] = chain
         self.parents[first] = parent
         self.parents[first + 1 : first + n] = np.arange(first, first + n - 1)
@@ -383,14 +395,17 @@ def shortcut(
        edge (all candidates in one validity call).
     3. ``rounds`` rounds of random shortcuts (``np.random.default_rng(seed)``): ``batch``
        candidate pairs of points of the path per round (an end a vertex with probability
-       :data:`VERTEX_SHARE`); the :data:`SHORTCUT_CHECKS` that would save most time are
-       checked in one validity call and the valid ones that save most and do not overlap are
-       applied. Stops early after
+       :data:`VERTEX_SHARE`); of the :data:`SHORTCUT_CHECKS` that would save most time, the
+       valid ones that save most and do not overlap are applied. Their new pieces ``a -> b``
+       are checked in one validity call; then, most saving first, the outer pieces of each
+       whose new piece is valid and that overlaps none applied, one call each (a candidate
+       whose new piece is refused, or that overlaps one applied, needs no more: the outer
+       pieces, along the path near the other arm, cost most to certify). Stops early after
        :data:`SHORTCUT_STALL_ROUNDS` rounds without a gain.
     4. Collinear vertices are dropped again.
 
-    The work is bounded by ``rounds`` (at most ``rounds`` + K + 2 validity calls), not by the
-    clock, so the same input and seed always give the same bits.
+    The work is bounded by ``rounds`` (at most ``rounds`` (1 + ``checks``) + K + 2 validity
+    calls), not by the clock, so the same input and seed always give the same bits.
 
     Args:
         waypoints: shape (K, D), rad, K >= 2.
@@ -489,27 +504,28 @@ def _shortcut_round(
     first, second, a, b = first[useful], second[useful], a[useful], b[useful]
     if first.size == 0:
         return None
-    elapsed = np.r_[0.0, np.cumsum(times)]
+    elapsed = np.concatenate([[0.0], np.cumsum(times)])
     old = elapsed[second + 1] - elapsed[first]
-    new = (
-        piece_times(path[first], a, velocity, acceleration)
-        + piece_times(a, b, velocity, acceleration)
-        + piece_times(b, path[second + 1], velocity, acceleration)
+    to_a, a_to_b, from_b = piece_times(
+        np.stack([path[first], a, b]), np.stack([a, b, path[second + 1]]), velocity, acceleration
     )
+    new = to_a + a_to_b + from_b
     gain = old - new
     promising = np.flatnonzero(gain > MIN_GAIN)
     if promising.size == 0:
         return None
     promising = promising[np.argsort(-gain[promising], kind="stable")[:checks]]
-    chosen = promising[_shortcuts_valid(path, validity, first, second, a, b, promising)]
-    if chosen.size == 0:
-        return None
+    middle = np.asarray(validity.edges(a[promising], b[promising]), dtype=bool)
     taken = np.zeros(pieces, dtype=bool)
     applied = []
-    for c in chosen[np.argsort(-gain[chosen], kind="stable")]:
-        if not taken[first[c] : second[c] + 1].any():
+    for c in promising[middle]:
+        if taken[first[c] : second[c] + 1].any():
+            continue  # overlaps one that saves more: never applied, valid or not
+        if _outer_pieces_valid(path, validity, int(first[c]), int(second[c]), a[c], b[c]):
             taken[first[c] : second[c] + 1] = True
             applied.append(int(c))
+    if not applied:
+        return None
     result = path
     for c in sorted(applied, key=lambda k: int(first[k]), reverse=True):
         inner = [
@@ -521,28 +537,26 @@ def _shortcut_round(
     return result
 
 
-def _shortcuts_valid(
+def _outer_pieces_valid(
     path: np.ndarray,
     validity: EdgeChecker,
-    first: np.ndarray,
-    second: np.ndarray,
+    first: int,
+    second: int,
     a: np.ndarray,
     b: np.ndarray,
-    which: np.ndarray,
-) -> np.ndarray:
-    """Shape (len(which),) bool: the shortcuts ``which`` keep every edge valid. A shortcut
-    replaces the path from vertex ``first`` to vertex ``second + 1`` by the pieces
-    ``path[first] -> a -> b -> path[second + 1]``; all their pieces that are not zero-length are
-    checked in one validity call (the outer two lie on valid pieces, but the certification of
-    a piece is not inherited by its parts)."""
-    head = ~np.all(a[which] == path[first[which]], axis=1)
-    tail = ~np.all(b[which] == path[second[which] + 1], axis=1)
-    q0 = np.vstack([a[which], path[first[which][head]], b[which][tail]])
-    q1 = np.vstack([b[which], a[which][head], path[second[which][tail] + 1]])
-    owner = np.r_[np.arange(which.size), np.flatnonzero(head), np.flatnonzero(tail)]
-    valid = np.ones(which.size, dtype=bool)
-    np.logical_and.at(valid, owner, np.asarray(validity.edges(q0, q1), dtype=bool))
-    return valid
+) -> bool:
+    """Whether the outer pieces ``path[first] -> a`` and ``b -> path[second + 1]`` of the
+    shortcut ``a -> b`` (each (D,)) are valid, those that are not zero-length checked in one
+    validity call (they lie on valid pieces of the path, but the certification of a piece is
+    not inherited by its parts)."""
+    q0 = [q for q, keep in ((path[first], not np.array_equal(a, path[first])),) if keep]
+    q1 = [a] if q0 else []
+    if not np.array_equal(b, path[second + 1]):
+        q0.append(b)
+        q1.append(path[second + 1])
+    if not q0:
+        return True
+    return bool(np.asarray(validity.edges(np.stack(q0), np.stack(q1)), dtype=bool).all())
 
 
 def _candidates(
@@ -555,7 +569,7 @@ def _candidates(
     candidates remove vertices (each one a stop of the motion) rather than move them."""
     pieces = path.shape[0] - 1
     lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    along = np.r_[0.0, np.cumsum(lengths)]
+    along = np.concatenate([[0.0], np.cumsum(lengths)])
     positions = np.sort(rng.uniform(0.0, along[-1], size=(batch, 2)), axis=1)
     piece = np.clip(np.searchsorted(along, positions, side="right") - 1, 0, pieces - 1)
     share = (positions - along[piece]) / np.where(lengths[piece] > 0, lengths[piece], 1.0)
@@ -574,6 +588,7 @@ __all__ = [
     "ESCAPE_SHARES",
     "EXTEND_STEPS",
     "GOAL_BIAS",
+    "INITIAL_ROWS",
     "MAX_ITERATIONS",
     "MAX_NODES",
     "MIN_GAIN",

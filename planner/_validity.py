@@ -28,9 +28,12 @@ An edge ``q0 -> q1`` is the joint-space line ``q0 + lam (q1 - q0)``, lam in [0, 
   :func:`~twinarm.planner._verification.closest_approach`: a pair whose gap is ``d0, d1`` at the
   ends of an interval of width ``w`` of an edge with the pair's bound ``B`` over the whole edge
   (:meth:`~twinarm.planner._scene.Scene.bounds`) keeps ``(d0 + d1 - w B) / 2``; the interval is
-  safe if every pair keeps ``clearance``. Uncertain intervals of all edges at once are cut
-  into :data:`SUBDIVISIONS` pieces, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after which an
-  edge still uncertain is refused; an edge with a cut point below ``clearance`` is refused at once.
+  safe if every pair keeps ``clearance``. An uncertain interval is cut into
+  :data:`SUBDIVISIONS` pieces, down to :data:`MAX_SUBDIVISION_DEPTH` levels, after which an
+  edge still uncertain is refused; an edge with a cut point below ``clearance`` is refused at
+  once. One compiled kernel does it edge by edge (:func:`.kernels._edges.certify`: depth first,
+  the first failure ends the edge, a pair certified on an interval is not evaluated on its
+  pieces).
 """
 
 from __future__ import annotations
@@ -43,15 +46,16 @@ from functools import cached_property
 import numpy as np
 
 from ._errors import INVALID_INPUT, PlanningError
-from ._kinematics import pair_points
+from ._kinematics import pair_constants, pair_points
 from ._layout import JOINT_COUNT, JOINTS_PER_ARM
-from ._model import RobotModel
+from ._model import FLANGE_FRAME, RobotModel
 from ._scene import Scene, build_scene
 from ._verification import (
     POSITION_TOLERANCE,
     hand_direction_cosines,
     least_hand_cosines,
 )
+from .kernels import compiled, writable
 
 SUBDIVISIONS = 8
 """Pieces each uncertified interval of an edge is cut into."""
@@ -60,36 +64,19 @@ MAX_SUBDIVISION_DEPTH = 4
 is 8^-4 = 1/4096 of the edge."""
 MAX_CERTIFY_ROWS = 1 << 19
 """Configurations one checker may evaluate between the ends of edges over its life (each with
-every pair of the scene; 1 << 17 cut a seeded wide crossing search of the collision world
-short, which 1 << 19 plans; the request's budget and deadline bound its time): once they are
+the pairs not certified there yet; 1 << 17 cut a seeded wide crossing search of the collision
+world short, which 1 << 19 plans; the request's budget and deadline bound its time; an edge
+refused at its first failure counts no more): once they are
 spent, an edge still uncertain counts as invalid. A clearance that the links keep only just,
 over many edges, then ends the search instead of subdividing every edge to the deepest level
 (a search is a filter: refusing an edge it could not certify is never unsafe)."""
-CERTIFY_BATCH = 2048
-"""Edges, and intervals of one subdivision level, certified in one round of numpy calls: a call
-that certifies many edges near the clearance works through them in rounds this large, each to
-its deepest level before the next, so its memory stays bounded however many there are."""
+CHECKPOINT_ROWS = 4096
+"""Configurations certified between two calls of the checkpoint: a call ends with the edge
+during which it reached them (one edge needs at most 7 (1 + 8 + 64 + 512) = 4095; at about
+0.7 us a configuration, the checkpoint is called every 3-6 ms)."""
 HAND_JOINT = 5
 """Index within an arm of joint 6, the only joint that changes the hand-forearm angle."""
 TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class _Intervals:
-    """Intervals of edges being certified: interval k lies on edge ``edge[k]`` (K,) from
-    ``start[k]`` (a fraction of the edge), with every pair's gap ``d_start``, ``d_end`` (P, K)
-    at its two ends."""
-
-    edge: np.ndarray
-    start: np.ndarray
-    d_start: np.ndarray
-    d_end: np.ndarray
-
-    def where(self, which: np.ndarray | slice) -> _Intervals:
-        """The intervals ``which`` (a mask or a slice over K)."""
-        return _Intervals(
-            self.edge[which], self.start[which], self.d_start[:, which], self.d_end[:, which]
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,6 +151,11 @@ class Validity:
         return least_hand_cosines(self.model)
 
     @cached_property
+    def _hands_limited(self) -> bool:
+        """Whether an arm has a hand-forearm limit."""
+        return not bool(np.all(np.isneginf(self._least_hand_cosines)))
+
+    @cached_property
     def _hand_dips(self) -> tuple[tuple[int, float], ...]:
         """Per arm with a hand limit that joint 6 can break: (column of joint 6 in q, theta_6 of
         the cosine's minima modulo 2 pi, rad)."""
@@ -201,119 +193,49 @@ class Validity:
                 INVALID_INPUT,
                 f"q0 and q1 must have the same shape, got {list(q0.shape)} and {list(q1.shape)}",
             )
-        count = q0.shape[0]
         self._check()
-        ends = np.concatenate([q0, q1])
-        p = self._points(ends)
-        gaps = self._gaps(ends)  # (P, 2M)
-        least = gaps.min(axis=0) if gaps.shape[0] else np.full(2 * count, np.inf)
-        ends_ok = self._in_limits(ends) & self._hands_ok(p) & (least >= self.clearance)
-        valid = ends_ok[:count] & ends_ok[count:] & self._hand_path_ok(q0, q1)
-        step = q1 - q0
-        if gaps.shape[0]:
-            self._certify(q0, step, gaps[:, :count], gaps[:, count:], valid)
+        valid = self._in_limits(q0) & self._in_limits(q1) & self._hand_path_ok(q0, q1)
+        if self._hands_limited:
+            valid &= self._hands_ok(self._points(q0)) & self._hands_ok(self._points(q1))
+        self._certify(q0, q1, valid)
         return valid
 
-    def _certify(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        d0: np.ndarray,
-        d1: np.ndarray,
-        valid: np.ndarray,
-    ) -> None:
-        """Clear ``valid`` (M,) of the edges q0 -> q0 + step whose gaps cannot be certified to
-        stay >= ``clearance``; d0, d1 (P, M): every pair's gap at the ends. The edges are
-        worked through in rounds of at most :data:`CERTIFY_BATCH`, in order, so that the
-        memory of one round stays bounded however many edges are asked about."""
-        motion = self._scene.bounds(np.abs(step))  # (P, M)
-        edges = np.flatnonzero(valid)
-        for first in range(0, edges.size, CERTIFY_BATCH):
-            batch = edges[first : first + CERTIFY_BATCH]
-            self._certify_edges(q0, step, d0, d1, motion, batch, valid)
-
-    def _certify_edges(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        d0: np.ndarray,
-        d1: np.ndarray,
-        motion: np.ndarray,
-        edge: np.ndarray,
-        valid: np.ndarray,
-    ) -> None:
-        """:meth:`_certify` of the edges ``edge`` (indices into ``valid``); ``motion`` (P, M)
-        the pairs' motion bounds over each edge."""
-        whole = _Intervals(edge, np.zeros(edge.size), d0[:, edge], d1[:, edge])
-        self._refine(q0, step, motion, whole, 1.0, 0, valid)
-
-    def _refine(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        motion: np.ndarray,
-        intervals: _Intervals,
-        width: float,
-        depth: int,
-        valid: np.ndarray,
-    ) -> None:
-        """Certify ``intervals``, each ``width`` of its edge, at subdivision ``depth``. Those a
-        motion bound cannot certify are cut, :data:`CERTIFY_BATCH` at a time and each batch to
-        the deepest level before the next, so that the intervals alive at once stay bounded
-        however many a level has (breadth first, a whole level held every pair's gap at the
-        ends of all of them)."""
-        spread = width * motion[:, intervals.edge]
-        kept = (intervals.d_start + intervals.d_end - spread).min(axis=0) / 2
-        uncertain = intervals.where(kept < self.clearance)
-        if uncertain.edge.size and depth == MAX_SUBDIVISION_DEPTH:
-            valid[uncertain.edge] = False
-            return
-        for first in range(0, uncertain.edge.size, CERTIFY_BATCH):
-            batch = uncertain.where(slice(first, first + CERTIFY_BATCH))
-            self._subdivide(q0, step, motion, batch, width, depth, valid)
-
-    def _subdivide(
-        self,
-        q0: np.ndarray,
-        step: np.ndarray,
-        motion: np.ndarray,
-        intervals: _Intervals,
-        width: float,
-        depth: int,
-        valid: np.ndarray,
-    ) -> None:
-        """Cut uncertain ``intervals`` (as :meth:`_refine` takes them) into
-        :data:`SUBDIVISIONS` pieces, check the configurations between them, and refine the
-        pieces one level down; an interval whose edge another has refused meanwhile is
-        dropped."""
-        intervals = intervals.where(valid[intervals.edge])
-        edge, start = intervals.edge, intervals.start
-        if edge.size == 0:
-            return
-        self._check()
-        rows = edge.size * (SUBDIVISIONS - 1)
-        if self._spent[0] + rows > MAX_CERTIFY_ROWS:
-            valid[edge] = False  # not certified within the checker's work bound
-            return
-        self._spent[0] += rows
-        pairs = motion.shape[0]
-        cuts = np.arange(1, SUBDIVISIONS) / SUBDIVISIONS
-        lam = start[:, None] + width * cuts[None, :]
-        q = (q0[edge][:, None] + lam[:, :, None] * step[edge][:, None]).reshape(-1, JOINT_COUNT)
-        inner = self._gaps(q).reshape(pairs, edge.size, -1)  # (P, E, 7)
-        valid[edge[(inner.min(axis=0) < self.clearance).any(axis=1)]] = False
-        ends = np.concatenate(
-            [intervals.d_start[:, :, None], inner, intervals.d_end[:, :, None]], axis=2
-        )
-        width /= SUBDIVISIONS
-        pieces = _Intervals(
-            np.repeat(edge, SUBDIVISIONS),
-            (start[:, None] + width * np.arange(SUBDIVISIONS)[None, :]).reshape(-1),
-            ends[:, :, :-1].reshape(pairs, -1),
-            ends[:, :, 1:].reshape(pairs, -1),
-        )
-        del ends, inner, q, lam
-        self._refine(q0, step, motion, pieces.where(valid[pieces.edge]), width, depth + 1, valid)
+    def _certify(self, q0: np.ndarray, q1: np.ndarray, valid: np.ndarray) -> None:
+        """Clear ``valid`` (M,) of the edges q0 -> q1 (each (M, 14), rad) with an end closer
+        than ``clearance`` or gaps that cannot be certified to stay >= ``clearance``
+        (compiled: :func:`.kernels._edges.certify`, in calls of about :data:`CHECKPOINT_ROWS`
+        configurations, the checkpoint called between them)."""
+        scene = self._scene
+        q0, q1 = writable(q0), writable(q1)
+        step = q1 - q0
+        motion = scene.bounds(np.abs(step))  # (P, M)
+        rows, bases = pair_constants(self.model)
+        edges = compiled("edges")
+        progress = np.zeros(2, dtype=np.int64)
+        while True:
+            edges.certify(
+                q0,
+                q1,
+                step,
+                motion,
+                self.clearance,
+                SUBDIVISIONS,
+                MAX_SUBDIVISION_DEPTH,
+                CHECKPOINT_ROWS,
+                MAX_CERTIFY_ROWS - self._spent[0],
+                rows,
+                bases,
+                *scene.kernel_bodies,
+                FLANGE_FRAME,
+                scene.pair_table,
+                *scene.kernel_shapes,
+                valid,
+                progress,
+            )
+            self._spent[0] += int(progress[edges.SPENT])
+            if progress[edges.EDGE] == valid.size:
+                return
+            self._check()
 
     def _gaps(self, q: np.ndarray) -> np.ndarray:
         """Shape (P, N): every pair's gap at configurations q (N, 14)."""
@@ -330,7 +252,7 @@ class Validity:
 
     def _hands_ok(self, p: np.ndarray) -> np.ndarray:
         """Shape (N,) bool: both hand-forearm angles of points p (N, 2, 5, 3) within limits."""
-        if np.all(np.isneginf(self._least_hand_cosines)):
+        if not self._hands_limited:
             return np.ones(p.shape[0], dtype=bool)
         return np.asarray((hand_direction_cosines(p) >= self._least_hand_cosines).all(axis=1))
 
@@ -355,7 +277,7 @@ def _configurations(q: np.ndarray, name: str) -> np.ndarray:
 
 
 __all__ = [
-    "CERTIFY_BATCH",
+    "CHECKPOINT_ROWS",
     "HAND_JOINT",
     "MAX_CERTIFY_ROWS",
     "MAX_SUBDIVISION_DEPTH",

@@ -1,7 +1,7 @@
 """The planner's compiled loops (numba): forward kinematics and the collision world's gaps.
 
 Importing this package loads no numba: the planner's numpy-facing modules
-(:mod:`.._kinematics`, :mod:`.._scene`, :mod:`.._distance`, :mod:`.._verification`) import its
+(:mod:`..kinematics`, :mod:`..scene`, :mod:`..distance`, :mod:`..verification`) import its
 modules at their first call, so a process that only parses requests (the service's Zenoh
 front) never loads the compiler. Each module compiles its kernels as it is imported (explicit
 signatures: nothing compiles later, on a first plan), or loads them from numba's on-disk cache.
@@ -12,14 +12,16 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`._chains`: both arms' DH chains, frame by frame.
 * :mod:`._gaps`: the distances between two primitives (segments, boxes, half-spaces).
 * :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
+* :mod:`._edges`: straight joint-space edges certified clear (the searches' edge checks).
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
 sources when it can be written, else the user's cache folder (``~/.cache/numba``).
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as plain Python (debugging, coverage).
 
 numba keys a cached kernel by its own source file only: after editing a module whose functions
-another module's kernels call (:mod:`._gaps`, :func:`._chains.arm_chain`), delete the cache (the
-``*.nbi`` and ``*.nbc`` files) or touch the calling module. An install writes every file anew.
+another module's kernels call (:mod:`._gaps`, :func:`._chains.arm_chain`, :mod:`._pairs`' kernels
+for :mod:`._edges`), delete the cache (the ``*.nbi`` and ``*.nbc`` files) or touch the calling
+module. An install writes every file anew.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import _chains, _gaps, _pairs  # noqa: F401  (compiled as they are imported)
+    from . import _chains, _edges, _gaps, _pairs  # noqa: F401  (compiled as they are imported)
 
     return time.perf_counter() - began
 
@@ -43,8 +45,9 @@ _LOADED: dict[str, ModuleType] = {}
 
 
 def compiled(name: str) -> ModuleType:
-    """The kernel module ``name`` (``"chains"``, ``"pairs"``), imported (compiled or loaded) at
-    its first use; later calls cost a dictionary look-up, not an import statement."""
+    """The kernel module ``name`` (``"chains"``, ``"pairs"``, ``"edges"``), imported (compiled
+    or loaded) at its first use; later calls cost a dictionary look-up, not an import
+    statement."""
     module = _LOADED.get(name)
     if module is None:
         module = importlib.import_module(f"{__name__}._{name}")  # the internal module

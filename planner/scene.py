@@ -205,6 +205,29 @@ class Scene:
             np.array(self.plane_offset, dtype=float),
         )
 
+    @cached_property
+    def approach_arrays(self) -> tuple[Any, ...]:
+        """The scene as the compiled verification takes it (:mod:`.kernels.approach`, built once
+        per scene): the pair table in row order, each pair's kind, rank and cheapness, the
+        bodies' and pairs' motion bounds per joint (14, B) and (14, P), both chains' constants,
+        the bodies of :func:`.kernels.pairs.primitives` with the flange frame, and the shapes of
+        :func:`.kernels.pairs.pair_gaps`."""
+        table = self.pair_table
+        rows, bases = pair_constants(self.model)
+        return (
+            np.ascontiguousarray(table[np.argsort(table[:, 3])]),
+            self.pair_kinds,
+            self.pair_rank,
+            np.ascontiguousarray(self.cheap_pairs),
+            np.array(self.body_reach, dtype=float),
+            np.array(self.pair_reach, dtype=float),
+            rows,
+            bases,
+            *self._kernel_bodies,
+            FLANGE_FRAME,
+            *self._kernel_shapes,
+        )
+
     # --- geometry ---------------------------------------------------------------------------
 
     def geometry(self, q: np.ndarray) -> Geometry:

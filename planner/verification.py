@@ -57,8 +57,8 @@ MAX_REFINED_ROWS = 1 << 17
 levels together; a motion whose refinement would need more is refused as ``WORK_LIMIT`` (a
 safety distance that the bodies keep only just, over many sample intervals)."""
 _PIECES = np.linspace(0.0, 1.0, SUBDIVISIONS + 1)
-_PIECES.setflags(write=False)
-"""Shape (SUBDIVISIONS + 1,): where an interval is cut, as fractions of it (ends included)."""
+"""Shape (SUBDIVISIONS + 1,): where an interval is cut, as fractions of it (ends included;
+writable, as the kernels take it, and never written)."""
 LIMIT_TOLERANCE = 1e-9
 """Relative slack on velocity and acceleration limits (rounding of the time law)."""
 POSITION_TOLERANCE = 1e-12
@@ -129,67 +129,71 @@ def joint_reach(model: RobotModel) -> np.ndarray:
     return model.joint_reach
 
 
-class _Least:
-    """The least gap of each kind found so far: per kind the gap, the sample position, and
-    where to find the closest points again (the scene, the pair's row, the configuration)."""
+class _Check:
+    """The arrays one motion's compiled check (:mod:`.kernels.approach`) fills: the least gap of
+    each kind found so far (value, sample position, pair row, configuration, closest points),
+    the pairs checked, and the rows of the level of subdivision checked last."""
 
-    def __init__(self, scene: Scene) -> None:
-        self.found: dict[int, tuple[float, float, Scene, int, Geometry, int]] = {}
-        self.kinds = scene.kinds_present
-
-    def update(self, scene: Scene, gaps: np.ndarray, index: np.ndarray, g: Geometry) -> None:
-        """Take in the gaps (P, N) of ``scene``'s pairs at the configurations of g at sample
-        positions ``index`` (N,). Equal gaps go to the earliest sample, then to the pair whose
-        body ids come first (so the answer does not depend on the order of the checks)."""
+    def __init__(self, scene: Scene, rows: int) -> None:
         kinds = len(KINDS)
-        values = np.empty(kinds)
-        firsts, samples = np.empty(kinds, dtype=np.int64), np.empty(kinds, dtype=np.int64)
-        least = compiled("pairs").kind_least
-        least(gaps, scene.pair_kinds, scene.pair_rank, writable(index), values, firsts, samples)
-        for kind in self.kinds:
-            if scene.kind_rows[kind].size == 0:
-                continue
-            value = float(values[kind])
-            known = self.found.get(kind)
-            if known is not None and value > known[0]:
-                continue
-            row, sample = int(firsts[kind]), int(samples[kind])
-            candidate = (value, float(index[sample]), _pair_ids(scene, row))
-            if known is None or candidate < (known[0], known[1], _pair_ids(known[2], known[3])):
-                self.found[kind] = (value, candidate[1], scene, row, g, sample)
+        self.value = np.empty(kinds)
+        self.where = np.empty(kinds)
+        self.row = np.empty(kinds, dtype=np.int64)
+        self.config = np.empty((kinds, JOINT_COUNT))
+        self.witness = np.empty((kinds, 2, 3))
+        self.active = np.empty(scene.pair_count, dtype=bool)
+        self.counts = np.zeros(2, dtype=np.int64)  # the level's rows, its uncertain intervals
+        self.worst = np.zeros(2)  # the first uncertain interval's bound and sample position
+        self.level(rows)
 
-    @property
-    def least(self) -> float:
-        return min((v[0] for v in self.found.values()), default=np.inf)
+    def level(self, rows: int) -> None:
+        """Room for a level of ``rows`` rows (the previous level's are kept for :meth:`next`)."""
+        self.q = np.empty((rows, JOINT_COUNT))
+        self.index = np.empty(rows)
+        self.uncertain = np.empty(rows, dtype=np.int64)
 
-    def of(self, kind: int) -> float:
-        known = self.found.get(kind)
-        return np.inf if known is None else known[0]
+    def state(self) -> tuple[np.ndarray, ...]:
+        """The arrays, in the kernels' order."""
+        return (
+            self.value,
+            self.where,
+            self.row,
+            self.config,
+            self.witness,
+            self.active,
+            self.q,
+            self.index,
+            self.uncertain,
+            self.counts,
+            self.worst,
+        )
 
-    def result(self) -> ClosestApproach:
+    def next(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The last level's rows, sample positions and uncertain intervals, and room for the
+        next level's: each uncertain interval cut into :data:`SUBDIVISIONS` pieces."""
+        rows, uncertain = (int(n) for n in self.counts)
+        last = self.q[:rows], self.index[:rows], self.uncertain[:uncertain]
+        self.level(uncertain * (SUBDIVISIONS + 1))
+        return last
+
+    def result(self, scene: Scene) -> ClosestApproach:
         """The least of every kind, with its closest points, and the least of all first."""
         each = []
-        for kind in self.kinds:
-            value, index, scene, row, g, sample = self.found[kind]
-            a, b = scene.witness(g, row, sample)
+        for kind in scene.kinds_present:
+            row = int(self.row[kind])
+            a, b = self.witness[kind]
             u, v = scene.pair_bodies[row]
             each.append(
                 ClosestApproach(
-                    gap=value,
-                    index=index,
+                    gap=float(self.value[kind]),
+                    index=float(self.where[kind]),
                     bodies=(scene.ids[u], scene.ids[v]),
-                    points=(a, b),
+                    points=(b, a) if scene.pair_swapped[row] else (a, b),
                     kind=KINDS[kind],
                 )
             )
         if not each:
-            return ClosestApproach(
-                gap=np.inf,
-                index=0.0,
-                bodies=("", ""),
-                points=(np.zeros(3), np.zeros(3)),
-                kind=KINDS[0],
-            )
+            return _NO_APPROACH
         least = min(each, key=lambda c: c.gap)
         return ClosestApproach(
             gap=least.gap,
@@ -201,10 +205,10 @@ class _Least:
         )
 
 
-def _pair_ids(scene: Scene, row: int) -> tuple[str, str]:
-    """The body ids of pair ``row`` of ``scene``."""
-    u, v = scene.pair_bodies[row]
-    return scene.ids[u], scene.ids[v]
+_NO_APPROACH = ClosestApproach(
+    gap=np.inf, index=0.0, bodies=("", ""), points=(np.zeros(3), np.zeros(3)), kind=KINDS[0]
+)
+"""The closest approach of a scene without pairs."""
 
 
 def closest_approach(
@@ -227,8 +231,9 @@ def closest_approach(
     found at the knots holds no sample closer than that and is safe. Only the other spans are
     then checked sample by sample, as a short motion is.
 
-    ``checkpoint``, if given, is called before each level of subdivision; it stops the check by
-    raising (e.g. when the request's deadline has passed).
+    The check is compiled (:mod:`.kernels.approach`), one call for the samples and one per
+    level of subdivision. ``checkpoint``, if given, is called before each level of
+    subdivision; it stops the check by raising (e.g. when the request's deadline has passed).
 
     Raises:
         PlanningError: ``IN_COLLISION`` if the first or the last sample is closer than
@@ -236,90 +241,28 @@ def closest_approach(
             or between samples where the subdivision cannot certify it; ``WORK_LIMIT`` if the
             subdivision would add more than :data:`MAX_REFINED_ROWS` configurations.
     """
-    least = _Least(scene)
     count = q.shape[0]
     if scene.pair_count == 0:
-        return least.result()
+        return _NO_APPROACH
+    kernels = compiled("approach")
+    arrays = scene.approach_arrays
+    check = _Check(scene, count)
+    q = writable(q)
     long_motion = count >= COARSE_SAMPLES and p is None
-    knots = _knots(count) if long_motion else np.arange(count)
-    g = scene.geometry(q[knots])
-    ends = np.array([0] if count == 1 else [0, len(knots) - 1])  # columns of g
-    if count > 1:
-        steps = np.abs(q[1:] - q[:-1])  # (N - 1, 14)
-        body_steps = steps @ scene.body_reach  # (N - 1, B)
-        spans = np.add.reduceat(body_steps, knots[:-1], axis=0) if long_motion else body_steps
-        spread = spans.max(axis=0) / 2.0
-    else:
-        spread = np.zeros(len(scene.ids))
-    lower = scene.lower_bounds(g, spread)
-    # The least gap of each kind at the ends, over the pairs of each kind with the lowest
-    # bounds: pairs that cannot come that close anywhere are set aside (they keep more than
-    # the safety distance, and no least gap of their kind is theirs).
-    seeds = scene.subset(_lowest_of_each_kind(scene, lower))
-    g_ends = g.columns(ends)
-    at_ends = seeds.gaps(g_ends)
-    least.update(seeds, at_ends, knots[ends].astype(float), g_ends)
-    if float(at_ends.min()) < safety:
-        raise _end_collision(scene, g_ends, safety)
-    threshold = np.array([least.of(kind) for kind in range(len(KINDS))])
-    active = scene.subset(lower <= threshold[scene.pair_kind])
-    if active.pair_count == 0:
-        return least.result()
-    gaps = active.gaps(g)
-    if float(gaps[:, ends].min()) < safety:
-        raise _end_collision(scene, g_ends, safety)
-    if count == 1:
-        least.update(active, gaps, knots.astype(float), g)
-        return least.result()
-    index: np.ndarray | None = None  # fractional sample index of each row (None: row k is k)
-    # Whether each pair of consecutive rows of q is an interval of the path: after a
-    # subdivision q holds the pieces of several intervals one after another, and the step from
-    # the last point of one to the first of the next is no motion of the path (None: every
-    # pair is, before any subdivision).
-    interval: np.ndarray | None = None
-    if long_motion:
-        least.update(active, gaps, knots.astype(float), g)
-        if least.least >= safety:
-            pair_steps = active.bounds(np.add.reduceat(steps, knots[:-1], axis=0))  # (P, S)
-            kept = np.array([least.of(kind) for kind in range(len(KINDS))])[active.pair_kind]
-            lower = gaps[:, :-1] + gaps[:, 1:] - pair_steps
-            open_spans = np.flatnonzero((lower < 2.0 * kept[:, None]).any(axis=0))
-            if open_spans.size == 0:
-                return least.result()
-            marks = np.zeros(count + 1, dtype=int)  # +1 where an open span starts, -1 after
-            marks[knots[open_spans]] += 1
-            marks[knots[open_spans + 1] + 1] -= 1
-            rows = np.flatnonzero(np.cumsum(marks[:-1]))  # the open spans' samples, knots too
-            interval = np.diff(rows) == 1  # not from one open span's last knot to the next's
-            q, index = q[rows], rows.astype(float)
-        else:  # a knot is too close: every sample is checked, and names the closest
-            index = None
-        g = active.geometry(q)
-        gaps = active.gaps(g)
+    status = kernels.start(
+        q, long_motion, KNOT_SPACING, SEED_PAIRS, safety, *arrays, *check.state()
+    )
     refined = 0  # configurations added by the subdivision so far
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
-        if depth > 0:
-            g = active.geometry(q)
-            gaps = active.gaps(g)
-        rows_index = np.arange(q.shape[0], dtype=float) if index is None else index
-        least.update(active, gaps, rows_index, g)
-        if least.least < safety:
-            raise _collision(least.result(), safety)
-        if q.shape[0] < 2:
-            return least.result()
-        bounds = active.bounds(np.abs(q[1:] - q[:-1]))  # (P, M - 1)
-        lower = (gaps[:, :-1] + gaps[:, 1:] - bounds).min(axis=0)
-        unsafe = lower < 2.0 * safety
-        uncertain = np.flatnonzero(unsafe if interval is None else unsafe & interval)
-        if uncertain.size == 0:
-            return least.result()
+        if status != kernels.UNCERTAIN:
+            break
+        uncertain = int(check.counts[1])
         if depth == MAX_SUBDIVISION_DEPTH:
-            worst = int(uncertain[0])
-            found = least.result()
+            found = check.result(scene)
             raise _collision(
                 ClosestApproach(
-                    gap=float(lower[worst] / 2),
-                    index=float(rows_index[worst]),
+                    gap=float(check.worst[0]),
+                    index=float(check.worst[1]),
                     bodies=found.bodies,
                     points=found.points,
                     kind=found.kind,
@@ -327,36 +270,25 @@ def closest_approach(
                 safety,
                 certified=False,
             )
-        refined += uncertain.size * (SUBDIVISIONS + 1)
+        refined += uncertain * (SUBDIVISIONS + 1)
         if refined > MAX_REFINED_ROWS:
-            raise _work_limit(safety, uncertain.size, depth)
+            raise _work_limit(safety, uncertain, depth)
         if checkpoint is not None:
             checkpoint()
-        q0, q1 = q[uncertain], q[uncertain + 1]
-        q = (q0[:, None] + _PIECES[None, :, None] * (q1 - q0)[:, None]).reshape(-1, JOINT_COUNT)
-        i0 = rows_index[uncertain]
-        i1 = rows_index[uncertain + 1]
-        index = (i0[:, None] + _PIECES[None, :] * (i1 - i0)[:, None]).reshape(-1)
-        interval = np.arange(len(index) - 1) % (SUBDIVISIONS + 1) != SUBDIVISIONS
-    raise AssertionError("unreachable")  # pragma: no cover
+        last = check.next()  # the level checked; the next one's room
+        status = kernels.refine(*last, _PIECES, safety, *arrays, *check.state())
+    if status == kernels.END_COLLISION:
+        ends = [0] if count == 1 else [0, count - 1]
+        raise _end_collision(scene, scene.geometry(q[ends]), safety)
+    found = check.result(scene)
+    if status == kernels.COLLISION:
+        raise _collision(found, safety)
+    return found
 
 
 SEED_PAIRS = 4
 """Pairs of each kind, those with the lowest bounds, whose gaps at the motion's ends give the
 threshold above which the other pairs are set aside."""
-
-
-def _lowest_of_each_kind(scene: Scene, lower: np.ndarray) -> np.ndarray:
-    """Shape (P,) bool: the :data:`SEED_PAIRS` pairs of each kind with the lowest ``lower``,
-    among its capsule-capsule and capsule-plane pairs where it has any (the cheapest to
-    compute; any pairs give a threshold that is safe to use)."""
-    keep = np.zeros(scene.pair_count, dtype=bool)
-    cheap = scene.cheap_pairs
-    for rows in scene.kind_rows.values():
-        if rows.size:
-            some = rows[cheap[rows]] if cheap[rows].any() else rows
-            keep[some[np.argsort(lower[some], kind="stable")[:SEED_PAIRS]]] = True
-    return keep
 
 
 def _end_collision(scene: Scene, g_ends: Geometry, safety: float) -> PlanningError:
@@ -367,14 +299,6 @@ def _end_collision(scene: Scene, g_ends: Geometry, safety: float) -> PlanningErr
     column = 0 if float(gaps[:, 0].min()) < safety else gaps.shape[1] - 1
     which = "start" if column == 0 else "goal"
     return in_collision(scene, which, gaps[:, column], g_ends, column, safety)
-
-
-def _knots(count: int) -> np.ndarray:
-    """Every :data:`KNOT_SPACING`-th sample of ``count``, and the last."""
-    knots = np.arange(0, count, KNOT_SPACING)
-    if knots[-1] != count - 1:
-        knots = np.concatenate((knots, (count - 1,)))
-    return knots
 
 
 def in_collision(

@@ -259,8 +259,11 @@ def _clearances(
     approach: ClosestApproach, time: np.ndarray
 ) -> tuple[Clearance, tuple[Clearance, ...]]:
     """The report's least clearance and the least of each kind, from the verification's
-    closest approach; ``time`` (N,) s are the sample times."""
-    return _clearance(approach, time), tuple(_clearance(each, time) for each in approach.by_kind)
+    closest approach; ``time`` (N,) s are the sample times. The least is the first of the
+    kinds' with its gap (the same clearance: it is made once)."""
+    each = tuple(_clearance(kind, time) for kind in approach.by_kind)
+    least = next((c for c in each if c.gap == approach.gap and c.kind == approach.kind), None)
+    return (_clearance(approach, time) if least is None else least), each
 
 
 def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
@@ -270,12 +273,13 @@ def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
     low = min(math.floor(index), len(time) - 1)
     high = min(low + 1, len(time) - 1)
     when = float(time[low] + (index - low) * (time[high] - time[low]))
+    a, b = approach.points
     return Clearance(
         kind=approach.kind,
         gap=float(approach.gap),
         time=when,
         bodies=approach.bodies,
-        points=(xyz(approach.points[0]), xyz(approach.points[1])),
+        points=(xyz(a), xyz(b)),
     )
 
 

@@ -377,25 +377,22 @@ def check_limits(
 
     The position check compares with the limits widened by :data:`POSITION_TOLERANCE`, the
     velocity and acceleration checks ``|value|`` with the limits times
-    ``1 +`` :data:`LIMIT_TOLERANCE` (the same as comparing with both signed bounds)."""
-    if (
-        _within(q, *_position_bounds(model))
-        and bool((np.abs(v) <= velocity_limits * (1 + LIMIT_TOLERANCE)).all())
-        and bool((np.abs(a) <= acceleration_limits * (1 + LIMIT_TOLERANCE)).all())
+    ``1 +`` :data:`LIMIT_TOLERANCE` (the same as comparing with both signed bounds), all in
+    one compiled pass (:func:`.kernels.limits.within_limits`)."""
+    within = compiled("limits").within_limits
+    slack = 1 + LIMIT_TOLERANCE
+    if within(
+        q,
+        v,
+        a,
+        model.position_limits,
+        POSITION_TOLERANCE,
+        velocity_limits,
+        acceleration_limits,
+        slack,
     ):
         return
     _raise_limit(model, time, q, v, a, velocity_limits, acceleration_limits)
-
-
-def _position_bounds(model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-    """Shapes (14,), (14,), rad: the position limits widened by :data:`POSITION_TOLERANCE`."""
-    limits = model.position_limits
-    return limits[:, 0] - POSITION_TOLERANCE, limits[:, 1] + POSITION_TOLERANCE
-
-
-def _within(values: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
-    """Whether every row of values (N, 14) lies within [lo, hi] (each (14,))."""
-    return bool(((values >= lo) & (values <= hi)).all())
 
 
 def _raise_limit(

@@ -12,13 +12,17 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`.chains`: both arms' DH chains, frame by frame.
 * :mod:`.gaps`: the distances between two primitives (segments, boxes, half-spaces).
 * :mod:`.pairs`: a scene's primitives and every checked pair's gap, at many configurations.
+* :mod:`.approach`: the verification's check of a motion's samples and of each level of its
+  subdivision (built on :mod:`.pairs`).
+* :mod:`.limits`: the verification's limit check of a motion's samples.
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
 sources when it can be written, else the user's cache folder (``~/.cache/numba``).
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as plain Python (debugging, coverage).
 
 numba keys a cached kernel by its own source file only: after editing a module whose functions
-another module's kernels call (:mod:`.gaps`, :func:`.chains.arm_chain`), delete the cache (the
+another module's kernels call (:mod:`.gaps`, :func:`.chains.arm_chain`, the kernels of
+:mod:`.pairs` that :mod:`.approach` calls), delete the cache (the
 ``*.nbi`` and ``*.nbc`` files) or touch the calling module. An install writes every file anew.
 """
 
@@ -34,7 +38,7 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import chains, gaps, pairs  # noqa: F401  (compiled as they are imported)
+    from . import approach, chains, gaps, limits, pairs  # noqa: F401  (compiled on import)
 
     return time.perf_counter() - began
 
@@ -43,7 +47,7 @@ _LOADED: dict[str, ModuleType] = {}
 
 
 def compiled(name: str) -> ModuleType:
-    """The kernel module ``name`` (``"chains"``, ``"pairs"``), imported (compiled or loaded) at
+    """The kernel module ``name`` (``"chains"``, ``"pairs"``, ...), imported (compiled or loaded) at
     its first use; later calls cost a dictionary look-up, not an import statement."""
     module = _LOADED.get(name)
     if module is None:

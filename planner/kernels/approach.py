@@ -7,8 +7,8 @@ certificate. :func:`refine` checks one level of subdivision of the intervals lef
 Between the two the caller checks its deadline. Each returns a status (:data:`OK`,
 :data:`END_COLLISION`, :data:`COLLISION`, :data:`UNCERTAIN`).
 
-Arguments, in order (``scene``: the arrays of :attr:`twinarm.planner.scene.Scene.approach_arrays`,
-then the ``body`` arrays of :func:`.pairs.primitives` and the ``shapes`` of :func:`.pairs.pair_gaps`):
+Arguments, in order (``scene``: :attr:`twinarm.planner.scene.Scene.approach_arrays`, whose last
+ones are the bodies of :func:`.pairs.primitives` and the shapes of :func:`.pairs.pair_gaps`):
 
 * the pair table (P, 4) in row order (group, first, second, row), each pair's kind (P,) and
   the rank of its body ids (P,), whether it is cheap (capsule-capsule, -plane) (P,), the
@@ -283,7 +283,10 @@ def _certify(q, index, interval, gaps, rows, reach, safety, uncertain, worst):
         kept = True
         for a in range(rows.size):
             ends = gaps[a, i] + gaps[a, i + 1]
-            if ends - largest < 2.0 * safety and ends - _bound(steps, reach, rows[a]) < 2.0 * safety:
+            if (
+                ends - largest < 2.0 * safety
+                and ends - _bound(steps, reach, rows[a]) < 2.0 * safety
+            ):
                 kept = False
                 break
         if kept:
@@ -318,8 +321,15 @@ def _witness(scene_table, row, config, constants, bases, bodies, flange, shapes,
         if row[k] < 0:
             continue
         cap_a, cap_d, box_c, box_r = _primitives(
-            config[k : k + 1], constants, bases, cap_arm, cap_frames, cap_offsets, box_arm,
-            box_pose, flange,
+            config[k : k + 1],
+            constants,
+            bases,
+            cap_arm,
+            cap_frames,
+            cap_offsets,
+            box_arm,
+            box_pose,
+            flange,
         )
         one = np.empty((1, 4), dtype=np.int64)
         for c in range(3):
@@ -406,7 +416,7 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     body_reach, pair_reach, the chains, bodies and shapes; ``least``; ``level``)."""
     table, kinds, rank, cheap, body_reach, pair_reach, chains, bodies, flange, shapes = scene
     constants, bases = chains
-    value, where, row, config = least
+    value, _, row, _ = least
     active, level_q, level_index, uncertain, counts, worst = level
     count = q.shape[0]
     knots = _knots(count, spacing) if long_motion else np.arange(count)
@@ -419,9 +429,10 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     ends[-1] = knots.size - 1
     at_ends = at_knots[ends]
     seeds, seed_rows = _gaps(
-        table, _seeds(kinds, cheap, lower, seed_count), *_primitives(
-            at_ends, constants, bases, *bodies, flange
-        ), *shapes
+        table,
+        _seeds(kinds, cheap, lower, seed_count),
+        *_primitives(at_ends, constants, bases, *bodies, flange),
+        *shapes,
     )
     _take_least(seeds, seed_rows, knots[ends].astype(np.float64), at_ends, kinds, rank, *least)
     if _below(seeds, np.arange(ends.size), safety):
@@ -453,15 +464,26 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     level_q[:m] = at_knots
     level_index[:m] = index
     return _check_level(
-        level_q[:m], level_index[:m], interval, gaps, rows, kinds, rank, pair_reach, safety,
-        least, uncertain, counts, worst,
+        level_q[:m],
+        level_index[:m],
+        interval,
+        gaps,
+        rows,
+        kinds,
+        rank,
+        pair_reach,
+        safety,
+        least,
+        uncertain,
+        counts,
+        worst,
     )
 
 
 @callee
 def _refine(q, index, uncertain, pieces, safety, scene, least, level):
     """:func:`refine`, with its arguments grouped as :func:`_start`'s."""
-    table, kinds, rank, cheap, body_reach, pair_reach, chains, bodies, flange, shapes = scene
+    table, kinds, rank, _, _, pair_reach, chains, bodies, flange, shapes = scene
     constants, bases = chains
     active, level_q, level_index, out_uncertain, counts, worst = level
     per = pieces.size
@@ -479,14 +501,23 @@ def _refine(q, index, uncertain, pieces, safety, scene, least, level):
     at = level_q[:m]
     gaps, rows = _gaps(table, active, *_primitives(at, constants, bases, *bodies, flange), *shapes)
     return _check_level(
-        at, level_index[:m], interval, gaps, rows, kinds, rank, pair_reach, safety, least,
-        out_uncertain, counts, worst,
+        at,
+        level_index[:m],
+        interval,
+        gaps,
+        rows,
+        kinds,
+        rank,
+        pair_reach,
+        safety,
+        least,
+        out_uncertain,
+        counts,
+        worst,
     )
 
 
-_SIGNATURE = (
-    "int64(float64[:, :], boolean, int64, int64, float64," + _SCENE + _STATE + ")"
-)
+_SIGNATURE = "int64(float64[:, :], boolean, int64, int64, float64," + _SCENE + _STATE + ")"
 
 
 @kernel(_SIGNATURE)
@@ -537,7 +568,15 @@ def start(
     bodies = (cap_arm, cap_frames, cap_offsets, box_arm, box_pose)
     shapes = (cap_radius, box_half, plane_normal, plane_offset)
     scene = (
-        table, kinds, rank, cheap, body_reach, pair_reach, (constants, bases), bodies, flange,
+        table,
+        kinds,
+        rank,
+        cheap,
+        body_reach,
+        pair_reach,
+        (constants, bases),
+        bodies,
+        flange,
         shapes,
     )
     least = (value, where, row, config)
@@ -547,9 +586,7 @@ def start(
     return status
 
 
-@kernel(
-    "int64(float64[:, :], float64[:], int64[:], float64[:], float64," + _SCENE + _STATE + ")"
-)
+@kernel("int64(float64[:, :], float64[:], int64[:], float64[:], float64," + _SCENE + _STATE + ")")
 def refine(
     q,
     index,
@@ -593,7 +630,15 @@ def refine(
     bodies = (cap_arm, cap_frames, cap_offsets, box_arm, box_pose)
     shapes = (cap_radius, box_half, plane_normal, plane_offset)
     scene = (
-        table, kinds, rank, cheap, body_reach, pair_reach, (constants, bases), bodies, flange,
+        table,
+        kinds,
+        rank,
+        cheap,
+        body_reach,
+        pair_reach,
+        (constants, bases),
+        bodies,
+        flange,
         shapes,
     )
     least = (value, where, row, config)

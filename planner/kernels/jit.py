@@ -16,14 +16,16 @@ from collections.abc import Callable
 from typing import Any
 
 import numba
+from numba.core.typing.templates import Signature
 
 OPTIONS: dict[str, Any] = {"error_model": "numpy", "fastmath": False, "nogil": True}
 """Compiler options of every kernel and callee."""
 
 
-def kernel(signature: str) -> Callable[[Callable[..., Any]], Any]:
+def kernel(signature: str | Signature) -> Callable[[Callable[..., Any]], Any]:
     """An entry point called from Python, compiled at once for ``signature`` (numba's
-    signature string) or loaded from the cache."""
+    signature string, or a signature of numba types where a string cannot say it, e.g.
+    read-only arrays) or loaded from the cache."""
 
     def compile_it(function: Callable[..., Any]) -> Any:
         try:

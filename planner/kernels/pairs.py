@@ -212,34 +212,6 @@ def pair_gaps(
                     points[k, n, 1, c] = b[c]
 
 
-@kernel("void(float64[:, :], int64[:], int64[:], float64[:], float64[:], int64[:], int64[:])")
-def kind_least(gaps, pair_kind, pair_rank, index, value, row, sample):
-    """The least gap of each kind of pair: gaps (P, N) at sample positions index (N,), each
-    pair's kind pair_kind (P,) and the rank of its body ids pair_rank (P,). Per kind k (out,
-    each (K,)): the least gap ``value[k]`` (inf without pairs) and where it is (row, sample):
-    of equal gaps the earliest sample position, then the pair of the lowest rank, then the
-    first sample (so the answer does not depend on the order of the pairs or the checks)."""
-    for k in range(value.size):
-        value[k], row[k], sample[k] = math.inf, -1, -1
-    for p in range(gaps.shape[0]):
-        k = pair_kind[p]
-        for n in range(gaps.shape[1]):
-            gap = gaps[p, n]
-            best = row[k]
-            if (
-                best < 0
-                or gap < value[k]
-                or (
-                    gap == value[k]
-                    and (
-                        index[n] < index[sample[k]]
-                        or (index[n] == index[sample[k]] and pair_rank[p] < pair_rank[best])
-                    )
-                )
-            ):
-                value[k], row[k], sample[k] = gap, p, n
-
-
 @kernel(
     "void(int64[:, :], float64[:, :, :], float64[:, :, :], float64[:, :, :],"
     " float64[:, :, :, :], float64[:], float64[:, :], float64[:, :], float64[:], float64[:],"
@@ -345,7 +317,6 @@ __all__ = [
     "XP",
     "XX",
     "axis_distances",
-    "kind_least",
     "lower_bounds",
     "pair_gaps",
     "primitives",

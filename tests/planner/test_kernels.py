@@ -3,15 +3,19 @@ the same bits, and a cache folder that cannot be written costs a compile, never 
 
 from __future__ import annotations
 
+import inspect
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
-from twinarm.planner import preset
+from twinarm.planner import RobotModel, preset
+from twinarm.planner.errors import PlanningError
 from twinarm.planner.kinematics import pair_points
-from twinarm.planner.scene import build_scene
+from twinarm.planner.line_profile import line_samples
+from twinarm.planner.scene import Scene, build_scene
+from twinarm.planner.verification import check_limits, closest_approach
 from twinarm.planner.world import shapes_from_documents
 
 OBSTACLES = [
@@ -22,14 +26,20 @@ OBSTACLES = [
 SCRIPT = """
 import sys
 import numpy as np
-from twinarm.planner import preset
+from twinarm.planner import RobotModel, preset
+from twinarm.planner.scene import Scene
 from twinarm.planner.kinematics import pair_points
 from twinarm.planner.scene import build_scene
 from twinarm.planner.world import shapes_from_documents
+from twinarm.planner.errors import PlanningError
+from twinarm.planner.line_profile import line_samples
+from twinarm.planner.verification import check_limits, closest_approach
+{motion}
 model = preset("dual-iiwa14")
 scene = build_scene(model, shapes_from_documents({obstacles!r}, "o", True))
 q = np.array({q!r})
 sys.stdout.buffer.write(pair_points(model, q).tobytes() + scene.gaps(scene.geometry(q)).tobytes())
+sys.stdout.buffer.write(motion_bytes(scene, model, q))
 """
 SUBPROCESS_TIMEOUT_S = 120
 
@@ -43,11 +53,37 @@ def configurations() -> np.ndarray:
 def compiled_bytes(q: np.ndarray) -> bytes:
     model = preset("dual-iiwa14")
     scene = build_scene(model, shapes_from_documents(OBSTACLES, "o", True))
-    return pair_points(model, q).tobytes() + scene.gaps(scene.geometry(q)).tobytes()
+    return (
+        pair_points(model, q).tobytes()
+        + scene.gaps(scene.geometry(q)).tobytes()
+        + motion_bytes(scene, model, q)
+    )
+
+
+def motion_bytes(scene: Scene, model: RobotModel, q: np.ndarray) -> bytes:
+    """The verification of the line from q[0] to q[1] (compiled: :mod:`.kernels.approach`,
+    :mod:`.kernels.limits`) with a safety distance below every gap (the bodies may overlap),
+    then with two just below its least gap (which subdivide: three levels, then four and a
+    refusal), as bytes: each kind's least gap, sample position and closest points, or the
+    refusal. Samples every 0.2 s keep the check short when it runs as Python."""
+    line = line_samples(q[0], q[1], model.velocity_limits, model.acceleration_limits, 0.2)
+    p = line.positions
+    v, a = line.velocities, line.accelerations
+    check_limits(model, line.time, p, v, a, model.velocity_limits, model.acceleration_limits)
+    free = closest_approach(scene, p, -1.0)
+    out: list[object] = [(c.gap, c.index, *c.points[0], *c.points[1]) for c in free.by_kind]
+    for below in (1e-3, 1e-9):
+        try:
+            found = closest_approach(scene, p, free.gap - below)
+            out += [(c.gap, c.index, *c.points[0], *c.points[1]) for c in found.by_kind]
+        except PlanningError as error:
+            out.append((error.code, error.message, sorted(error.detail.items())))
+    return repr(out).encode()
 
 
 def run(q: np.ndarray, **environment: str) -> subprocess.CompletedProcess[bytes]:
-    code = SCRIPT.format(obstacles=OBSTACLES, q=q.tolist())
+    motion = inspect.getsource(motion_bytes)
+    code = SCRIPT.format(obstacles=OBSTACLES, q=q.tolist(), motion=motion)
     return subprocess.run(
         [sys.executable, "-c", code],
         capture_output=True,

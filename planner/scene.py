@@ -213,19 +213,20 @@ class Scene:
         the bodies of :func:`.kernels.pairs.primitives` with the flange frame, and the shapes of
         :func:`.kernels.pairs.pair_gaps`."""
         table = self.pair_table
-        rows, bases = pair_constants(self.model)
-        return (
-            np.ascontiguousarray(table[np.argsort(table[:, 3])]),
+        arrays = (
+            table[np.argsort(table[:, 3])],
             self.pair_kinds,
             self.pair_rank,
-            np.ascontiguousarray(self.cheap_pairs),
-            np.array(self.body_reach, dtype=float),
-            np.array(self.pair_reach, dtype=float),
-            rows,
-            bases,
+            self.cheap_pairs,
+            np.asarray(self.body_reach, dtype=float),
+            np.asarray(self.pair_reach, dtype=float),
+            *pair_constants(self.model),
             *self._kernel_bodies,
+        )
+        return (  # C-ordered, writable copies: the kernel's signature
+            *(np.array(a, order="C") for a in arrays),
             FLANGE_FRAME,
-            *self._kernel_shapes,
+            *(np.array(a, order="C") for a in self._kernel_shapes),
         )
 
     # --- geometry ---------------------------------------------------------------------------

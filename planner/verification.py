@@ -231,8 +231,8 @@ def closest_approach(
     found at the knots holds no sample closer than that and is safe. Only the other spans are
     then checked sample by sample, as a short motion is.
 
-    The check is compiled (:mod:`.kernels.approach`), one call for the samples and one per
-    level of subdivision. ``checkpoint``, if given, is called before each level of
+    The check is compiled (:func:`.kernels.approach.check`), one call for the samples and one
+    per level of subdivision. ``checkpoint``, if given, is called before each level of
     subdivision; it stops the check by raising (e.g. when the request's deadline has passed).
 
     Raises:
@@ -247,10 +247,21 @@ def closest_approach(
     kernels = compiled("approach")
     arrays = scene.approach_arrays
     check = _Check(scene, count)
-    q = writable(q)
+    q = np.ascontiguousarray(writable(q))  # the kernel takes C-ordered arrays
     long_motion = count >= COARSE_SAMPLES and p is None
-    status = kernels.start(
-        q, long_motion, KNOT_SPACING, SEED_PAIRS, safety, *arrays, *check.state()
+    none = np.empty(0, dtype=np.int64)
+    status = kernels.check(
+        0,
+        q,
+        _PIECES,
+        none,
+        _PIECES,
+        long_motion,
+        KNOT_SPACING,
+        SEED_PAIRS,
+        safety,
+        *arrays,
+        *check.state(),
     )
     refined = 0  # configurations added by the subdivision so far
     for depth in range(MAX_SUBDIVISION_DEPTH + 1):
@@ -276,7 +287,9 @@ def closest_approach(
         if checkpoint is not None:
             checkpoint()
         last = check.next()  # the level checked; the next one's room
-        status = kernels.refine(*last, _PIECES, safety, *arrays, *check.state())
+        status = kernels.check(
+            depth + 1, *last, _PIECES, False, 0, 0, safety, *arrays, *check.state()
+        )
     if status == kernels.END_COLLISION:
         ends = [0] if count == 1 else [0, count - 1]
         raise _end_collision(scene, scene.geometry(q[ends]), safety)

@@ -1,11 +1,12 @@
 """The verification's closest approach, compiled: one call per level of the check.
 
-:func:`start` checks a motion's samples (:func:`twinarm.planner.verification.closest_approach`
-says what is checked and why it is sound): the ends, the pairs set aside by their bounding
-boxes, the knots of a long motion, the least gap of each kind, and each sample interval's
-certificate. :func:`refine` checks one level of subdivision of the intervals left uncertain.
-Between the two the caller checks its deadline. Each returns a status (:data:`OK`,
-:data:`END_COLLISION`, :data:`COLLISION`, :data:`UNCERTAIN`).
+:func:`check` at depth 0 checks a motion's samples
+(:func:`twinarm.planner.verification.closest_approach` says what is checked and why it is
+sound): the ends, the pairs set aside by their bounding boxes, the knots of a long motion, the
+least gap of each kind, and each sample interval's certificate; at depth 1, 2, ... one level
+of subdivision of the intervals left uncertain. Between two calls the caller checks its
+deadline. Each returns a status (:data:`OK`, :data:`END_COLLISION`, :data:`COLLISION`,
+:data:`UNCERTAIN`). One entry point for both: the callees are compiled once.
 
 Arguments, in order (``scene``: :attr:`twinarm.planner.scene.Scene.approach_arrays`, whose last
 ones are the bodies of :func:`.pairs.primitives` and the shapes of :func:`.pairs.pair_gaps`):
@@ -31,7 +32,7 @@ import math
 
 import numpy as np
 
-from .jit import callee, kernel
+from .jit import callee, inlined, kernel
 from .pairs import lower_bounds, pair_gaps, primitives
 
 OK, END_COLLISION, COLLISION, UNCERTAIN = range(4)
@@ -41,20 +42,22 @@ KINDS = 3
 """Kinds of pairs (:data:`twinarm.planner.scene.KINDS`)."""
 
 _SCENE = (
-    " int64[:, :], int64[:], int64[:], boolean[:], float64[:, :], float64[:, :],"
-    " float64[:, :, :], float64[:, :, :], int64[:], int64[:, :], float64[:, :, :], int64[:],"
-    " float64[:, :, :], int64, float64[:], float64[:, :], float64[:, :], float64[:],"
+    " int64[:, ::1], int64[::1], int64[::1], boolean[::1], float64[:, ::1], float64[:, ::1],"
+    " float64[:, :, ::1], float64[:, :, ::1], int64[::1], int64[:, ::1], float64[:, :, ::1],"
+    " int64[::1],"
+    " float64[:, :, ::1], int64, float64[::1], float64[:, ::1], float64[:, ::1], float64[::1],"
 )
 _STATE = (
-    " float64[:], float64[:], int64[:], float64[:, :], float64[:, :, :], boolean[:],"
-    " float64[:, :], float64[:], int64[:], int64[:], float64[:]"
+    " float64[::1], float64[::1], int64[::1], float64[:, ::1], float64[:, :, ::1], boolean[::1],"
+    " float64[:, ::1], float64[::1], int64[::1], int64[::1], float64[::1]"
 )
 
 
-@callee
-def _primitives(q, constants, bases, cap_arm, cap_frames, cap_offsets, box_arm, box_pose, flange):
+@inlined
+def _primitives(q, constants, bases, bodies, flange):
     """The primitives (:func:`.pairs.primitives`) at configurations q (N, 14): cap_a, cap_d
     (3, C, N), box_c (3, X, N), box_r (3, 3, X, N)."""
+    cap_arm, cap_frames, cap_offsets, box_arm, box_pose = bodies
     count = q.shape[0]
     cap_a = np.empty((3, cap_arm.size, count))
     cap_d = np.empty((3, cap_arm.size, count))
@@ -94,10 +97,12 @@ def _subtable(table, keep):
     return out
 
 
-@callee
-def _gaps(table, keep, cap_a, cap_d, box_c, box_r, cap_radius, box_half, normal, offset):
+@inlined
+def _gaps(table, keep, primitive, shapes):
     """Shape (S, N): the gaps of the pairs ``keep`` marks, in row order, at every column of the
-    primitives; and their scene rows (S,)."""
+    primitives (cap_a, cap_d, box_c, box_r); and their scene rows (S,)."""
+    cap_a, cap_d, box_c, box_r = primitive
+    cap_radius, box_half, normal, offset = shapes
     sub = _subtable(table, keep)
     out = np.empty((sub.shape[0], cap_a.shape[2]))
     pair_gaps(
@@ -311,25 +316,16 @@ def _bound(steps, reach, pair):
     return bound
 
 
-@callee
+@inlined
 def _witness(scene_table, row, config, constants, bases, bodies, flange, shapes, witness):
     """The closest points (in the group's order) of each kind's least pair ``row`` (K,) at its
     configuration ``config`` (K, 14), into witness (K, 2, 3)."""
-    cap_arm, cap_frames, cap_offsets, box_arm, box_pose = bodies
     cap_radius, box_half, normal, offset = shapes
     for k in range(row.size):
         if row[k] < 0:
             continue
         cap_a, cap_d, box_c, box_r = _primitives(
-            config[k : k + 1],
-            constants,
-            bases,
-            cap_arm,
-            cap_frames,
-            cap_offsets,
-            box_arm,
-            box_pose,
-            flange,
+            config[k : k + 1], constants, bases, bodies, flange
         )
         one = np.empty((1, 4), dtype=np.int64)
         for c in range(3):
@@ -354,7 +350,7 @@ def _witness(scene_table, row, config, constants, bases, bodies, flange, shapes,
                 witness[k, e, c] = points[0, 0, e, c]
 
 
-@callee
+@inlined
 def _gaps_between(q, knots, at_knots, samples, table, active, chains, bodies, flange, shapes):
     """Shape (S, M): the gaps of the pairs ``active`` at the samples ``samples`` (M,) of q,
     those at knots taken from their gaps there (S, knots), the others computed."""
@@ -369,7 +365,7 @@ def _gaps_between(q, knots, at_knots, samples, table, active, chains, bodies, fl
             others[count] = n
             count += 1
     fresh, _ = _gaps(
-        table, active, *_primitives(q[others[:count]], constants, bases, *bodies, flange), *shapes
+        table, active, _primitives(q[others[:count]], constants, bases, bodies, flange), shapes
     )
     out = np.empty((at_knots.shape[0], samples.size))
     count = 0
@@ -382,7 +378,7 @@ def _gaps_between(q, knots, at_knots, samples, table, active, chains, bodies, fl
     return out
 
 
-@callee
+@inlined
 def _check_level(
     q, index, interval, gaps, rows, kinds, rank, reach, safety, least, uncertain, counts, worst
 ):
@@ -410,9 +406,9 @@ def _below(gaps, columns, safety):
     return False
 
 
-@callee
+@inlined
 def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
-    """:func:`start`, with its arguments grouped (``scene``: table, kinds, rank, cheap,
+    """:func:`check` at depth 0, its arguments grouped (``scene``: table, kinds, rank, cheap,
     body_reach, pair_reach, the chains, bodies and shapes; ``least``; ``level``)."""
     table, kinds, rank, cheap, body_reach, pair_reach, chains, bodies, flange, shapes = scene
     constants, bases = chains
@@ -421,7 +417,7 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     count = q.shape[0]
     knots = _knots(count, spacing) if long_motion else np.arange(count)
     at_knots = q[knots]
-    primitive = _primitives(at_knots, constants, bases, *bodies, flange)
+    primitive = _primitives(at_knots, constants, bases, bodies, flange)
     spread = _body_spread(q, knots, long_motion, body_reach)
     lower = np.empty(kinds.size)
     lower_bounds(table, *primitive, *shapes, spread, lower)
@@ -431,8 +427,8 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     seeds, seed_rows = _gaps(
         table,
         _seeds(kinds, cheap, lower, seed_count),
-        *_primitives(at_ends, constants, bases, *bodies, flange),
-        *shapes,
+        _primitives(at_ends, constants, bases, bodies, flange),
+        shapes,
     )
     _take_least(seeds, seed_rows, knots[ends].astype(np.float64), at_ends, kinds, rank, *least)
     if _below(seeds, np.arange(ends.size), safety):
@@ -441,7 +437,7 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
         active[p] = lower[p] <= value[kinds[p]]  # inf: a kind without pairs
     if not active.any():
         return OK
-    gaps, rows = _gaps(table, active, *primitive, *shapes)
+    gaps, rows = _gaps(table, active, primitive, shapes)
     if _below(gaps, ends, safety):
         return END_COLLISION
     index = knots.astype(np.float64)
@@ -480,9 +476,9 @@ def _start(q, long_motion, spacing, seed_count, safety, scene, least, level):
     )
 
 
-@callee
+@inlined
 def _refine(q, index, uncertain, pieces, safety, scene, least, level):
-    """:func:`refine`, with its arguments grouped as :func:`_start`'s."""
+    """:func:`check` at depth 1, 2, ..., its arguments grouped as :func:`_start`'s."""
     table, kinds, rank, _, _, pair_reach, chains, bodies, flange, shapes = scene
     constants, bases = chains
     active, level_q, level_index, out_uncertain, counts, worst = level
@@ -499,7 +495,7 @@ def _refine(q, index, uncertain, pieces, safety, scene, least, level):
     for i in range(m - 1):
         interval[i] = i % per != per - 1
     at = level_q[:m]
-    gaps, rows = _gaps(table, active, *_primitives(at, constants, bases, *bodies, flange), *shapes)
+    gaps, rows = _gaps(table, active, _primitives(at, constants, bases, bodies, flange), shapes)
     return _check_level(
         at,
         level_index[:m],
@@ -517,81 +513,19 @@ def _refine(q, index, uncertain, pieces, safety, scene, least, level):
     )
 
 
-_SIGNATURE = "int64(float64[:, :], boolean, int64, int64, float64," + _SCENE + _STATE + ")"
-
-
-@kernel(_SIGNATURE)
-def start(
-    q,
-    long_motion,
-    spacing,
-    seed_count,
-    safety,
-    table,
-    kinds,
-    rank,
-    cheap,
-    body_reach,
-    pair_reach,
-    constants,
-    bases,
-    cap_arm,
-    cap_frames,
-    cap_offsets,
-    box_arm,
-    box_pose,
-    flange,
-    cap_radius,
-    box_half,
-    plane_normal,
-    plane_offset,
-    value,
-    where,
-    row,
-    config,
-    witness,
-    active,
-    level_q,
-    level_index,
-    uncertain,
-    counts,
-    worst,
-):
-    """Check the samples q (N, 14) rad of a motion (a long one, ``long_motion``, first at every
-    ``spacing``-th sample and the last) against ``safety`` (model units), the least gaps of
-    ``seed_count`` pairs of each kind at its ends giving the threshold above which pairs are
-    set aside (``active`` (P,), out); the level's rows are the samples checked one by one.
-    Returns the status."""
-    for k in range(value.size):
-        value[k], where[k], row[k] = math.inf, 0.0, -1
-    counts[0], counts[1] = 0, 0
-    bodies = (cap_arm, cap_frames, cap_offsets, box_arm, box_pose)
-    shapes = (cap_radius, box_half, plane_normal, plane_offset)
-    scene = (
-        table,
-        kinds,
-        rank,
-        cheap,
-        body_reach,
-        pair_reach,
-        (constants, bases),
-        bodies,
-        flange,
-        shapes,
-    )
-    least = (value, where, row, config)
-    level = (active, level_q, level_index, uncertain, counts, worst)
-    status = _start(q, long_motion, spacing, seed_count, safety, scene, least, level)
-    _witness(table, row, config, constants, bases, bodies, flange, shapes, witness)
-    return status
-
-
-@kernel("int64(float64[:, :], float64[:], int64[:], float64[:], float64," + _SCENE + _STATE + ")")
-def refine(
+@kernel(
+    "int64(int64, float64[:, ::1], float64[::1], int64[::1], float64[::1], boolean, int64, int64,"
+    " float64," + _SCENE + _STATE + ")"
+)
+def check(
+    depth,
     q,
     index,
     uncertain,
     pieces,
+    long_motion,
+    spacing,
+    seed_count,
     safety,
     table,
     kinds,
@@ -623,10 +557,19 @@ def refine(
     counts,
     worst,
 ):
-    """Cut each interval ``uncertain`` (U,) of the previous level's rows q (M, 14) at sample
-    positions index (M,) at the fractions ``pieces`` (S + 1,) (ends included) and check the
-    pieces (the level's rows, U (S + 1) of them) as :func:`start` checks its samples, with
-    the pairs ``active`` and the least found so far. Returns the status."""
+    """One level of a motion's check against ``safety`` (model units); returns the status.
+
+    ``depth`` 0: the samples q (N, 14) rad (a long one, ``long_motion``, first at every
+    ``spacing``-th sample and the last), the least gaps of ``seed_count`` pairs of each kind at
+    its ends giving the threshold above which pairs are set aside (``active`` (P,), out); the
+    level's rows are the samples checked one by one (``index``, ``uncertain`` and ``pieces``
+    are not read).
+
+    ``depth`` > 0: each interval ``uncertain`` (U,) of the previous level's rows q (M, 14) at
+    sample positions index (M,) is cut at the fractions ``pieces`` (S + 1,) (ends included)
+    and the pieces (the level's rows, U (S + 1) of them) are checked as the samples are, with
+    the pairs ``active`` and the least found so far (``long_motion``, ``spacing`` and
+    ``seed_count`` are not read)."""
     bodies = (cap_arm, cap_frames, cap_offsets, box_arm, box_pose)
     shapes = (cap_radius, box_half, plane_normal, plane_offset)
     scene = (
@@ -643,9 +586,15 @@ def refine(
     )
     least = (value, where, row, config)
     level = (active, level_q, level_index, out_uncertain, counts, worst)
-    status = _refine(q, index, uncertain, pieces, safety, scene, least, level)
+    if depth == 0:
+        for k in range(value.size):
+            value[k], where[k], row[k] = math.inf, 0.0, -1
+        counts[0], counts[1] = 0, 0
+        status = _start(q, long_motion, spacing, seed_count, safety, scene, least, level)
+    else:
+        status = _refine(q, index, uncertain, pieces, safety, scene, least, level)
     _witness(table, row, config, constants, bases, bodies, flange, shapes, witness)
     return status
 
 
-__all__ = ["COLLISION", "END_COLLISION", "KINDS", "OK", "UNCERTAIN", "refine", "start"]
+__all__ = ["COLLISION", "END_COLLISION", "KINDS", "OK", "UNCERTAIN", "check"]

@@ -41,4 +41,12 @@ def callee(function: Callable[..., Any]) -> Any:
     return numba.njit(**OPTIONS)(function)
 
 
-__all__ = ["OPTIONS", "callee", "kernel"]
+def inlined(function: Callable[..., Any]) -> Any:
+    """A function called only from kernels whose code numba copies into each caller before
+    compiling it (no compiled library of its own). For the callers of large kernels: each
+    compiled library links and optimizes its callees' code again, so a chain of callees each
+    calling :func:`.pairs.pair_gaps` would compile it once per link of the chain."""
+    return numba.njit(inline="always", **OPTIONS)(function)
+
+
+__all__ = ["OPTIONS", "callee", "inlined", "kernel"]

@@ -29,8 +29,19 @@ def samples(start: np.ndarray = START, goal: np.ndarray = GOAL) -> np.ndarray:
 def start(q: np.ndarray, safety: float, long_motion: bool = False) -> tuple[int, _Check]:
     """The kernel's first call on samples q, as :func:`.verification.closest_approach` makes it."""
     check = _Check(SCENE, q.shape[0])
-    status = compiled("approach").start(
-        q, long_motion, 3, SEED_PAIRS, safety, *SCENE.approach_arrays, *check.state()
+    none = np.empty(0, dtype=np.int64)
+    status = compiled("approach").check(
+        0,
+        q,
+        _PIECES,
+        none,
+        _PIECES,
+        long_motion,
+        3,
+        SEED_PAIRS,
+        safety,
+        *SCENE.approach_arrays,
+        *check.state(),
     )
     return status, check
 
@@ -79,7 +90,9 @@ def test_a_safety_distance_just_below_the_least_gap_leaves_intervals_to_subdivid
     first = int(check.uncertain[0])
     assert check.worst[1] == first and check.worst[0] < safety
     last = check.next()
-    status = kernels.refine(*last, _PIECES, safety, *SCENE.approach_arrays, *check.state())
+    status = kernels.check(
+        1, *last, _PIECES, False, 0, 0, safety, *SCENE.approach_arrays, *check.state()
+    )
     assert status in (kernels.UNCERTAIN, kernels.OK)
     pieces = check.index[: SUBDIVISIONS + 1]
     np.testing.assert_array_equal(pieces, first + _PIECES)

@@ -16,14 +16,18 @@ ones are the bodies of :func:`.pairs.primitives` and the shapes of :func:`.pairs
   bodies' and the pairs' motion bounds per joint (14, B) and (14, P);
 * the least found so far, per kind (K,): ``value``, its sample position ``where``, its pair
   ``row`` (-1: none yet), the configuration ``config`` (K, 14), and the two closest points
-  ``witness`` (K, 2, 3) in the group's order, written before each return;
+  ``witness`` (K, 2, 3) in the group's order, written before each return; the pairs checked,
+  ``active`` (P,), written at depth 0;
 * the level's rows ``level_q`` (M, 14) and sample positions ``level_index`` (M,), its
   uncertain intervals ``uncertain`` (M,) (each the first row's number), ``counts``
   (rows M, uncertain U), and ``worst``: the first uncertain interval's lower bound of its
   least gap and its sample position.
 
-The arithmetic is the numpy code's, in the same order (no fused multiply-adds); a motion bound
-over joint steps is summed joint by joint in joint order.
+Every array is C-ordered (one compiled variant of each callee). The arithmetic is that of the
+numpy check this replaced, operation for operation (no fused multiply-adds): the same gaps,
+sample positions and closest points, bit for bit; only a motion bound over joint steps is
+summed joint by joint in joint order, where a BLAS matrix product summed in its own order (the
+bounds decide which pairs are set aside and which intervals are certified).
 """
 
 from __future__ import annotations

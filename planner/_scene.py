@@ -205,6 +205,30 @@ class Scene:
             np.array(self.plane_offset, dtype=float),
         )
 
+    @cached_property
+    def approach_arrays(self) -> tuple[Any, ...]:
+        """The scene as the compiled verification takes it (:mod:`.kernels._approach`, built once
+        per scene): the pair table in row order, each pair's kind, rank and cheapness, the
+        bodies' and pairs' motion bounds per joint (14, B) and (14, P), both chains' constants,
+        the bodies of :func:`.kernels._pairs.primitives` with the flange frame, and the shapes of
+        :func:`.kernels._pairs.pair_gaps`."""
+        table = self.pair_table
+        arrays = (
+            table[np.argsort(table[:, 3])],
+            self.pair_kinds,
+            self.pair_rank,
+            self.cheap_pairs,
+            np.asarray(self.body_reach, dtype=float),
+            np.asarray(self.pair_reach, dtype=float),
+            *pair_constants(self.model),
+            *self.kernel_bodies,
+        )
+        return (  # C-ordered, writable copies: the kernel's signature
+            *(np.array(a, order="C") for a in arrays),
+            FLANGE_FRAME,
+            *(np.array(a, order="C") for a in self.kernel_shapes),
+        )
+
     # --- geometry ---------------------------------------------------------------------------
 
     def geometry(self, q: np.ndarray) -> Geometry:

@@ -12,6 +12,9 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`._chains`: both arms' DH chains, frame by frame.
 * :mod:`._gaps`: the distances between two primitives (segments, boxes, half-spaces).
 * :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
+* :mod:`._approach`: the verification's check of a motion's samples and of each level of its
+  subdivision (built on :mod:`._pairs`).
+* :mod:`._limits`: the verification's limit check of a motion's samples.
 * :mod:`._edges`: straight joint-space edges certified clear (the searches' edge checks).
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
@@ -19,9 +22,9 @@ sources when it can be written, else the user's cache folder (``~/.cache/numba``
 ``NUMBA_DISABLE_JIT=1`` runs the same functions as plain Python (debugging, coverage).
 
 numba keys a cached kernel by its own source file only: after editing a module whose functions
-another module's kernels call (:mod:`._gaps`, :func:`._chains.arm_chain`, :mod:`._pairs`' kernels
-for :mod:`._edges`), delete the cache (the ``*.nbi`` and ``*.nbc`` files) or touch the calling
-module. An install writes every file anew.
+another module's kernels call (:mod:`._gaps`, :func:`._chains.arm_chain`, the kernels of
+:mod:`._pairs` that :mod:`._approach` and :mod:`._edges` call), delete the cache (the ``*.nbi``
+and ``*.nbc`` files) or touch the calling module. An install writes every file anew.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import _chains, _edges, _gaps, _pairs  # noqa: F401  (compiled as they are imported)
+    from . import _approach, _chains, _edges, _gaps, _limits, _pairs  # noqa: F401  (on import)
 
     return time.perf_counter() - began
 
@@ -45,8 +48,8 @@ _LOADED: dict[str, ModuleType] = {}
 
 
 def compiled(name: str) -> ModuleType:
-    """The kernel module ``name`` (``"chains"``, ``"pairs"``, ``"edges"``), imported (compiled
-    or loaded) at its first use; later calls cost a dictionary look-up, not an import
+    """The kernel module ``name`` (``"chains"``, ``"pairs"``, ``"edges"``, ...), imported
+    (compiled or loaded) at its first use; later calls cost a dictionary look-up, not an import
     statement."""
     module = _LOADED.get(name)
     if module is None:

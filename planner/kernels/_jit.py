@@ -16,14 +16,16 @@ from collections.abc import Callable
 from typing import Any
 
 import numba
+from numba.core.typing.templates import Signature
 
 OPTIONS: dict[str, Any] = {"error_model": "numpy", "fastmath": False, "nogil": True}
 """Compiler options of every kernel and callee."""
 
 
-def kernel(signature: str) -> Callable[[Callable[..., Any]], Any]:
+def kernel(signature: str | Signature) -> Callable[[Callable[..., Any]], Any]:
     """An entry point called from Python, compiled at once for ``signature`` (numba's
-    signature string) or loaded from the cache."""
+    signature string, or a signature of numba types where a string cannot say it, e.g.
+    read-only arrays) or loaded from the cache."""
 
     def compile_it(function: Callable[..., Any]) -> Any:
         try:
@@ -39,4 +41,12 @@ def callee(function: Callable[..., Any]) -> Any:
     return numba.njit(**OPTIONS)(function)
 
 
-__all__ = ["OPTIONS", "callee", "kernel"]
+def inlined(function: Callable[..., Any]) -> Any:
+    """A function called only from kernels whose code numba copies into each caller before
+    compiling it (no compiled library of its own). For the callers of large kernels: each
+    compiled library links and optimizes its callees' code again, so a chain of callees each
+    calling :func:`._pairs.pair_gaps` would compile it once per link of the chain."""
+    return numba.njit(inline="always", **OPTIONS)(function)
+
+
+__all__ = ["OPTIONS", "callee", "inlined", "kernel"]

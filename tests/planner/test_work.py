@@ -19,9 +19,10 @@ MODEL = preset("dual-iiwa14")
 DOCUMENT = MODEL.to_document()
 THIN = arms_alone()
 """The arms alone with thin links: their least gap is the columns' (:mod:`thin_arms`)."""
-STUCK = COLUMNS - 1e-9
-"""m: a safety gap the ends keep on :data:`THIN` but no search can keep between its samples
-(the upper arms start at the shoulders, the columns' gap apart)."""
+STUCK = COLUMNS - 1e-5
+"""m: a safety gap the ends keep on :data:`THIN` but no search keeps between its samples (the
+upper arms start at the shoulders, the columns' gap apart), yet far enough from that fixed gap
+not to be refused before the search (:mod:`twinarm.planner._fixed_gaps`: within about 2e-6 m)."""
 
 
 def refusal(options: PlanOptions, model: RobotModel = MODEL, **keywords: float) -> PlanningError:

@@ -15,9 +15,12 @@ deadline (``DEADLINE_EXCEEDED``, :mod:`._work`).
 from __future__ import annotations
 
 import math
+import pickle
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
+from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -45,7 +48,7 @@ from ._result import (
     Trajectory,
 )
 from ._samples import MAX_SAMPLES, too_many_samples
-from ._scene import Scene, build_scene
+from ._scene import CACHED_PAIRS, SCENE_CACHE_SIZE, Scene, build_scene
 from ._verification import (
     ClosestApproach,
     arm_points,
@@ -290,14 +293,49 @@ def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
     )
 
 
+_DOCUMENT_SCENES: WeakKeyDictionary[RobotModel, OrderedDict[bytes, Scene]] = WeakKeyDictionary()
+"""Per model, the scenes of the latest :data:`~._scene.SCENE_CACHE_SIZE` distinct obstacle and
+held documents that were valid, by their pickled bytes: a request that brings the same documents
+again skips their validation (about 15 us a shape) and the scene's look-up by shape. Scenes of
+more than :data:`~._scene.CACHED_PAIRS` pairs are not kept."""
+
+
 def request_scene(
     model: RobotModel, obstacles: Sequence[Any], held: Sequence[Sequence[Any]]
 ) -> Scene:
-    """The scene of a request: validated obstacles and held objects with the model's bodies.
+    """The scene of a request: validated obstacles and held objects with the model's bodies
+    (the same scene object for the same documents, :data:`_DOCUMENT_SCENES`).
 
     Raises:
         PlanningError: ``INVALID_INPUT`` naming the field path of a malformed shape.
     """
+    key = _documents_key(obstacles, held)
+    known = _DOCUMENT_SCENES.setdefault(model, OrderedDict())
+    found = known.get(key) if key is not None else None
+    if key is not None and found is not None:
+        known.move_to_end(key)
+        return found
+    scene = _parsed_scene(model, obstacles, held)
+    if key is not None and scene.pair_count <= CACHED_PAIRS:
+        known[key] = scene
+        if len(known) > SCENE_CACHE_SIZE:
+            known.popitem(last=False)
+    return scene
+
+
+def _documents_key(obstacles: Sequence[Any], held: Sequence[Sequence[Any]]) -> bytes | None:
+    """The documents' pickled bytes (equal bytes: equal documents, floats bit for bit), or
+    ``None`` for documents that do not pickle (then nothing is kept)."""
+    try:
+        return pickle.dumps((obstacles, held), protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError, RecursionError, ValueError):
+        return None
+
+
+def _parsed_scene(
+    model: RobotModel, obstacles: Sequence[Any], held: Sequence[Sequence[Any]]
+) -> Scene:
+    """:func:`request_scene`, built: the documents validated, then the scene."""
     parsed = shapes_from_documents(list(obstacles), "$.obstacles", True, limit=MAX_OBSTACLES)
     if not isinstance(held, list | tuple) or len(held) != ARM_COUNT:
         raise PlanningError(

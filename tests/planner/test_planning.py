@@ -386,3 +386,31 @@ def test_sampled_accelerations_agree_with_the_velocities_where_the_spline_has_a_
         version_1_document("dual-iiwa14"), scenario.start, scenario.goal, result
     )
     assert violations == []
+
+
+# --- the scene of a request's documents -----------------------------------------------------
+
+CRATE = {"type": "box", "name": "crate", "center": [0.6, 0.0, 0.25], "half_sizes": [0.1, 0.2, 0.15]}
+
+
+def test_the_same_documents_give_the_same_scene_and_other_ones_another() -> None:
+    from twinarm.planner._planning import request_scene
+
+    first = request_scene(MODEL, [dict(CRATE)], ((), ()))
+    again = request_scene(MODEL, [dict(CRATE)], ((), ()))
+    moved = request_scene(MODEL, [{**CRATE, "center": [0.6, 0.0, 0.25 + 1e-12]}], ((), ()))
+    held = request_scene(MODEL, [dict(CRATE)], ([{**CRATE, "center": [0.0, 0.0, 0.1]}], ()))
+    assert again is first
+    assert moved is not first and moved.pair_count == first.pair_count
+    assert held is not first and held.pair_count > first.pair_count
+
+
+def test_invalid_documents_are_refused_every_time_they_come() -> None:
+    from twinarm.planner._planning import request_scene
+
+    wrong = [{**CRATE, "half_sizes": [0.1, -0.2, 0.15]}]
+    for _ in range(2):
+        with pytest.raises(PlanningError) as caught:
+            request_scene(MODEL, wrong, ((), ()))
+        assert caught.value.code == INVALID_INPUT
+        assert caught.value.detail["path"] == "$.obstacles[0].half_sizes[1]"

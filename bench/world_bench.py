@@ -6,7 +6,10 @@ table), kept where ``direct`` plans in all three worlds; each is planned REPEATS
 and the fastest is kept (the least disturbed by the machine), then the median over the requests
 is printed, with the ratio to the arms alone. The 8 obstacles are boxes and spheres around the
 shared workspace (on the table in front, beside and behind the arms, overhead), none on the
-direct lines' way, so that every pair is checked and none refuses.
+direct lines' way, so that every pair is checked and none refuses. They are timed twice: the
+same documents at every request (a static world, whose scene the planner keeps by its
+documents) and new documents at every request (each moved by a nanometre more, as a world
+that changes would be: validated and its scene built each time).
 
     python bench/world_bench.py [--requests 300] [--repeats 3]
 """
@@ -14,6 +17,7 @@ direct lines' way, so that every pair is checked and none refuses.
 from __future__ import annotations
 
 import argparse
+import itertools
 import statistics
 import time
 
@@ -48,13 +52,28 @@ def arms_alone() -> RobotModel:
     return RobotModel.from_document(document)
 
 
+_MOVES = itertools.count(1)
+"""How many nanometres the next new obstacle documents are moved by."""
+
+
+def moved_obstacles() -> list[dict]:
+    """The 8 obstacles as new documents, each moved up by a nanometre more than the last."""
+    shift = next(_MOVES) * 1e-9
+    return [
+        {**shape, "center": [*shape["center"][:2], shape["center"][2] + shift]}
+        for shape in OBSTACLES
+    ]
+
+
 def fastest(model: RobotModel, start, goal, obstacles, repeats: int) -> float | None:
-    """The least wall time (s) of ``repeats`` direct plans, or ``None`` if refused."""
+    """The least wall time (s) of ``repeats`` direct plans, or ``None`` if refused;
+    ``obstacles`` a list, or a function that makes the documents of each plan."""
     best = np.inf
     for _ in range(repeats):
+        documents = obstacles() if callable(obstacles) else obstacles
         tick = time.perf_counter()
         try:
-            plan(model, start, goal, PlanOptions(strategy="direct"), obstacles=obstacles)
+            plan(model, start, goal, PlanOptions(strategy="direct"), obstacles=documents)
         except PlanningError:
             return None
         best = min(best, time.perf_counter() - tick)
@@ -70,6 +89,7 @@ def main() -> None:
         "arms alone": (arms_alone(), []),
         "table": (preset("dual-iiwa14"), []),
         "table + 8 obstacles": (preset("dual-iiwa14"), OBSTACLES),
+        "table + 8 new obstacles": (preset("dual-iiwa14"), moved_obstacles),
     }
     rng = np.random.default_rng(0)
     times: dict[str, list[float]] = {name: [] for name in worlds}

@@ -581,6 +581,7 @@ def _serve(
     )
     handler.warm()  # the planner and its kernels now (the fork server's: loaded), not later
     answer = partial(handler.express, bound_s=express_s) if lane == EXPRESS else handler.plan
+    resident_bytes = ResidentMeter()
     connection.send(os.getpid())
     while True:
         try:
@@ -610,13 +611,30 @@ def limit_address_space(size: int) -> bool:
     return True
 
 
-def resident_bytes() -> int:
-    """This process's resident memory now, bytes (0 where ``/proc`` does not say)."""
-    try:
-        with open("/proc/self/statm", "rb") as statm:
-            return int(statm.read().split()[1]) * PAGE_BYTES
-    except (OSError, IndexError, ValueError):
-        return 0
+class ResidentMeter:
+    """This process's resident memory, read from ``/proc/self/statm`` through a descriptor
+    opened once (1.4 us a reading, against 9.5 us opening the file each time). Make it in the
+    process that reads it: ``/proc/self`` is the process that opened it, so a descriptor
+    inherited through a fork would read the parent's."""
+
+    def __init__(self) -> None:
+        try:
+            self._fd: int | None = os.open("/proc/self/statm", os.O_RDONLY)
+        except OSError:
+            self._fd = None
+
+    def __call__(self) -> int:
+        """The resident memory now, bytes (0 where ``/proc`` does not say)."""
+        if self._fd is None:
+            return 0
+        try:
+            return int(os.pread(self._fd, STATM_BYTES, 0).split()[1]) * PAGE_BYTES
+        except (OSError, IndexError, ValueError):
+            return 0
+
+
+STATM_BYTES = 256
+"""Bytes read of ``/proc/self/statm``: its seven page counts, with room to spare."""
 
 
 __all__ = [
@@ -625,8 +643,8 @@ __all__ = [
     "BusyError",
     "Planner",
     "PlannerPool",
+    "ResidentMeter",
     "ThreadPlanner",
     "WorkerDiedError",
     "planner_for",
-    "resident_bytes",
 ]

@@ -9,6 +9,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from drawn_poses import poses
 from twinarm.clients import PlannerClient, PlannerError
@@ -348,3 +349,19 @@ def test_a_cheap_plan_is_answered_before_slow_ones_sent_earlier(
     service.stop()
     logged = [error_code(e) for e in exchanges(read_log(service.log_paths[0]))]
     assert logged == [None, NO_COLLISION_FREE_PATH, NO_COLLISION_FREE_PATH]  # in reply order
+
+
+def test_the_resident_meter_reads_what_the_kernel_says_and_sees_growth() -> None:
+    from twinarm.service._workers import ResidentMeter
+
+    def status_rss() -> int:
+        with open("/proc/self/status") as status:
+            line = next(line for line in status if line.startswith("VmRSS:"))
+        return int(line.split()[1]) * 1024
+
+    meter = ResidentMeter()
+    assert abs(meter() - status_rss()) < 4 * 2**20
+    before = meter()
+    block = np.ones(64 * 2**20 // 8)  # 64 MiB, touched
+    assert meter() - before > 60 * 2**20
+    del block

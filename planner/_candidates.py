@@ -39,6 +39,7 @@ from ._errors import (
     PlanningError,
     Refusal,
 )
+from ._fixed_gaps import FixedGapLimitError, fixed_gap_limit
 from ._geometry import xyz
 from ._kinematics import ELBOW, HAND, WRIST, wrist_shell
 from ._limit_repair import respect_limits
@@ -73,7 +74,9 @@ PUSH_MARGIN = 0.05
 RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, WORK_LIMIT)
 """Failures of one push distance (or candidate) after which the next is tried: a path that
 passes near a singularity needs too many samples (``WORK_LIMIT``), another may not. They are
-returned as :class:`~._errors.Refusal` values (:func:`_attempt`)."""
+returned as :class:`~._errors.Refusal` values (:func:`_attempt`); but not a check between
+samples out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`), which every other
+motion meets as well: it ends the request."""
 SEARCH_MARGIN = 0.05
 """The searches (coordination diagram, fallback) keep the safety distance plus this share of
 the axis distance it stands for (the safety distance plus two of the thinnest link radii), so
@@ -94,7 +97,7 @@ def _attempt(call: Callable[..., T], *args: object) -> T | Refusal:
     try:
         return call(*args)
     except PlanningError as error:
-        if error.code not in RETRIED_CODES:
+        if error.code not in RETRIED_CODES or isinstance(error, FixedGapLimitError):
             raise
         return Refusal(error)
 
@@ -219,7 +222,9 @@ class Motion:
 
 def verify(request: Request, samples: Samples) -> ClosestApproach:
     """Check a timed motion: limits at every sample, hand-forearm angles, link distances at and
-    between samples. Returns the closest approach; raises the first violation."""
+    between samples. Returns the closest approach; raises the first violation, as a
+    :class:`~._fixed_gaps.FixedGapLimitError` where the check between samples ran out of work at a
+    pair's fixed gap (:func:`~._fixed_gaps.fixed_gap_limit`)."""
     model = request.model
     check_limits(
         model,
@@ -235,9 +240,16 @@ def verify(request: Request, samples: Samples) -> ClosestApproach:
         p = arm_points(model, samples.positions)  # computed once, for both checks
         check_hands(model, samples.time, p)
     request.meter.check()
-    return closest_approach(
-        request.scene, samples.positions, request.safety, p, request.meter.check
-    )
+    try:
+        return closest_approach(
+            request.scene, samples.positions, request.safety, p, request.meter.check
+        )
+    except PlanningError as error:
+        if error.code == WORK_LIMIT:
+            ended = fixed_gap_limit(request.scene, samples.positions, request.safety)
+            if ended is not None:
+                raise ended from error
+        raise
 
 
 def _pin_ends(request: Request, samples: Samples) -> Samples:
@@ -585,7 +597,9 @@ def shortened(request: Request, motion: Motion) -> Motion:
     when that drops waypoints, the shorter polyline is blended, timed and verified like the
     other polylines (:func:`_polyline_motion`). The result is returned only if it verifies and
     takes less time; its waypoints are then the polyline's corners, and pushes, goal
-    transitions and arm-angle adjustments stay those of the motion it was made from.
+    transitions and arm-angle adjustments stay those of the motion it was made from. A check
+    of the shorter motion out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`)
+    keeps ``motion``, which is verified: that refusal ends only the search for a motion.
     """
     tick = time.perf_counter()
     positions = motion.samples.positions
@@ -599,9 +613,12 @@ def shortened(request: Request, motion: Motion) -> Motion:
     if len(shorter_points) >= len(points):
         stages[key] = time.perf_counter() - tick
         return replace(motion, stages=stages)
-    shorter = _polyline_motion(request, motion.method, shorter_points)
+    try:
+        shorter: Motion | Refusal | None = _polyline_motion(request, motion.method, shorter_points)
+    except FixedGapLimitError:  # ends the search for a verified motion, and one is found
+        shorter = None
     stages[key] = time.perf_counter() - tick
-    if isinstance(shorter, Refusal) or shorter.duration >= motion.duration:
+    if not isinstance(shorter, Motion) or shorter.duration >= motion.duration:
         return replace(motion, stages=stages)
     return replace(
         shorter,

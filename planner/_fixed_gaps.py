@@ -24,9 +24,25 @@ distance ``s = F - e`` for such a pair on a motion that moves it, when ``e`` is 
 
 So a motion from start to goal can be verified only if ``e >= R`` x :data:`RESOLUTION` for every
 such pair, whichever candidate proposes it: :func:`fixed_gap_refusal` refuses the other
-requests before any candidate runs. Above that margin, up to the one a candidate's own motion
-resolves (about 3e-5 m for the thin arms' straight line, not a bound: a motion with more
-samples resolves more), each candidate is tried and runs to its own bounds.
+requests before any candidate runs.
+
+Above that margin lies a window where some motion could be verified, but not the one proposed:
+the check cuts each uncertain piece into ``SUBDIVISIONS`` equal ones, level by level, so a
+sample interval whose bound for the pair is ``b`` ends as ``SUBDIVISIONS ** d`` pieces, ``d``
+the least level at which ``b / SUBDIVISIONS ** d <= 2 e``, at the cost of
+``(SUBDIVISIONS + 1) (SUBDIVISIONS ** d - 1) / (SUBDIVISIONS - 1)`` configurations (the thin
+arms' straight line resolves about 1.2e-5 m at its 10 ms samples). Where that count, for one
+such pair alone, passes :data:`~._verification.MAX_REFINED_ROWS` before the deepest level,
+:func:`fixed_gap_limit` says so once the check has ended ``WORK_LIMIT``: the pair is in the
+check (it is set aside only if ``e`` exceeds half its largest bound over one sample interval,
+the case where it needs no subdivision at all), so the check of that motion is out of work
+because of it, whatever the other pairs do. That refusal ends the request
+(:class:`FixedGapLimitError`): every other candidate's motion starts from the same start, moves
+the pair at least ``R`` through configurations where its gap is at most ``F``, and would be
+checked the same way after spending its own bounds (the searches' certification, the
+fallback's budget) on a motion whose check needs pieces of bound at most ``2 e`` all along.
+It is a bound on the request's work, not a proof that no motion exists: a motion with more
+samples (smaller scales or sample period) resolves a smaller margin, and the refusal says so.
 """
 
 from __future__ import annotations
@@ -39,7 +55,7 @@ from ._errors import WORK_LIMIT, PlanningError
 from ._layout import JOINT_COUNT
 from ._samples import MAX_SAMPLES
 from ._scene import Geometry, Scene
-from ._verification import MAX_REFINED_ROWS, SUBDIVISIONS, body_label
+from ._verification import MAX_REFINED_ROWS, MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, body_label
 
 CERTIFIED_PIECES = (MAX_SAMPLES + 1) + (SUBDIVISIONS - 1) * (MAX_REFINED_ROWS // (SUBDIVISIONS + 1))
 """Most pieces a motion's check between samples can end with (141 942): at most
@@ -131,10 +147,107 @@ def fixed_gap_refusal(
     )
 
 
+class FixedGapLimitError(PlanningError):
+    """The ``WORK_LIMIT`` of a check between samples that a pair at its fixed gap ran out of
+    work (:func:`fixed_gap_limit`): it ends the request, no further candidate, push distance
+    or variant is tried (see the module docstring)."""
+
+
+def fixed_gap_limit(scene: Scene, q: np.ndarray, safety: float) -> FixedGapLimitError | None:
+    """The refusal that ends the request, or ``None``, once the check between samples of the
+    motion through samples ``q`` (N, 14), rad, at ``safety`` (model units) has ended
+    ``WORK_LIMIT``: when a pair with a fixed gap that the motion moves would, alone, make the
+    check add more than :data:`~._verification.MAX_REFINED_ROWS` configurations before its
+    deepest level (see the module docstring: a count the check cannot do with less, its gaps
+    at every configuration being at most the fixed gap). Of several such pairs, it names the
+    one whose margin the check of this motion could resolve is the largest (of equal ones,
+    that whose ids come first), and the safety distance above which it cannot."""
+    gaps = fixed_gaps(scene)
+    if q.shape[0] < 2:
+        return None
+    steps = np.abs(np.diff(q, axis=0))  # (N - 1, 14)
+    moved = steps.sum(axis=0) @ scene.pair_reach  # (P,)
+    pairs = np.flatnonzero(np.isfinite(gaps) & (moved > 0.0))
+    bounds = steps @ scene.pair_reach[:, pairs]  # (N - 1, K): each pair's bound per interval
+    rounding = GAP_ROUNDING * (np.abs(gaps[pairs]) + moved[pairs])  # (K,)
+    slack = gaps[pairs] - safety + rounding  # (K,): e, with the gaps' rounding
+    out = np.flatnonzero(
+        [
+            _configurations(_levels(bounds[:, k], slack[k])) > MAX_REFINED_ROWS
+            for k in range(len(pairs))
+        ]
+    )
+    if out.size == 0:
+        return None
+    below = np.array([gaps[pairs[k]] - _least_resolved(bounds[:, k]) + rounding[k] for k in out])
+    least = out[below == below.min()]
+    at = int(least[np.argmin(scene.pair_rank[pairs[least]])])
+    gap, allowed = float(gaps[pairs[at]]), float(below.min())
+    u, v = (scene.ids[i] for i in scene.pair_bodies[pairs[at]])
+    units = f" {scene.model.units}" if scene.model.units else ""
+    return FixedGapLimitError(
+        WORK_LIMIT,
+        f"options.safety_distance = {safety:.9g}{units} is too close to the fixed gap "
+        f"{gap:.9g}{units} between {body_label(u)} and {body_label(v)} (the gap of their parts "
+        f"that no joint moves, which they never exceed) for the motion proposed: its check "
+        f"between samples would need more than {MAX_REFINED_ROWS} configurations for that pair "
+        f"alone, and every other motion from start to goal moves it as far; choose a safety "
+        f"distance below {allowed:.9g}{units} (above it, this motion's check cannot resolve "
+        f"that pair), or smaller scales or sample period (more samples resolve a smaller "
+        f"margin)",
+        {
+            "field": "options.safety_distance",
+            "safety_distance": safety,
+            "bodies": [u, v],
+            "fixed_gap": gap,
+            "below": allowed,
+        },
+    )
+
+
+def _levels(bounds: np.ndarray, slack: float) -> np.ndarray:
+    """Shape (M,) int: for sample intervals whose bounds for a pair are ``bounds`` (M,), model
+    units, the level of subdivision at which the check can certify the pair at its fixed gap
+    less ``slack`` (model units; pieces of bound at most ``2 slack``), from 0 (none) to
+    ``MAX_SUBDIVISION_DEPTH + 1`` (beyond the deepest)."""
+    levels = np.zeros(bounds.shape, dtype=np.int64)
+    for level in range(MAX_SUBDIVISION_DEPTH + 1):
+        levels += bounds > 2.0 * slack * SUBDIVISIONS**level
+    return levels
+
+
+def _configurations(levels: np.ndarray) -> int:
+    """The configurations the check adds before its deepest level to cut sample intervals to
+    ``levels`` (M,) (:func:`_levels`): ``SUBDIVISIONS + 1`` per piece cut, at every level."""
+    cuts = np.minimum(levels, MAX_SUBDIVISION_DEPTH)
+    pieces = (SUBDIVISIONS**cuts - 1) // (SUBDIVISIONS - 1)  # pieces cut per interval
+    return int(pieces.sum()) * (SUBDIVISIONS + 1)
+
+
+def _least_resolved(bounds: np.ndarray) -> float:
+    """Model units: the least ``slack`` of :func:`_levels` at which the check can certify a
+    pair at its fixed gap over sample intervals of ``bounds`` (M,), within its configurations
+    and levels: one of the margins ``b / (2 SUBDIVISIONS ** level)`` where a level changes."""
+    margins = np.unique(
+        (bounds[:, None] / (2.0 * SUBDIVISIONS ** np.arange(MAX_SUBDIVISION_DEPTH + 1))).ravel()
+    )
+    low, high = 0, margins.size - 1  # the largest margin needs no subdivision at all
+    while low < high:
+        middle = (low + high) // 2
+        levels = _levels(bounds, float(margins[middle]))
+        if levels.max() <= MAX_SUBDIVISION_DEPTH and _configurations(levels) <= MAX_REFINED_ROWS:
+            high = middle
+        else:
+            low = middle + 1
+    return float(margins[low])
+
+
 __all__ = [
     "CERTIFIED_PIECES",
     "GAP_ROUNDING",
     "RESOLUTION",
+    "FixedGapLimitError",
+    "fixed_gap_limit",
     "fixed_gap_refusal",
     "fixed_gaps",
 ]

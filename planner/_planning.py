@@ -7,7 +7,8 @@ when it verifies (nothing is shorter than the straight joint line); else the sho
 
 Every request's work is bounded: the candidates' sample counts and the verification's
 subdivision by fixed limits (``WORK_LIMIT``; before any candidate where the safety distance is
-one the verification could not show any motion keeps, at a gap that no joint changes:
+one the verification could not show any motion keeps, at a gap that no joint changes, and
+without trying further candidates where the check of one ran out of work at such a gap:
 :mod:`._fixed_gaps`), the fallback's search by ``options.budget``, and all of it by the caller's
 deadline (``DEADLINE_EXCEEDED``, :mod:`._work`).
 """
@@ -31,7 +32,7 @@ from ._errors import (
     PlanningError,
     Refusal,
 )
-from ._fixed_gaps import fixed_gap_refusal
+from ._fixed_gaps import FixedGapLimitError, fixed_gap_refusal
 from ._geometry import xyz
 from ._layout import ARM_COUNT, JOINT_COUNT
 from ._line_profile import bang_bang_duration
@@ -164,9 +165,14 @@ def plan(
             meter.check()
             try:
                 motion = CANDIDATES[method](request)
-            except PlanningError:
+            except PlanningError as error:
                 if not ends_checked:  # a refused start or goal is the better answer
                     _check_endpoints(scene, q_start, q_goal, safety)
+                if isinstance(error, FixedGapLimitError):  # ends the request, candidates untried
+                    attempts.append(
+                        Attempt(method=method, outcome=error.code, message=error.message)
+                    )
+                    raise _tried(error, attempts) from None
                 raise
             if isinstance(motion, Refusal):
                 stages[method] = time.perf_counter() - tick
@@ -186,11 +192,16 @@ def plan(
     if not ends_checked:
         _check_endpoints(scene, q_start, q_goal, safety)
     assert last_error is not None
-    raise PlanningError(
-        last_error.code,
-        last_error.message,
+    raise _tried(last_error, attempts)
+
+
+def _tried(error: PlanningError, attempts: Sequence[Attempt]) -> PlanningError:
+    """``error`` with every candidate's attempt in ``detail["tried"]``."""
+    return PlanningError(
+        error.code,
+        error.message,
         {
-            **last_error.detail,
+            **error.detail,
             "tried": [
                 {"method": a.method, "code": a.outcome, "message": a.message} for a in attempts
             ],

@@ -606,6 +606,12 @@ THIN_DEGENERATE: list[DegenerateQuery] = [
         {"safety_distance": THIN_COLUMNS - 1e-7, **_SLOWEST},
         "WORK_LIMIT",
     ),
+    # above that margin, one the straight line's check cannot resolve: its check runs out of
+    # work at the upper arms' fixed gap, which ends the request (every candidate once ran to
+    # its own bound, 3-6 s)
+    DegenerateQuery(
+        "thin-window-below-columns", {"safety_distance": THIN_COLUMNS - 1e-5}, "WORK_LIMIT"
+    ),
     DegenerateQuery("thin-below-columns", {"safety_distance": THIN_COLUMNS - 1e-4}, None),
     DegenerateQuery(
         "thin-just-above-columns", {"safety_distance": THIN_COLUMNS + 1e-7}, "IN_COLLISION"

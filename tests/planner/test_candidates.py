@@ -159,3 +159,19 @@ def test_the_paper_motion_is_shortened_where_that_verifies_and_saves_time() -> N
     assert result.report.method == "paper"
     assert result.report.duration == shorter.duration
     assert_accepted(start, goal, result)
+
+
+def test_a_work_limit_is_retried_but_not_one_at_a_fixed_gap() -> None:
+    """Too many samples near a singularity may not recur on another motion: returned as a
+    refusal, so that the next candidate is tried; a check out of work at a fixed gap ends the
+    request."""
+    from twinarm.planner._errors import WORK_LIMIT, Refusal
+    from twinarm.planner._fixed_gaps import FixedGapLimitError
+
+    def raising(error: PlanningError) -> None:
+        raise error
+
+    refused = candidates._attempt(raising, PlanningError(WORK_LIMIT, "too many samples"))
+    assert isinstance(refused, Refusal) and refused.code == WORK_LIMIT
+    with pytest.raises(FixedGapLimitError):
+        candidates._attempt(raising, FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))

@@ -1,6 +1,7 @@
 """Fixed gaps (:mod:`twinarm.planner._fixed_gaps`): the gaps that no configuration exceeds,
 against the independent checker's geometry, and the refusal, before any candidate, of a safety
-distance at one of them that the check between samples cannot keep."""
+distance at one of them that the check between samples cannot keep; and the refusal, ending the
+request, of a check between samples out of work at one."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from thin_arms import COLUMNS, arms_alone
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
-from twinarm.planner._fixed_gaps import fixed_gap_refusal, fixed_gaps
+from twinarm.planner._fixed_gaps import fixed_gap_limit, fixed_gap_refusal, fixed_gaps
+from twinarm.planner._line_profile import line_samples
 from twinarm.planner._scene import build_scene
 from twinarm.planner._verification import closest_approach
 
@@ -139,3 +141,83 @@ def test_the_default_model_sample_request_is_not_refused() -> None:
     scene = build_scene(preset())
     assert float(fixed_gaps(scene).min()) > 0.2
     assert fixed_gap_refusal(scene, START, GOAL, preset().safety_distance) is None
+
+
+WINDOW = 1e-5
+"""m: a margin below the columns' gap above the refusal before any candidate, that the check of
+the sample request's straight line cannot resolve (the bench's ``THIN_WINDOW``)."""
+WIDER = 2e-5
+"""m: one it resolves."""
+
+
+def straight_line(model):
+    """The sample request's direct motion (its samples, as ``direct`` times them)."""
+    period = PlanOptions().sample_period
+    return line_samples(START, GOAL, model.velocity_limits, model.acceleration_limits, period)
+
+
+def test_a_check_out_of_work_at_the_columns_gap_ends_the_request(thin) -> None:
+    """``auto`` at the window's margin: the straight line's check runs out of work at the upper
+    arms' fixed gap, and no other candidate is tried (each once ran to its own bound)."""
+    safety = COLUMNS - WINDOW
+    assert fixed_gap_refusal(build_scene(thin), START, GOAL, safety) is None  # above the cut-off
+    with pytest.raises(PlanningError) as raised:
+        plan(thin, START, GOAL, PlanOptions(safety_distance=safety))
+    error = raised.value
+    assert error.code == "WORK_LIMIT"
+    assert [(t["method"], t["code"]) for t in error.detail["tried"]] == [("direct", "WORK_LIMIT")]
+    assert error.detail["field"] == "options.safety_distance"
+    assert error.detail["bodies"] == ["left.upper_arm", "right.upper_arm"]
+    assert error.detail["fixed_gap"] == pytest.approx(COLUMNS, abs=ROUNDING)
+    below = error.detail["below"]
+    assert COLUMNS - WIDER < below < safety
+    assert error.message.startswith(f"options.safety_distance = {safety:.9g} m ")
+    assert f"choose a safety distance below {below:.9g} m" in error.message
+
+
+def test_the_safety_distance_it_names_is_where_the_straight_line_verifies(thin) -> None:
+    """Just above the named safety distance the straight line's check cannot resolve the pair;
+    a little below it the straight line plans."""
+    error = fixed_gap_limit(build_scene(thin), straight_line(thin).positions, COLUMNS - WINDOW)
+    assert error is not None
+    below = error.detail["below"]
+    with pytest.raises(PlanningError) as raised:
+        plan(thin, START, GOAL, PlanOptions(safety_distance=below + 1e-9, strategy="direct"))
+    assert raised.value.code == "WORK_LIMIT"
+    result = plan(thin, START, GOAL, PlanOptions(safety_distance=below - 1e-7, strategy="direct"))
+    assert result.report.method == "direct"
+    assert result.report.clearance.gap >= below - 1e-7
+
+
+@pytest.mark.parametrize("margin", [3e-6, WINDOW, 1.15e-5])
+def test_the_pair_alone_exhausts_the_check_whenever_the_rule_says_so(thin, margin) -> None:
+    """The count is one the check cannot do with less: the check of that pair alone on the same
+    samples runs out of work too."""
+    scene = build_scene(thin)
+    q = straight_line(thin).positions
+    error = fixed_gap_limit(scene, q, COLUMNS - margin)
+    assert error is not None
+    first, second = np.array(scene.ids)[scene.pair_bodies].T
+    alone = (first == error.detail["bodies"][0]) & (second == error.detail["bodies"][1])
+    with pytest.raises(PlanningError) as raised:
+        closest_approach(scene.subset(alone), q, COLUMNS - margin)
+    assert raised.value.code == "WORK_LIMIT"
+
+
+def test_a_motion_whose_check_resolves_the_gap_is_not_refused(thin) -> None:
+    scene = build_scene(thin)
+    q = straight_line(thin).positions
+    assert fixed_gap_limit(scene, q, COLUMNS - WIDER) is None
+    closest_approach(scene, q, COLUMNS - WIDER)
+    assert fixed_gap_limit(scene, q[:1], COLUMNS - WINDOW) is None  # no interval
+
+
+def test_a_verified_paper_motion_is_kept_when_its_shortening_runs_out_of_work(thin) -> None:
+    """At 1.25e-5 below the gap the paper's motion verifies and the shorter polyline's check
+    runs out of work at the gap: the refusal ends only the search, the verified motion is
+    returned."""
+    result = plan(
+        thin, START, GOAL, PlanOptions(safety_distance=COLUMNS - 1.25e-5, strategy="paper")
+    )
+    assert result.report.method == "paper"
+    assert result.report.clearance.gap >= COLUMNS - 1.25e-5

@@ -76,7 +76,7 @@ RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, WORK_LIMIT)
 passes near a singularity needs too many samples (``WORK_LIMIT``), another may not. They are
 returned as :class:`~._errors.Refusal` values (:func:`_attempt`); but not a check between
 samples out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`), which every other
-motion meets as well: it ends the request."""
+motion meets as well: it ends the search for a motion (:mod:`._planning`)."""
 SEARCH_MARGIN = 0.05
 """The searches (coordination diagram, fallback) keep the safety distance plus this share of
 the axis distance it stands for (the safety distance plus two of the thinnest link radii), so

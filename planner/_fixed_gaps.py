@@ -31,18 +31,21 @@ the check cuts each uncertain piece into ``SUBDIVISIONS`` equal ones, level by l
 sample interval whose bound for the pair is ``b`` ends as ``SUBDIVISIONS ** d`` pieces, ``d``
 the least level at which ``b / SUBDIVISIONS ** d <= 2 e``, at the cost of
 ``(SUBDIVISIONS + 1) (SUBDIVISIONS ** d - 1) / (SUBDIVISIONS - 1)`` configurations (the thin
-arms' straight line resolves about 1.2e-5 m at its 10 ms samples). Where that count, for one
+arms' straight line resolves 1.153e-5 m at its 10 ms samples; the gaps taken at most ``F``
+plus :data:`GAP_ROUNDING` of ``F + R``). Where that count, for one
 such pair alone, passes :data:`~._verification.MAX_REFINED_ROWS` before the deepest level,
 :func:`fixed_gap_limit` says so once the check has ended ``WORK_LIMIT``: the pair is in the
 check (it is set aside only if ``e`` exceeds half its largest bound over one sample interval,
 the case where it needs no subdivision at all), so the check of that motion is out of work
-because of it, whatever the other pairs do. That refusal ends the request
+because of it, whatever the other pairs do. That refusal ends the search for a motion
 (:class:`FixedGapLimitError`): every other candidate's motion starts from the same start, moves
 the pair at least ``R`` through configurations where its gap is at most ``F``, and would be
 checked the same way after spending its own bounds (the searches' certification, the
-fallback's budget) on a motion whose check needs pieces of bound at most ``2 e`` all along.
-It is a bound on the request's work, not a proof that no motion exists: a motion with more
-samples (smaller scales or sample period) resolves a smaller margin, and the refusal says so.
+fallback's budget) on a motion whose check needs pieces of bound at most ``2 e`` all along;
+a motion already verified is returned. It is a bound on the request's work, not a proof that
+no motion exists: a motion with more samples (smaller scales or sample period) resolves a
+smaller margin, and the refusal says so (on the thin arms' sample request, ``coordinated``'s
+77 samples resolve about 1.14e-5 m, which ``auto`` no longer reaches after the straight line).
 """
 
 from __future__ import annotations
@@ -149,14 +152,16 @@ def fixed_gap_refusal(
 
 class FixedGapLimitError(PlanningError):
     """The ``WORK_LIMIT`` of a check between samples that a pair at its fixed gap ran out of
-    work (:func:`fixed_gap_limit`): it ends the request, no further candidate, push distance
-    or variant is tried (see the module docstring)."""
+    work (:func:`fixed_gap_limit`): it ends the search for a motion, no further candidate,
+    push distance or variant is tried (see the module docstring); a motion already verified
+    (another of the candidates' round, the one being shortened) is returned, else this
+    refusal."""
 
 
 def fixed_gap_limit(scene: Scene, q: np.ndarray, safety: float) -> FixedGapLimitError | None:
-    """The refusal that ends the request, or ``None``, once the check between samples of the
-    motion through samples ``q`` (N, 14), rad, at ``safety`` (model units) has ended
-    ``WORK_LIMIT``: when a pair with a fixed gap that the motion moves would, alone, make the
+    """The refusal that ends the search for a motion, or ``None``, once the check between
+    samples of the motion through samples ``q`` (N, 14), rad, at ``safety`` (model units) has
+    ended ``WORK_LIMIT``: when a pair with a fixed gap that the motion moves would, alone, make the
     check add more than :data:`~._verification.MAX_REFINED_ROWS` configurations before its
     deepest level (see the module docstring: a count the check cannot do with less, its gaps
     at every configuration being at most the fixed gap). Of several such pairs, it names the

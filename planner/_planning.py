@@ -168,12 +168,14 @@ def plan(
             except PlanningError as error:
                 if not ends_checked:  # a refused start or goal is the better answer
                     _check_endpoints(scene, q_start, q_goal, safety)
-                if isinstance(error, FixedGapLimitError):  # ends the request, candidates untried
-                    attempts.append(
-                        Attempt(method=method, outcome=error.code, message=error.message)
-                    )
+                if not isinstance(error, FixedGapLimitError):
+                    raise
+                # the search for a motion ends: with the round's verified one, if it has one
+                stages[method] = time.perf_counter() - tick
+                attempts.append(Attempt(method=method, outcome=error.code, message=error.message))
+                if best is None:
                     raise _tried(error, attempts) from None
-                raise
+                break
             if isinstance(motion, Refusal):
                 stages[method] = time.perf_counter() - tick
                 attempts.append(Attempt(method=method, outcome=motion.code, message=motion.message))

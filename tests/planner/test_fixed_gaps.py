@@ -5,12 +5,15 @@ request, of a check between samples out of work at one."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from sample_requests import SAMPLE_GOAL, SAMPLE_START
 from thin_arms import COLUMNS, arms_alone
 from twinarm.evaluation import checker
 from twinarm.planner import PlanningError, PlanOptions, plan, preset
+from twinarm.planner import _candidates as candidates
 from twinarm.planner._fixed_gaps import fixed_gap_limit, fixed_gap_refusal, fixed_gaps
 from twinarm.planner._line_profile import line_samples
 from twinarm.planner._scene import build_scene
@@ -221,3 +224,41 @@ def test_a_verified_paper_motion_is_kept_when_its_shortening_runs_out_of_work(th
     )
     assert result.report.method == "paper"
     assert result.report.clearance.gap >= COLUMNS - 1.25e-5
+
+
+def test_a_verified_motion_of_the_round_is_returned_when_the_next_runs_out_of_work(
+    thin, monkeypatch
+) -> None:
+    """``auto``'s second round: ``coordinated`` verified, then ``paper``'s check runs out of work
+    at the gap: the search ends with the verified motion, and the report lists both. The
+    candidates are stand-ins made of the real parts: ``direct`` refused, ``coordinated`` the
+    real straight line, ``paper`` the real refusal of its check."""
+    from twinarm.planner import _planning
+    from twinarm.planner._errors import NO_COLLISION_FREE_PATH, Refusal
+
+    safety = COLUMNS - WINDOW
+    ended = fixed_gap_limit(build_scene(thin), straight_line(thin).positions, safety)
+    assert ended is not None
+    real = _planning.CANDIDATES
+
+    def refused(request):
+        return Refusal(PlanningError(NO_COLLISION_FREE_PATH, "stand-in"))
+
+    def line(request):
+        wider = candidates.Request(**{**vars(request), "safety": COLUMNS - WIDER})
+        motion = real["direct"](wider)
+        assert isinstance(motion, candidates.Motion)
+        return replace(motion, method="coordinated")
+
+    def out_of_work(request):
+        raise ended
+
+    stand_ins = {**real, "direct": refused, "coordinated": line, "paper": out_of_work}
+    monkeypatch.setattr(_planning, "CANDIDATES", stand_ins)
+    result = plan(thin, START, GOAL, PlanOptions(safety_distance=safety))
+    assert result.report.method == "coordinated"
+    assert [(a.method, a.outcome) for a in result.report.tried] == [
+        ("direct", "NO_COLLISION_FREE_PATH"),
+        ("coordinated", "VERIFIED"),
+        ("paper", "WORK_LIMIT"),
+    ]

@@ -74,9 +74,10 @@ PUSH_MARGIN = 0.05
 RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, WORK_LIMIT)
 """Failures of one push distance (or candidate) after which the next is tried: a path that
 passes near a singularity needs too many samples (``WORK_LIMIT``), another may not. They are
-returned as :class:`~._errors.Refusal` values (:func:`_attempt`); but not a check between
-samples out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`), which every other
-motion meets as well: it ends the search for a motion (:mod:`._planning`)."""
+returned as :class:`~._errors.Refusal` values (:func:`_attempt`). A check between samples out
+of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`) is a refusal of one variant
+too, the others of its candidate are tried; but a candidate none of whose variants verified
+raises it (:func:`_candidate`): it ends the search for a motion (:mod:`._planning`)."""
 SEARCH_MARGIN = 0.05
 """The searches (coordination diagram, fallback) keep the safety distance plus this share of
 the axis distance it stands for (the safety distance plus two of the thinnest link radii), so
@@ -97,20 +98,42 @@ def _attempt(call: Callable[..., T], *args: object) -> T | Refusal:
     try:
         return call(*args)
     except PlanningError as error:
-        if error.code not in RETRIED_CODES or isinstance(error, FixedGapLimitError):
+        if error.code not in RETRIED_CODES:
             raise
         return Refusal(error)
+
+
+def _ends_search(refusal: Refusal) -> bool:
+    """Whether a variant's refusal is a check out of work at a fixed gap, which its candidate
+    raises if no other variant verifies."""
+    return isinstance(refusal.error, FixedGapLimitError)
+
+
+def _kept(kept: Refusal | None, new: Refusal, *, first: bool) -> Refusal:
+    """The refusal a candidate keeps of its variants' ``kept`` so far and ``new``: the first or
+    the last (``first``), but one that ends the search (:func:`_ends_search`) before any
+    other."""
+    if kept is None:
+        return new
+    if _ends_search(kept) != _ends_search(new):
+        return kept if _ends_search(kept) else new
+    return kept if first else new
 
 
 def _candidate(
     function: Callable[[Request], Motion | Refusal],
 ) -> Callable[[Request], Motion | Refusal]:
     """A candidate that returns its expected failures, wherever they are raised inside it (the
-    time law, the verification), as :class:`~._errors.Refusal` values."""
+    time law, the verification), as :class:`~._errors.Refusal` values; but raises a check out
+    of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`) when no variant
+    verified."""
 
     @wraps(function)
     def candidate(request: Request) -> Motion | Refusal:
-        return _attempt(function, request)
+        result = _attempt(function, request)
+        if isinstance(result, Refusal) and _ends_search(result):
+            raise result.error
+        return result
 
     return candidate
 
@@ -281,7 +304,8 @@ def direct(request: Request) -> Motion | Refusal:
 
 def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motion | Refusal:
     """Time and verify the polyline through ``points`` (K, 14): blended first, then with a
-    stop at each corner; the refusal of the sharp one if neither verifies."""
+    stop at each corner; the refusal of the sharp one if neither verifies (of one that ends
+    the search, :func:`_kept`)."""
     error: Refusal | None = None
     for share in (None, 0.0):
         line = (
@@ -293,7 +317,7 @@ def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motio
             break
         timed = _attempt(_timed_line, request, line)
         if isinstance(timed, Refusal):
-            error = timed
+            error = _kept(error, timed, first=False)
             continue
         samples, approach = timed
         return Motion(
@@ -478,7 +502,7 @@ def _paper_motion(request: Request, method: str, least_intervention: bool) -> Mo
             shells,
         )
         if isinstance(wrists, Refusal):
-            first_error = first_error or wrists
+            first_error = _kept(first_error, wrists, first=True)
             continue
         stages["wrists"] = time.perf_counter() - tick
         if any(_same_wrist_path(wrists, other) for other in tried):
@@ -495,7 +519,7 @@ def _paper_motion(request: Request, method: str, least_intervention: bool) -> Mo
         motion = _blended_then_sharp(attempt, wrists)
         if isinstance(motion, Motion):
             return motion
-        first_error = first_error or motion
+        first_error = _kept(first_error, motion, first=True)
     assert first_error is not None
     return first_error
 
@@ -504,12 +528,16 @@ def _blended_then_sharp(
     attempt: Callable[[WristPath], Motion], wrists: WristPath
 ) -> Motion | Refusal:
     """``attempt`` along stage 1's ``wrists`` with their corners blended where they push, then
-    with sharp corners; the sharp one's refusal if neither verifies."""
+    with sharp corners; the sharp one's refusal if neither verifies (of one that ends the
+    search, :func:`_kept`)."""
+    blended: Refusal | None = None
     if wrists.pushes:
-        blended = _attempt(attempt, replace(wrists, blend_share=BLEND_SHARE))
-        if isinstance(blended, Motion):
-            return blended
-    return _attempt(attempt, wrists)
+        tried = _attempt(attempt, replace(wrists, blend_share=BLEND_SHARE))
+        if isinstance(tried, Motion):
+            return tried
+        blended = tried
+    sharp = _attempt(attempt, wrists)
+    return sharp if isinstance(sharp, Motion) else _kept(blended, sharp, first=False)
 
 
 def _paper_attempt(
@@ -597,9 +625,8 @@ def shortened(request: Request, motion: Motion) -> Motion:
     when that drops waypoints, the shorter polyline is blended, timed and verified like the
     other polylines (:func:`_polyline_motion`). The result is returned only if it verifies and
     takes less time; its waypoints are then the polyline's corners, and pushes, goal
-    transitions and arm-angle adjustments stay those of the motion it was made from. A check
-    of the shorter motion out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`)
-    keeps ``motion``, which is verified: that refusal ends only the search for a motion.
+    transitions and arm-angle adjustments stay those of the motion it was made from (also
+    when the check of the shorter one runs out of work at a fixed gap: ``motion`` is verified).
     """
     tick = time.perf_counter()
     positions = motion.samples.positions
@@ -613,12 +640,9 @@ def shortened(request: Request, motion: Motion) -> Motion:
     if len(shorter_points) >= len(points):
         stages[key] = time.perf_counter() - tick
         return replace(motion, stages=stages)
-    try:
-        shorter: Motion | Refusal | None = _polyline_motion(request, motion.method, shorter_points)
-    except FixedGapLimitError:  # ends the search for a verified motion, and one is found
-        shorter = None
+    shorter = _polyline_motion(request, motion.method, shorter_points)
     stages[key] = time.perf_counter() - tick
-    if not isinstance(shorter, Motion) or shorter.duration >= motion.duration:
+    if isinstance(shorter, Refusal) or shorter.duration >= motion.duration:
         return replace(motion, stages=stages)
     return replace(
         shorter,

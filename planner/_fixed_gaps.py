@@ -43,9 +43,14 @@ the pair at least ``R`` through configurations where its gap is at most ``F``, a
 checked the same way after spending its own bounds (the searches' certification, the
 fallback's budget) on a motion whose check needs pieces of bound at most ``2 e`` all along;
 a motion already verified is returned. It is a bound on the request's work, not a proof that
-no motion exists: a motion with more samples (smaller scales or sample period) resolves a
-smaller margin, and the refusal says so (on the thin arms' sample request, ``coordinated``'s
-77 samples resolve about 1.14e-5 m, which ``auto`` no longer reaches after the straight line).
+no motion exists: the configurations a check needs are about
+``(SUBDIVISIONS + 1) / (SUBDIVISIONS - 1)`` per piece whatever the number of samples, times up
+to ``SUBDIVISIONS`` by the rounding of each interval's level, so another motion, cut into
+other sample intervals (another candidate's, or at other scales or sample period), may
+resolve a smaller margin, or not; the refusal says so. On the thin arms' sample request the
+straight line resolves 1.153e-5 m; with the edge certification compiled, ``auto`` had planned
+at 1e-5 m (``fallback``, a 10.3 s motion of 1035 samples) and at 1.1e-5 to 1.15e-5 m
+(``coordinated``), not at the other margins of the window, after 2.2 to 3.3 s each.
 """
 
 from __future__ import annotations
@@ -198,8 +203,8 @@ def fixed_gap_limit(scene: Scene, q: np.ndarray, safety: float) -> FixedGapLimit
         f"between samples would need more than {MAX_REFINED_ROWS} configurations for that pair "
         f"alone, and every other motion from start to goal moves it as far; choose a safety "
         f"distance below {allowed:.9g}{units} (above it, this motion's check cannot resolve "
-        f"that pair), or smaller scales or sample period (more samples resolve a smaller "
-        f"margin)",
+        f"that pair); a motion cut into other sample intervals (another strategy's, other "
+        f"scales or sample period) may resolve a smaller margin",
         {
             "field": "options.safety_distance",
             "safety_distance": safety,

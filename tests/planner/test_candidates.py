@@ -162,16 +162,25 @@ def test_the_paper_motion_is_shortened_where_that_verifies_and_saves_time() -> N
 
 
 def test_a_work_limit_is_retried_but_not_one_at_a_fixed_gap() -> None:
-    """Too many samples near a singularity may not recur on another motion: returned as a
-    refusal, so that the next candidate is tried; a check out of work at a fixed gap ends the
-    request."""
+    """Too many samples near a singularity may not recur on another motion: a candidate returns
+    it as a refusal, so that the next candidate is tried; a check out of work at a fixed gap,
+    once none of the candidate's variants verified, is raised: it ends the search."""
     from twinarm.planner._errors import WORK_LIMIT, Refusal
     from twinarm.planner._fixed_gaps import FixedGapLimitError
 
-    def raising(error: PlanningError) -> None:
-        raise error
+    def refusing(error: PlanningError):
+        def candidate(request):
+            raise error
 
-    refused = candidates._attempt(raising, PlanningError(WORK_LIMIT, "too many samples"))
+        return candidates._candidate(candidate)
+
+    refused = refusing(PlanningError(WORK_LIMIT, "too many samples"))(None)
     assert isinstance(refused, Refusal) and refused.code == WORK_LIMIT
     with pytest.raises(FixedGapLimitError):
-        candidates._attempt(raising, FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))
+        refusing(FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))(None)
+    ended = Refusal(FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))
+    other = Refusal(PlanningError(WORK_LIMIT, "too many samples"))
+    for first in (True, False):  # kept before the other variants' refusals, first or last
+        assert candidates._kept(other, ended, first=first) is ended
+        assert candidates._kept(ended, other, first=first) is ended
+    assert candidates._kept(other, other, first=False) is other

@@ -262,3 +262,13 @@ def test_a_verified_motion_of_the_round_is_returned_when_the_next_runs_out_of_wo
         ("coordinated", "VERIFIED"),
         ("paper", "WORK_LIMIT"),
     ]
+
+
+def test_a_candidate_tries_its_other_variants_after_one_runs_out_of_work(thin) -> None:
+    """``coordinated`` at 1.1e-5 below the gap: the blended polyline's check runs out of work at
+    the gap, the same polyline with a stop at each corner (more samples, other intervals)
+    verifies and is returned."""
+    safety = COLUMNS - 1.1e-5
+    result = plan(thin, START, GOAL, PlanOptions(safety_distance=safety, strategy="coordinated"))
+    assert result.report.method == "coordinated"
+    assert result.report.clearance.gap >= safety

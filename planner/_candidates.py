@@ -74,10 +74,10 @@ PUSH_MARGIN = 0.05
 RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, WORK_LIMIT)
 """Failures of one push distance (or candidate) after which the next is tried: a path that
 passes near a singularity needs too many samples (``WORK_LIMIT``), another may not. They are
-returned as :class:`~._errors.Refusal` values (:func:`_attempt`). A check between samples out
-of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`) is a refusal of one variant
-too, the others of its candidate are tried; but a candidate none of whose variants verified
-raises it (:func:`_candidate`): it ends the search for a motion (:mod:`._planning`)."""
+returned as :class:`~._errors.Refusal` values (:func:`_attempt`). So is a check between
+samples out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`), which a
+candidate returns before its other variants' refusals (:func:`_kept`), and after which ``auto``
+does not run the fallback (:mod:`._planning`)."""
 SEARCH_MARGIN = 0.05
 """The searches (coordination diagram, fallback) keep the safety distance plus this share of
 the axis distance it stands for (the safety distance plus two of the thinnest link radii), so
@@ -103,20 +103,19 @@ def _attempt(call: Callable[..., T], *args: object) -> T | Refusal:
         return Refusal(error)
 
 
-def _ends_search(refusal: Refusal) -> bool:
-    """Whether a variant's refusal is a check out of work at a fixed gap, which its candidate
-    raises if no other variant verifies."""
+def at_fixed_gap(refusal: Refusal) -> bool:
+    """Whether a refusal is that of a check out of work at a fixed gap
+    (:class:`~._fixed_gaps.FixedGapLimitError`)."""
     return isinstance(refusal.error, FixedGapLimitError)
 
 
 def _kept(kept: Refusal | None, new: Refusal, *, first: bool) -> Refusal:
     """The refusal a candidate keeps of its variants' ``kept`` so far and ``new``: the first or
-    the last (``first``), but one that ends the search (:func:`_ends_search`) before any
-    other."""
+    the last (``first``), but one at a fixed gap (:func:`at_fixed_gap`) before any other."""
     if kept is None:
         return new
-    if _ends_search(kept) != _ends_search(new):
-        return kept if _ends_search(kept) else new
+    if at_fixed_gap(kept) != at_fixed_gap(new):
+        return kept if at_fixed_gap(kept) else new
     return kept if first else new
 
 
@@ -124,16 +123,11 @@ def _candidate(
     function: Callable[[Request], Motion | Refusal],
 ) -> Callable[[Request], Motion | Refusal]:
     """A candidate that returns its expected failures, wherever they are raised inside it (the
-    time law, the verification), as :class:`~._errors.Refusal` values; but raises a check out
-    of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`) when no variant
-    verified."""
+    time law, the verification), as :class:`~._errors.Refusal` values."""
 
     @wraps(function)
     def candidate(request: Request) -> Motion | Refusal:
-        result = _attempt(function, request)
-        if isinstance(result, Refusal) and _ends_search(result):
-            raise result.error
-        return result
+        return _attempt(function, request)
 
     return candidate
 
@@ -680,6 +674,7 @@ __all__ = [
     "Request",
     "T",
     "Waypoints",
+    "at_fixed_gap",
     "coordinated",
     "direct",
     "fallback",

@@ -37,20 +37,20 @@ such pair alone, passes :data:`~._verification.MAX_REFINED_ROWS` before the deep
 :func:`fixed_gap_limit` says so once the check has ended ``WORK_LIMIT``: the pair is in the
 check (it is set aside only if ``e`` exceeds half its largest bound over one sample interval,
 the case where it needs no subdivision at all), so the check of that motion is out of work
-because of it, whatever the other pairs do. That refusal ends the search for a motion
-(:class:`FixedGapLimitError`): every other candidate's motion starts from the same start, moves
-the pair at least ``R`` through configurations where its gap is at most ``F``, and would be
-checked the same way after spending its own bounds (the searches' certification, the
-fallback's budget) on a motion whose check needs pieces of bound at most ``2 e`` all along;
-a motion already verified is returned. It is a bound on the request's work, not a proof that
-no motion exists: the configurations a check needs are about
-``(SUBDIVISIONS + 1) / (SUBDIVISIONS - 1)`` per piece whatever the number of samples, times up
-to ``SUBDIVISIONS`` by the rounding of each interval's level, so another motion, cut into
-other sample intervals (another candidate's, or at other scales or sample period), may
-resolve a smaller margin, or not; the refusal says so. On the thin arms' sample request the
-straight line resolves 1.153e-5 m; with the edge certification compiled, ``auto`` had planned
-at 1e-5 m (``fallback``, a 10.3 s motion of 1035 samples) and at 1.1e-5 to 1.15e-5 m
-(``coordinated``), not at the other margins of the window, after 2.2 to 3.3 s each.
+because of it, whatever the other pairs do. That refusal (:class:`FixedGapLimitError`) is
+a candidate's like another, kept before its other variants' refusals; but after it ``auto``
+does not run the fallback (:data:`~._planning.FALLBACK_ROUND`): every motion from start to goal
+moves the pair at least ``R`` through configurations where its gap is at most ``F``, and the
+fallback's search, bounded by the budget only, certifies its edges within ``e / 2`` of that gap
+(each near it to the deepest level) for as long as it runs. The request is then refused with
+the first such refusal. This bounds the work, it does not prove that no motion exists: the
+configurations a check needs are about ``(SUBDIVISIONS + 1) / (SUBDIVISIONS - 1)`` per piece
+whatever the number of samples, times up to ``SUBDIVISIONS`` by the rounding of each
+interval's level, so another motion, cut into other sample intervals (another candidate's, or
+at other scales or sample period), may resolve a smaller margin, or not; the refusal says so.
+On the thin arms' sample request the straight line resolves 1.153e-5 m; ``coordinated``'s
+sharp-cornered polyline 1.1e-5 m; the fallback had found a motion at 1e-5 m (10.3 s, 1035
+samples), not at six other margins of the window, after its 2 s budget each.
 """
 
 from __future__ import annotations
@@ -157,14 +157,12 @@ def fixed_gap_refusal(
 
 class FixedGapLimitError(PlanningError):
     """The ``WORK_LIMIT`` of a check between samples that a pair at its fixed gap ran out of
-    work (:func:`fixed_gap_limit`): it ends the search for a motion, no further candidate,
-    push distance or variant is tried (see the module docstring); a motion already verified
-    (another of the candidates' round, the one being shortened) is returned, else this
-    refusal."""
+    work (:func:`fixed_gap_limit`): after it, ``auto`` does not run the fallback, and refuses
+    the request with it if no other candidate verifies (see the module docstring)."""
 
 
 def fixed_gap_limit(scene: Scene, q: np.ndarray, safety: float) -> FixedGapLimitError | None:
-    """The refusal that ends the search for a motion, or ``None``, once the check between
+    """The refusal of a check out of work at a fixed gap, or ``None``, once the check between
     samples of the motion through samples ``q`` (N, 14), rad, at ``safety`` (model units) has
     ended ``WORK_LIMIT``: when a pair with a fixed gap that the motion moves would, alone, make the
     check add more than :data:`~._verification.MAX_REFINED_ROWS` configurations before its

@@ -8,8 +8,8 @@ when it verifies (nothing is shorter than the straight joint line); else the sho
 Every request's work is bounded: the candidates' sample counts and the verification's
 subdivision by fixed limits (``WORK_LIMIT``; before any candidate where the safety distance is
 one the verification could not show any motion keeps, at a gap that no joint changes, and
-without trying further candidates where the check of one ran out of work at such a gap:
-:mod:`._fixed_gaps`), the fallback's search by ``options.budget``, and all of it by the caller's
+without the fallback after a check that ran out of work at such a gap: :mod:`._fixed_gaps`,
+:data:`FALLBACK_ROUND`), the fallback's search by ``options.budget``, and all of it by the caller's
 deadline (``DEADLINE_EXCEEDED``, :mod:`._work`).
 """
 
@@ -25,14 +25,14 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from ._candidates import CANDIDATES, Motion, Request
+from ._candidates import CANDIDATES, Motion, Request, at_fixed_gap
 from ._errors import (
     INVALID_INPUT,
     OUT_OF_LIMITS,
     PlanningError,
     Refusal,
 )
-from ._fixed_gaps import FixedGapLimitError, fixed_gap_refusal
+from ._fixed_gaps import fixed_gap_refusal
 from ._geometry import xyz
 from ._layout import ARM_COUNT, JOINT_COUNT
 from ._line_profile import bang_bang_duration
@@ -68,7 +68,14 @@ MAX_HELD = 8
 
 DEFAULT_OPTIONS = PlanOptions()
 """The options of a request that gives none (immutable, so shared)."""
-AUTO_ORDER = (("direct",), ("coordinated", "paper"), ("fallback",))
+FALLBACK_ROUND = ("fallback",)
+"""The last round of ``auto``: the search, bounded by ``options.budget`` only. Not run after the
+check between samples of an earlier candidate has run out of work at a fixed gap
+(:class:`~._fixed_gaps.FixedGapLimitError`): the search would certify its edges within half
+that margin of the same gap, each near it to the deepest level, for as long as its budget lasts
+(see :mod:`._fixed_gaps`); the request is refused with that check's refusal, which names the
+safety distance the motion's check resolves."""
+AUTO_ORDER = (("direct",), ("coordinated", "paper"), FALLBACK_ROUND)
 """The candidates of ``auto``, in rounds: the shortest verified motion of the first round that
 has one is returned."""
 
@@ -154,7 +161,10 @@ def plan(
     stages: dict[str, float] = {}
     last_error: PlanningError | None = None
     ends_checked = False
+    fixed_gap: PlanningError | None = None  # the first check out of work at a fixed gap
     for methods in rounds:
+        if fixed_gap is not None and methods == FALLBACK_ROUND and len(rounds) > 1:
+            break  # auto: the fallback's budget would be spent on the same gap
         if methods != ("direct",) and not ends_checked:
             _check_endpoints(scene, q_start, q_goal, safety)
             ends_checked = True
@@ -165,21 +175,16 @@ def plan(
             meter.check()
             try:
                 motion = CANDIDATES[method](request)
-            except PlanningError as error:
+            except PlanningError:
                 if not ends_checked:  # a refused start or goal is the better answer
                     _check_endpoints(scene, q_start, q_goal, safety)
-                if not isinstance(error, FixedGapLimitError):
-                    raise
-                # the search for a motion ends: with the round's verified one, if it has one
-                stages[method] = time.perf_counter() - tick
-                attempts.append(Attempt(method=method, outcome=error.code, message=error.message))
-                if best is None:
-                    raise _tried(error, attempts) from None
-                break
+                raise
             if isinstance(motion, Refusal):
                 stages[method] = time.perf_counter() - tick
                 attempts.append(Attempt(method=method, outcome=motion.code, message=motion.message))
                 last_error = motion.error
+                if at_fixed_gap(motion) and fixed_gap is None:
+                    fixed_gap = motion.error
                 continue
             stages.update(motion.stages)  # the candidate's own parts, e.g. "paper.path"
             stages[method] = time.perf_counter() - tick
@@ -194,7 +199,7 @@ def plan(
     if not ends_checked:
         _check_endpoints(scene, q_start, q_goal, safety)
     assert last_error is not None
-    raise _tried(last_error, attempts)
+    raise _tried(fixed_gap or last_error, attempts)
 
 
 def _tried(error: PlanningError, attempts: Sequence[Attempt]) -> PlanningError:

@@ -161,26 +161,28 @@ def test_the_paper_motion_is_shortened_where_that_verifies_and_saves_time() -> N
     assert_accepted(start, goal, result)
 
 
-def test_a_work_limit_is_retried_but_not_one_at_a_fixed_gap() -> None:
-    """Too many samples near a singularity may not recur on another motion: a candidate returns
-    it as a refusal, so that the next candidate is tried; a check out of work at a fixed gap,
-    once none of the candidate's variants verified, is raised: it ends the search."""
+def test_a_refusal_at_a_fixed_gap_is_kept_before_the_other_variants() -> None:
+    """A candidate returns a check out of work at a fixed gap as a refusal, like too many
+    samples near a singularity, but keeps it before its other variants' refusals, first or
+    last, so that ``auto`` knows not to run the fallback."""
     from twinarm.planner._errors import WORK_LIMIT, Refusal
     from twinarm.planner._fixed_gaps import FixedGapLimitError
 
-    def refusing(error: PlanningError):
+    def raising(error: PlanningError):
         def candidate(request):
             raise error
 
         return candidates._candidate(candidate)
 
-    refused = refusing(PlanningError(WORK_LIMIT, "too many samples"))(None)
-    assert isinstance(refused, Refusal) and refused.code == WORK_LIMIT
-    with pytest.raises(FixedGapLimitError):
-        refusing(FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))(None)
+    for error in (PlanningError(WORK_LIMIT, "too many"), FixedGapLimitError(WORK_LIMIT, "gap")):
+        refused = raising(error)(None)
+        assert isinstance(refused, Refusal) and refused.error is error
     ended = Refusal(FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))
     other = Refusal(PlanningError(WORK_LIMIT, "too many samples"))
-    for first in (True, False):  # kept before the other variants' refusals, first or last
+    assert candidates.at_fixed_gap(ended) and not candidates.at_fixed_gap(other)
+    for first in (True, False):
         assert candidates._kept(other, ended, first=first) is ended
         assert candidates._kept(ended, other, first=first) is ended
-    assert candidates._kept(other, other, first=False) is other
+    last = Refusal(PlanningError(WORK_LIMIT, "too many samples"))
+    assert candidates._kept(other, last, first=False) is last
+    assert candidates._kept(other, last, first=True) is other

@@ -159,16 +159,19 @@ def straight_line(model):
     return line_samples(START, GOAL, model.velocity_limits, model.acceleration_limits, period)
 
 
-def test_a_check_out_of_work_at_the_columns_gap_ends_the_request(thin) -> None:
+def test_after_a_check_out_of_work_at_the_columns_gap_auto_runs_no_fallback(thin) -> None:
     """``auto`` at the window's margin: the straight line's check runs out of work at the upper
-    arms' fixed gap, and no other candidate is tried (each once ran to its own bound)."""
+    arms' fixed gap; ``coordinated`` and ``paper`` are tried, the fallback is not (it once
+    searched for its whole budget), and the request is refused with the straight line's
+    refusal."""
     safety = COLUMNS - WINDOW
     assert fixed_gap_refusal(build_scene(thin), START, GOAL, safety) is None  # above the cut-off
     with pytest.raises(PlanningError) as raised:
         plan(thin, START, GOAL, PlanOptions(safety_distance=safety))
     error = raised.value
     assert error.code == "WORK_LIMIT"
-    assert [(t["method"], t["code"]) for t in error.detail["tried"]] == [("direct", "WORK_LIMIT")]
+    assert [t["method"] for t in error.detail["tried"]] == ["direct", "coordinated", "paper"]
+    assert error.detail["tried"][0]["message"] == error.message
     assert error.detail["field"] == "options.safety_distance"
     assert error.detail["bodies"] == ["left.upper_arm", "right.upper_arm"]
     assert error.detail["fixed_gap"] == pytest.approx(COLUMNS, abs=ROUNDING)
@@ -229,10 +232,10 @@ def test_a_verified_paper_motion_is_kept_when_its_shortening_runs_out_of_work(th
 def test_a_verified_motion_of_the_round_is_returned_when_the_next_runs_out_of_work(
     thin, monkeypatch
 ) -> None:
-    """``auto``'s second round: ``coordinated`` verified, then ``paper``'s check runs out of work
-    at the gap: the search ends with the verified motion, and the report lists both. The
-    candidates are stand-ins made of the real parts: ``direct`` refused, ``coordinated`` the
-    real straight line, ``paper`` the real refusal of its check."""
+    """``auto``'s second round: ``coordinated`` verified, ``paper``'s check runs out of work at
+    the gap: the verified motion is returned, and the report lists both. The candidates are
+    stand-ins made of the real parts: ``direct`` refused, ``coordinated`` the real straight
+    line, ``paper`` the real refusal of its check."""
     from twinarm.planner import _planning
     from twinarm.planner._errors import NO_COLLISION_FREE_PATH, Refusal
 
@@ -251,7 +254,7 @@ def test_a_verified_motion_of_the_round_is_returned_when_the_next_runs_out_of_wo
         return replace(motion, method="coordinated")
 
     def out_of_work(request):
-        raise ended
+        return Refusal(ended)
 
     stand_ins = {**real, "direct": refused, "coordinated": line, "paper": out_of_work}
     monkeypatch.setattr(_planning, "CANDIDATES", stand_ins)
@@ -272,3 +275,14 @@ def test_a_candidate_tries_its_other_variants_after_one_runs_out_of_work(thin) -
     result = plan(thin, START, GOAL, PlanOptions(safety_distance=safety, strategy="coordinated"))
     assert result.report.method == "coordinated"
     assert result.report.clearance.gap >= safety
+
+
+def test_the_fallback_named_runs_at_the_window_margin(thin) -> None:
+    """Only ``auto`` leaves the fallback out: named, it searches (here for a short budget)."""
+    options = PlanOptions(safety_distance=COLUMNS - WINDOW, strategy="fallback", budget=0.05)
+    try:
+        tried = [a.method for a in plan(thin, START, GOAL, options).report.tried]
+    except PlanningError as error:  # the budget is wall-clock: found or not, it searched
+        assert error.code in {"NO_COLLISION_FREE_PATH", "WORK_LIMIT"}
+        tried = [t["method"] for t in error.detail["tried"]]
+    assert tried == ["fallback"]

@@ -36,7 +36,7 @@ motion (``planner/_fixed_gaps.py``: below 0.579998014 m), refused before any can
 THIN_WINDOW = THIN_COLUMNS - 1e-5
 """m: between that margin and the one the straight line's check resolves (below 0.579988466 m):
 another motion could be verified, but the straight line's check runs out of work at the upper
-arms' fixed gap, which ends the request (``planner/_fixed_gaps.py``)."""
+arms' fixed gap, after which ``auto`` runs no fallback (``planner/_fixed_gaps.py``)."""
 SLOWEST = {"velocity_scale": 1e-3, "acceleration_scale": 1e-3}
 MOST_SAMPLES = {**SLOWEST, "sample_period": 0.006}
 """38 280 samples of the sample motion, near the most allowed (40 000)."""

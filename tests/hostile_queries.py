@@ -607,8 +607,8 @@ THIN_DEGENERATE: list[DegenerateQuery] = [
         "WORK_LIMIT",
     ),
     # above that margin, one the straight line's check cannot resolve: its check runs out of
-    # work at the upper arms' fixed gap, which ends the request (every candidate once ran to
-    # its own bound, 3-6 s)
+    # work at the upper arms' fixed gap, after which auto runs no fallback (every candidate
+    # once ran to its own bound, 3-6 s)
     DegenerateQuery(
         "thin-window-below-columns", {"safety_distance": THIN_COLUMNS - 1e-5}, "WORK_LIMIT"
     ),

@@ -41,16 +41,18 @@ because of it, whatever the other pairs do. That refusal (:class:`FixedGapLimitE
 a candidate's like another, kept before its other variants' refusals; but after it ``auto``
 does not run the fallback (:data:`~._planning.FALLBACK_ROUND`): every motion from start to goal
 moves the pair at least ``R`` through configurations where its gap is at most ``F``, and the
-fallback's search, bounded by the budget only, certifies its edges within ``e / 2`` of that gap
-(each near it to the deepest level) for as long as it runs. The request is then refused with
+fallback's search, bounded by the budget only, certifies its edges at a clearance halfway
+between the safety distance and the ends' least gap (``e / 2`` below ``F`` where that pair's is
+the least, as on the thin arms), each edge near it to the deepest level, for as long as it
+runs. The request is then refused with
 the first such refusal. This bounds the work, it does not prove that no motion exists: the
 configurations a check needs are about ``(SUBDIVISIONS + 1) / (SUBDIVISIONS - 1)`` per piece
 whatever the number of samples, times up to ``SUBDIVISIONS`` by the rounding of each
 interval's level, so another motion, cut into other sample intervals (another candidate's, or
 at other scales or sample period), may resolve a smaller margin, or not; the refusal says so.
-On the thin arms' sample request the straight line resolves 1.153e-5 m; ``coordinated``'s
-sharp-cornered polyline 1.1e-5 m; the fallback had found a motion at 1e-5 m (10.3 s, 1035
-samples), not at six other margins of the window, after its 2 s budget each.
+On the thin arms' sample request the straight line resolves 1.153e-5 m, ``coordinated``'s
+sharp-cornered polyline plans at 1.1e-5 m, and the fallback had found a motion at 1e-5 m
+(10.3 s, 1035 samples), not at six other margins of the window, after its 2 s budget each.
 """
 
 from __future__ import annotations

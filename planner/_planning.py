@@ -71,9 +71,9 @@ DEFAULT_OPTIONS = PlanOptions()
 FALLBACK_ROUND = ("fallback",)
 """The last round of ``auto``: the search, bounded by ``options.budget`` only. Not run after the
 check between samples of an earlier candidate has run out of work at a fixed gap
-(:class:`~._fixed_gaps.FixedGapLimitError`): the search would certify its edges within half
-that margin of the same gap, each near it to the deepest level, for as long as its budget lasts
-(see :mod:`._fixed_gaps`); the request is refused with that check's refusal, which names the
+(:class:`~._fixed_gaps.FixedGapLimitError`): the search would certify its edges at least half
+that margin below the same gap, each near it to the deepest level, for as long as its budget
+lasts (see :mod:`._fixed_gaps`); the request is refused with that check's refusal, which names the
 safety distance the motion's check resolves."""
 AUTO_ORDER = (("direct",), ("coordinated", "paper"), FALLBACK_ROUND)
 """The candidates of ``auto``, in rounds: the shortest verified motion of the first round that

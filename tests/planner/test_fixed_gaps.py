@@ -1,7 +1,7 @@
 """Fixed gaps (:mod:`twinarm.planner._fixed_gaps`): the gaps that no configuration exceeds,
 against the independent checker's geometry, and the refusal, before any candidate, of a safety
-distance at one of them that the check between samples cannot keep; and the refusal, ending the
-request, of a check between samples out of work at one."""
+distance at one of them that the check between samples cannot keep; and the refusal of a check
+between samples out of work at one, after which ``auto`` runs no fallback."""
 
 from __future__ import annotations
 

@@ -39,6 +39,7 @@ from ._errors import (
     PlanningError,
     Refusal,
 )
+from ._fixed_gaps import FixedGapLimitError, fixed_gap_limit
 from ._geometry import xyz
 from ._kinematics import ELBOW, HAND, WRIST, wrist_shell
 from ._limit_repair import respect_limits
@@ -73,7 +74,10 @@ PUSH_MARGIN = 0.05
 RETRIED_CODES = (NO_COLLISION_FREE_PATH, OUT_OF_LIMITS, UNREACHABLE, WORK_LIMIT)
 """Failures of one push distance (or candidate) after which the next is tried: a path that
 passes near a singularity needs too many samples (``WORK_LIMIT``), another may not. They are
-returned as :class:`~._errors.Refusal` values (:func:`_attempt`)."""
+returned as :class:`~._errors.Refusal` values (:func:`_attempt`). So is a check between
+samples out of work at a fixed gap (:class:`~._fixed_gaps.FixedGapLimitError`), which a
+candidate returns before its other variants' refusals (:func:`_kept`), and after which ``auto``
+does not run the fallback (:mod:`._planning`)."""
 SEARCH_MARGIN = 0.05
 """The searches (coordination diagram, fallback) keep the safety distance plus this share of
 the axis distance it stands for (the safety distance plus two of the thinnest link radii), so
@@ -97,6 +101,22 @@ def _attempt(call: Callable[..., T], *args: object) -> T | Refusal:
         if error.code not in RETRIED_CODES:
             raise
         return Refusal(error)
+
+
+def at_fixed_gap(refusal: Refusal) -> bool:
+    """Whether a refusal is that of a check out of work at a fixed gap
+    (:class:`~._fixed_gaps.FixedGapLimitError`)."""
+    return isinstance(refusal.error, FixedGapLimitError)
+
+
+def _kept(kept: Refusal | None, new: Refusal, *, first: bool) -> Refusal:
+    """The refusal a candidate keeps of its variants' ``kept`` so far and ``new``: the first or
+    the last (``first``), but one at a fixed gap (:func:`at_fixed_gap`) before any other."""
+    if kept is None:
+        return new
+    if at_fixed_gap(kept) != at_fixed_gap(new):
+        return kept if at_fixed_gap(kept) else new
+    return kept if first else new
 
 
 def _candidate(
@@ -219,7 +239,9 @@ class Motion:
 
 def verify(request: Request, samples: Samples) -> ClosestApproach:
     """Check a timed motion: limits at every sample, hand-forearm angles, link distances at and
-    between samples. Returns the closest approach; raises the first violation."""
+    between samples. Returns the closest approach; raises the first violation, as a
+    :class:`~._fixed_gaps.FixedGapLimitError` where the check between samples ran out of work at a
+    pair's fixed gap (:func:`~._fixed_gaps.fixed_gap_limit`)."""
     model = request.model
     check_limits(
         model,
@@ -235,9 +257,16 @@ def verify(request: Request, samples: Samples) -> ClosestApproach:
         p = arm_points(model, samples.positions)  # computed once, for both checks
         check_hands(model, samples.time, p)
     request.meter.check()
-    return closest_approach(
-        request.scene, samples.positions, request.safety, p, request.meter.check
-    )
+    try:
+        return closest_approach(
+            request.scene, samples.positions, request.safety, p, request.meter.check
+        )
+    except PlanningError as error:
+        if error.code == WORK_LIMIT:
+            ended = fixed_gap_limit(request.scene, samples.positions, request.safety)
+            if ended is not None:
+                raise ended from error
+        raise
 
 
 def _pin_ends(request: Request, samples: Samples) -> Samples:
@@ -269,7 +298,8 @@ def direct(request: Request) -> Motion | Refusal:
 
 def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motion | Refusal:
     """Time and verify the polyline through ``points`` (K, 14): blended first, then with a
-    stop at each corner; the refusal of the sharp one if neither verifies."""
+    stop at each corner; the refusal of the sharp one if neither verifies (of one that ends
+    the search, :func:`_kept`)."""
     error: Refusal | None = None
     for share in (None, 0.0):
         line = (
@@ -281,7 +311,7 @@ def _polyline_motion(request: Request, method: str, points: np.ndarray) -> Motio
             break
         timed = _attempt(_timed_line, request, line)
         if isinstance(timed, Refusal):
-            error = timed
+            error = _kept(error, timed, first=False)
             continue
         samples, approach = timed
         return Motion(
@@ -466,7 +496,7 @@ def _paper_motion(request: Request, method: str, least_intervention: bool) -> Mo
             shells,
         )
         if isinstance(wrists, Refusal):
-            first_error = first_error or wrists
+            first_error = _kept(first_error, wrists, first=True)
             continue
         stages["wrists"] = time.perf_counter() - tick
         if any(_same_wrist_path(wrists, other) for other in tried):
@@ -483,7 +513,7 @@ def _paper_motion(request: Request, method: str, least_intervention: bool) -> Mo
         motion = _blended_then_sharp(attempt, wrists)
         if isinstance(motion, Motion):
             return motion
-        first_error = first_error or motion
+        first_error = _kept(first_error, motion, first=True)
     assert first_error is not None
     return first_error
 
@@ -492,12 +522,16 @@ def _blended_then_sharp(
     attempt: Callable[[WristPath], Motion], wrists: WristPath
 ) -> Motion | Refusal:
     """``attempt`` along stage 1's ``wrists`` with their corners blended where they push, then
-    with sharp corners; the sharp one's refusal if neither verifies."""
+    with sharp corners; the sharp one's refusal if neither verifies (of one that ends the
+    search, :func:`_kept`)."""
+    blended: Refusal | None = None
     if wrists.pushes:
-        blended = _attempt(attempt, replace(wrists, blend_share=BLEND_SHARE))
-        if isinstance(blended, Motion):
-            return blended
-    return _attempt(attempt, wrists)
+        tried = _attempt(attempt, replace(wrists, blend_share=BLEND_SHARE))
+        if isinstance(tried, Motion):
+            return tried
+        blended = tried
+    sharp = _attempt(attempt, wrists)
+    return sharp if isinstance(sharp, Motion) else _kept(blended, sharp, first=False)
 
 
 def _paper_attempt(
@@ -585,7 +619,8 @@ def shortened(request: Request, motion: Motion) -> Motion:
     when that drops waypoints, the shorter polyline is blended, timed and verified like the
     other polylines (:func:`_polyline_motion`). The result is returned only if it verifies and
     takes less time; its waypoints are then the polyline's corners, and pushes, goal
-    transitions and arm-angle adjustments stay those of the motion it was made from.
+    transitions and arm-angle adjustments stay those of the motion it was made from (also
+    when the check of the shorter one runs out of work at a fixed gap: ``motion`` is verified).
     """
     tick = time.perf_counter()
     positions = motion.samples.positions
@@ -639,6 +674,7 @@ __all__ = [
     "Request",
     "T",
     "Waypoints",
+    "at_fixed_gap",
     "coordinated",
     "direct",
     "fallback",

@@ -7,8 +7,9 @@ when it verifies (nothing is shorter than the straight joint line); else the sho
 
 Every request's work is bounded: the candidates' sample counts and the verification's
 subdivision by fixed limits (``WORK_LIMIT``; before any candidate where the safety distance is
-one the verification could not show any motion keeps, at a gap that no joint changes:
-:mod:`._fixed_gaps`), the fallback's search by ``options.budget``, and all of it by the caller's
+one the verification could not show any motion keeps, at a gap that no joint changes, and
+without the fallback after a check that ran out of work at such a gap: :mod:`._fixed_gaps`,
+:data:`FALLBACK_ROUND`), the fallback's search by ``options.budget``, and all of it by the caller's
 deadline (``DEADLINE_EXCEEDED``, :mod:`._work`).
 """
 
@@ -24,7 +25,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from ._candidates import CANDIDATES, Motion, Request
+from ._candidates import CANDIDATES, Motion, Request, at_fixed_gap
 from ._errors import (
     INVALID_INPUT,
     OUT_OF_LIMITS,
@@ -67,7 +68,14 @@ MAX_HELD = 8
 
 DEFAULT_OPTIONS = PlanOptions()
 """The options of a request that gives none (immutable, so shared)."""
-AUTO_ORDER = (("direct",), ("coordinated", "paper"), ("fallback",))
+FALLBACK_ROUND = ("fallback",)
+"""The last round of ``auto``: the search, bounded by ``options.budget`` only. Not run after the
+check between samples of an earlier candidate has run out of work at a fixed gap
+(:class:`~._fixed_gaps.FixedGapLimitError`): the search would certify its edges at least half
+that margin below the same gap, each near it to the deepest level, for as long as its budget
+lasts (see :mod:`._fixed_gaps`); the request is refused with that check's refusal, which names the
+safety distance the motion's check resolves."""
+AUTO_ORDER = (("direct",), ("coordinated", "paper"), FALLBACK_ROUND)
 """The candidates of ``auto``, in rounds: the shortest verified motion of the first round that
 has one is returned."""
 
@@ -153,7 +161,10 @@ def plan(
     stages: dict[str, float] = {}
     last_error: PlanningError | None = None
     ends_checked = False
+    fixed_gap: PlanningError | None = None  # the first check out of work at a fixed gap
     for methods in rounds:
+        if fixed_gap is not None and methods == FALLBACK_ROUND and len(rounds) > 1:
+            break  # auto: the fallback's budget would be spent on the same gap
         if methods != ("direct",) and not ends_checked:
             _check_endpoints(scene, q_start, q_goal, safety)
             ends_checked = True
@@ -172,6 +183,8 @@ def plan(
                 stages[method] = time.perf_counter() - tick
                 attempts.append(Attempt(method=method, outcome=motion.code, message=motion.message))
                 last_error = motion.error
+                if at_fixed_gap(motion) and fixed_gap is None:
+                    fixed_gap = motion.error
                 continue
             stages.update(motion.stages)  # the candidate's own parts, e.g. "paper.path"
             stages[method] = time.perf_counter() - tick
@@ -186,11 +199,16 @@ def plan(
     if not ends_checked:
         _check_endpoints(scene, q_start, q_goal, safety)
     assert last_error is not None
-    raise PlanningError(
-        last_error.code,
-        last_error.message,
+    raise _tried(fixed_gap or last_error, attempts)
+
+
+def _tried(error: PlanningError, attempts: Sequence[Attempt]) -> PlanningError:
+    """``error`` with every candidate's attempt in ``detail["tried"]``."""
+    return PlanningError(
+        error.code,
+        error.message,
         {
-            **last_error.detail,
+            **error.detail,
             "tried": [
                 {"method": a.method, "code": a.outcome, "message": a.message} for a in attempts
             ],

@@ -159,3 +159,30 @@ def test_the_paper_motion_is_shortened_where_that_verifies_and_saves_time() -> N
     assert result.report.method == "paper"
     assert result.report.duration == shorter.duration
     assert_accepted(start, goal, result)
+
+
+def test_a_refusal_at_a_fixed_gap_is_kept_before_the_other_variants() -> None:
+    """A candidate returns a check out of work at a fixed gap as a refusal, like too many
+    samples near a singularity, but keeps it before its other variants' refusals, first or
+    last, so that ``auto`` knows not to run the fallback."""
+    from twinarm.planner._errors import WORK_LIMIT, Refusal
+    from twinarm.planner._fixed_gaps import FixedGapLimitError
+
+    def raising(error: PlanningError):
+        def candidate(request):
+            raise error
+
+        return candidates._candidate(candidate)
+
+    for error in (PlanningError(WORK_LIMIT, "too many"), FixedGapLimitError(WORK_LIMIT, "gap")):
+        refused = raising(error)(None)
+        assert isinstance(refused, Refusal) and refused.error is error
+    ended = Refusal(FixedGapLimitError(WORK_LIMIT, "at a fixed gap"))
+    other = Refusal(PlanningError(WORK_LIMIT, "too many samples"))
+    assert candidates.at_fixed_gap(ended) and not candidates.at_fixed_gap(other)
+    for first in (True, False):
+        assert candidates._kept(other, ended, first=first) is ended
+        assert candidates._kept(ended, other, first=first) is ended
+    last = Refusal(PlanningError(WORK_LIMIT, "too many samples"))
+    assert candidates._kept(other, last, first=False) is last
+    assert candidates._kept(other, last, first=True) is other

@@ -21,6 +21,7 @@ from ._inverse_kinematics import elbow_circle, reference_direction
 from ._layout import ARMS, arm_columns
 from ._offsets import CORRECTION_GRID, NO_SPAN, LimitCorrection, Span, bump
 from ._path import LIMIT_CLEARANCE, ArmPath
+from .kernels import compiled, writable
 
 ROLL_JOINT = 4
 """Index within an arm of joint 5, the forearm's roll: the one joint a hand azimuth turns."""
@@ -387,8 +388,9 @@ def _cheapest_offsets(
     q: np.ndarray, allowed: np.ndarray, planned: np.ndarray, offsets: np.ndarray, zero: int
 ) -> np.ndarray | None:
     """The shortest path of :func:`limit_arm_angles` from offset ``zero`` at the first sample
-    to it at the last: for each sample and offset (N, M), the offset it is reached from
-    (row 0 unused); None where the last sample cannot be reached at offset ``zero``.
+    to it at the last (:func:`~.kernels._offset_paths.cheapest_offsets`): for each sample and
+    offset (N, M), the offset it is reached from (row 0 unused); None where the last sample
+    cannot be reached at offset ``zero``.
 
     Args:
         q: joints at each sample and offset, shape (N, M, 7) rad.
@@ -397,36 +399,31 @@ def _cheapest_offsets(
         offsets: the offsets (M,) rad.
         zero: the index of offset 0.
     """
-    n, m = allowed.shape
-    cost = np.full(m, np.inf)
-    cost[zero] = 0.0
-    came_from = np.zeros((n, m), dtype=int)
-    for k in range(1, n):
-        best = np.full(m, np.inf)
-        for shift in _offset_shifts(float(planned[k] - planned[k - 1])):
-            source = np.arange(m) - shift
-            valid = (source >= 0) & (source < m)
-            src = np.clip(source, 0, m - 1)
-            steady = np.all(np.abs(q[k] - q[k - 1, src]) <= JOINT_SWING, axis=1)
-            total = cost[src] + abs(shift) * OFFSET_STEP
-            total = np.where(valid & steady & allowed[k], total, np.inf)
-            better = total < best
-            best = np.where(better, total, best)
-            came_from[k] = np.where(better, src, came_from[k])
-        cost = best + np.abs(offsets)
-        if not np.isfinite(cost).any():
-            return None
-    return came_from if np.isfinite(cost[zero]) else None
+    came_from = np.zeros(allowed.shape, dtype=np.int64)
+    lo, hi = _offset_shifts(planned)
+    reached = compiled("offset_paths").cheapest_offsets(
+        writable(q),
+        np.asarray(allowed, dtype=bool),
+        writable(offsets),
+        zero,
+        lo,
+        hi,
+        OFFSET_STEP,
+        JOINT_SWING,
+        came_from,
+    )
+    return came_from if reached else None
 
 
-def _offset_shifts(planned_step: float) -> range:
-    """Grid steps by which the offset may change between two samples whose planned arm
-    angles differ by ``planned_step`` rad: from keeping the offset (the arm angle follows the
-    planned one) to keeping the arm angle (the offset takes up the planned step), widened by
-    :data:`OFFSET_REACH` on each side."""
-    lo = int(np.floor(min(0.0, -planned_step) / OFFSET_STEP)) - OFFSET_REACH
-    hi = int(np.ceil(max(0.0, -planned_step) / OFFSET_STEP)) + OFFSET_REACH
-    return range(lo, hi + 1)
+def _offset_shifts(planned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The least and the most grid steps (N,) by which the offset may change into each sample
+    (entry 0 unused), from the planned arm angles ``planned`` (N,) rad: from keeping the
+    offset (the arm angle follows the planned one) to keeping the arm angle (the offset takes
+    up the planned step), widened by :data:`OFFSET_REACH` on each side."""
+    back = -np.diff(planned)
+    lo = np.floor(np.where(back < 0.0, back, 0.0) / OFFSET_STEP).astype(np.int64) - OFFSET_REACH
+    hi = np.ceil(np.where(back > 0.0, back, 0.0) / OFFSET_STEP).astype(np.int64) + OFFSET_REACH
+    return np.concatenate([[0], lo]), np.concatenate([[0], hi])
 
 
 def _clipped_to_intervals(

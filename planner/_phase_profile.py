@@ -20,6 +20,7 @@ import numpy as np
 
 from ._joint_spline import JointSpline
 from ._layout import JOINT_COUNT
+from .kernels import compiled
 
 GRID_INTERVALS = 96
 """Intervals of the phase-plane grid on each segment (see :func:`_grids`)."""
@@ -30,6 +31,8 @@ CHECK_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 limits (x is linear in t on an interval, so each check is linear in its two ends' x)."""
 BACKWARD_CANDIDATES = 9
 """Values of the next grid point's x tried in each backward step (shares of its bound)."""
+BACKWARD_TRIES = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
+"""Those shares, (BACKWARD_CANDIDATES,), from 1 down to 0."""
 FASTEST_SEGMENT_S = 1e-3
 """Least time, s, the unsmoothed profile may take to cross a segment (bounds the speed where
 the path does not move at all)."""
@@ -223,34 +226,16 @@ def _backward_pass(back: Bounds, mvc: np.ndarray, floor: np.ndarray) -> np.ndarr
     The bound of each step is concave in z: if its active piece rises at z = reach_{i+1}, that
     is the maximum; otherwise the maximum is sought on :data:`BACKWARD_CANDIDATES` values of z.
     """
-    back_p, back_q = back
-    n = mvc.shape[1] - 1
-    tries = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
-    rows = np.arange(mvc.shape[0])
     reach = mvc.copy()
-    reach[:, -1] = 0.0
-    for i in range(n - 1, 0, -1):
-        z = reach[:, i + 1]
-        bounds = back_p[i] + back_q[i] * z[:, None]
-        active = bounds.argmin(axis=1)
-        y = bounds[rows, active]
-        if np.any(back_q[i][rows, active] < 0.0):
-            candidates = z[:, None, None] * tries  # (S, 1, C)
-            y = np.min(back_p[i][:, :, None] + back_q[i][:, :, None] * candidates, axis=1)
-            y = y.max(axis=1)
-        reach[:, i] = np.minimum(reach[:, i], np.maximum(y, floor[:, i]))
-    reach[:, 0] = 0.0
+    compiled("phase_passes").backward_pass(*back, floor, BACKWARD_TRIES, reach)
     return reach
 
 
 def _forward_pass(ahead: Bounds, reach: np.ndarray, floor: np.ndarray) -> np.ndarray:
     """The largest x (S, n + 1) reachable from rest at the start under the backward pass's
     ``reach`` and above ``floor`` (both (S, n + 1)): the bang-bang profile."""
-    ahead_p, ahead_q = ahead
     x = reach.copy()
-    for i in range(x.shape[1] - 2):
-        y = np.min(ahead_p[i] + ahead_q[i] * x[:, i, None], axis=1)
-        x[:, i + 1] = np.minimum(x[:, i + 1], np.maximum(y, floor[:, i + 1]))
+    compiled("phase_passes").forward_pass(*ahead, floor, x)
     return x
 
 

@@ -218,7 +218,7 @@ def limit_problem(path: ArmPath, i: int, limits: np.ndarray) -> LimitProblem:
     arm = path.arms[i]
     own = arm_columns(i)
     t = path.reference.t
-    wrists, elbows, hands = path.geometry(t)
+    wrists, elbows, hands = path.reference_geometry
     joint7 = path.start[own][-1] + (path.goal[own][-1] - path.start[own][-1]) * t
     joints = arm_angle_joints(arm, wrists[:, i], hands[:, i], joint7, path.basis.branches[i])
     kept = _kept_limits(limits, np.stack([path.start[own], path.goal[own]]))

@@ -125,12 +125,15 @@ class ArmPath(ABC):
         self.basis = basis
         self.offsets = offsets
         t = basis.reference_t
-        self._unwrapped = unwrap_towards(self._raw_joints(t, Turns.of(offsets, t)), basis.start)
+        geometry = self._geometry(t, Turns.of(offsets, t))
+        raw = self._ik(t, *geometry)
+        self._unwrapped = unwrap_towards(raw, basis.start)
         self.correction = _goal_correction(basis.goal, self._unwrapped[-1])
-        q = self.evaluate(t)[0]
-        for array in (self._unwrapped, self.correction, q):
+        q = self._continuous(t, raw)
+        for array in (self._unwrapped, self.correction, q, *geometry):
             array.flags.writeable = False
         self.reference = Reference(t, q)
+        self._reference_geometry = geometry
 
     def with_offsets(self, offsets: Offsets) -> ArmPath:
         """The same kind of path on the same basis with other offsets (a new path)."""
@@ -208,6 +211,11 @@ class ArmPath(ABC):
         joint-limit azimuth correction."""
         return self._geometry(t, Turns.of(self.offsets, t))
 
+    @property
+    def reference_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`geometry` at the reference samples (read-only arrays, each (N, 2, 3))."""
+        return self._reference_geometry
+
     def _geometry(self, t: np.ndarray, turns: Turns) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`geometry` with the offsets' ``turns`` at t."""
         wrists, elbows, hands = self.planned_geometry(t, turns)
@@ -233,13 +241,16 @@ class ArmPath(ABC):
         ``t`` is sampled.
         """
         wrists, elbows, hands = self.geometry(t)
-        raw = self._ik(t, wrists, elbows, hands)
+        return self._continuous(t, self._ik(t, wrists, elbows, hands)), wrists, elbows, hands
+
+    def _continuous(self, t: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        """The joint values (N, 14) rad of :meth:`evaluate` from the IK's ``raw`` ones at t."""
         nearest = np.abs(t[:, None] - self.basis.reference_t[None, :]).argmin(axis=1)
         reference = self._unwrapped[nearest]
         q = reference + np.angle(np.exp(1j * (raw - reference)))
         if np.any(self.correction):
             q += self.basis.fades(t)[1][:, None] * self.correction
-        return q, wrists, elbows, hands
+        return q
 
     def trials(
         self, kind: OffsetKind, i: int, steps: np.ndarray, span: Span

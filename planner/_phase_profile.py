@@ -47,6 +47,10 @@ KINK_PERIOD_S = 0.02
 coarser period the samples cannot show the acceleration's shape anyway)."""
 
 
+Bounds = tuple[np.ndarray, np.ndarray]
+"""Upper bounds ``y <= P + Q z`` of one pass, step-major: P and Q, each (n, S, M)."""
+
+
 @dataclass(frozen=True)
 class PhaseProfile:
     """The unsmoothed time-optimal profile on one segment's grid, as ``p(tau) = t(tau) - t_a``.
@@ -114,6 +118,48 @@ class PhaseProfile:
         )
 
 
+@dataclass(frozen=True)
+class PhasePlane:
+    """What every round of profiles on the same segments shares (:func:`phase_plane`): the grid
+    offsets ``grids`` (S, n + 1), the maximum velocity curve before any caps ``mvc``
+    (S, n + 1; already capped by :data:`FASTEST_SEGMENT_S`), the knots' kink caps ``kinks``
+    (S, n + 1), the passes' step bounds ``back`` and ``ahead`` and which segments move
+    ``moving`` (S,)."""
+
+    grids: np.ndarray
+    mvc: np.ndarray
+    kinks: np.ndarray
+    back: Bounds
+    ahead: Bounds
+    moving: np.ndarray
+
+    def profiles(self, caps: np.ndarray) -> list[PhaseProfile | None]:
+        """The bang-bang profile of every segment (None for one that stands still) with
+        x = t_dot^2 at most ``caps`` (S, grid points) as well."""
+        mvc = np.minimum(np.minimum(self.mvc, caps), self.kinks)
+        floor = SPEED_FLOOR_SHARE * mvc
+        x = _forward_pass(self.ahead, _backward_pass(self.back, mvc, floor), floor)
+        return [
+            PhaseProfile.from_grid(x[i], self.grids[i]) if self.moving[i] else None
+            for i in range(len(self.moving))
+        ]
+
+
+def phase_plane(
+    splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray, period: float, resolution: int
+) -> PhasePlane:
+    """The :class:`PhasePlane` of the segments' ``splines`` on :data:`GRID_INTERVALS` times
+    ``resolution`` intervals, under the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,), for
+    samples ``period`` s apart."""
+    n = GRID_INTERVALS * resolution
+    grids = _grids(splines, vmax, amax, n)
+    d1, d2, e1, e2 = _derivatives(splines, grids)
+    mvc, kinks = _speed_bounds(splines, grids, d1, d2, vmax, amax, period)
+    back, ahead = _step_bounds(grids, e1, e2, vmax, amax)
+    moving = np.abs(d1).max(axis=(1, 2)) > 0.0
+    return PhasePlane(grids, mvc, kinks, back, ahead, moving)
+
+
 def profiles(
     splines: list[JointSpline],
     vmax: np.ndarray,
@@ -125,18 +171,9 @@ def profiles(
     """The bang-bang phase-plane profile of every segment (None for a segment that stands
     still), by a backward and a forward pass over all segments at once, on
     :data:`GRID_INTERVALS` times ``resolution`` intervals, with x = t_dot^2 at most ``caps``
-    (S, grid points) as well as the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,)."""
-    n = GRID_INTERVALS * resolution
-    grids = _grids(splines, vmax, amax, n)
-    d1, d2, e1, e2 = _derivatives(splines, grids)
-    mvc = _speed_bounds(splines, grids, d1, d2, vmax, amax, period, caps)
-    floor = SPEED_FLOOR_SHARE * mvc
-    back, ahead = _step_bounds(grids, e1, e2, vmax, amax)
-    x = _forward_pass(ahead, _backward_pass(back, mvc, floor), floor)
-    moving = np.abs(d1).max(axis=(1, 2)) > 0.0
-    return [
-        PhaseProfile.from_grid(x[i], grids[i]) if moving[i] else None for i in range(len(splines))
-    ]
+    (S, grid points) as well as the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,): one
+    round of :meth:`PhasePlane.profiles`."""
+    return phase_plane(splines, vmax, amax, period, resolution).profiles(caps)
 
 
 def _derivatives(
@@ -169,20 +206,16 @@ def _speed_bounds(
     vmax: np.ndarray,
     amax: np.ndarray,
     period: float,
-    caps: np.ndarray,
-) -> np.ndarray:
-    """The largest x = t_dot^2 (S, n + 1) at the grid points: the maximum velocity curve,
-    capped by :data:`FASTEST_SEGMENT_S`, by ``caps`` and by the knots' kinks."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of x = t_dot^2 (each (S, n + 1)) at the grid points: the maximum velocity curve
+    capped by :data:`FASTEST_SEGMENT_S`, and the knots' kinks' caps."""
     spans = np.array([s.knots[-1] - s.knots[0] for s in splines])
     cap = (spans / FASTEST_SEGMENT_S) ** 2
-    mvc = np.minimum(np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None]), caps)
-    for i, spline in enumerate(splines):
-        mvc[i] = np.minimum(mvc[i], _kink_caps(spline, grids[i], amax, period))
-    return mvc
-
-
-Bounds = tuple[np.ndarray, np.ndarray]
-"""Upper bounds ``y <= P + Q z`` of one pass, step-major: P and Q, each (n, S, M)."""
+    mvc = np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None])
+    kinks = np.stack(
+        [_kink_caps(spline, grids[i], amax, period) for i, spline in enumerate(splines)]
+    )
+    return mvc, kinks
 
 
 def _step_bounds(
@@ -342,6 +375,8 @@ __all__ = [
     "KINK_SHARE",
     "SPEED_FLOOR_SHARE",
     "Bounds",
+    "PhasePlane",
     "PhaseProfile",
+    "phase_plane",
     "profiles",
 ]

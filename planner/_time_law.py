@@ -27,11 +27,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ._joint_spline import JointSpline, PathFunction, path_splines
-from ._phase_profile import GRID_INTERVALS, profiles
+from ._phase_profile import GRID_INTERVALS, PhasePlane, phase_plane
 from ._samples import Samples
 from ._time_scaling import (
     Segment,
@@ -112,6 +113,18 @@ class _Law:
     resolution: int
     checkpoint: Callable[[], None] | None
 
+    @cached_property
+    def plane(self) -> PhasePlane:
+        """The segments' phase plane within the budgets of the limits: what does not change
+        from one round to the next (only the caps do)."""
+        return phase_plane(
+            self.splines,
+            self.vmax * VELOCITY_BUDGET,
+            self.amax * ACCELERATION_BUDGET,
+            self.period,
+            self.resolution,
+        )
+
     @property
     def width(self) -> float:
         """Width (s) of each smoothing filter (:func:`~._time_scaling.filter_width`)."""
@@ -122,14 +135,7 @@ class _Law:
         (S, grid points), within the budgets of the limits."""
         if self.checkpoint is not None:
             self.checkpoint()
-        found = profiles(
-            self.splines,
-            self.vmax * VELOCITY_BUDGET,
-            self.amax * ACCELERATION_BUDGET,
-            self.period,
-            self.resolution,
-            caps,
-        )
+        found = self.plane.profiles(caps)
         return [
             Segment(spline=spline, profile=profile, width=self.width, scale=1.0)
             for spline, profile in zip(self.splines, found, strict=True)

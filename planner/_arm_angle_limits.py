@@ -62,7 +62,12 @@ class Sinusoid:
 
     def at(self, psi: np.ndarray) -> np.ndarray:
         """Values at psi, shape (N, M) rad, for scalar coefficients (N,): shape (N, M)."""
-        return self.a[:, None] * np.sin(psi) + self.b[:, None] * np.cos(psi) + self.c[:, None]
+        return self.on(np.sin(psi), np.cos(psi))
+
+    def on(self, sine: np.ndarray, cosine: np.ndarray) -> np.ndarray:
+        """:meth:`at` from the sine and the cosine of psi (each (N, M)), for the several
+        sinusoids of the same angles."""
+        return self.a[:, None] * sine + self.b[:, None] * cosine + self.c[:, None]
 
     def component(self, k: int) -> Sinusoid:
         """The k-th component (0, 1, 2 = x, y, z) of a vector sinusoid."""
@@ -141,11 +146,12 @@ class ArmAngleJoints:
         (-pi, pi] before the offset is removed."""
         n, m = psi.shape
         theta = np.empty((n, m, 7))
+        angle = np.sin(psi), np.cos(psi)
         for index, (numerator, denominator) in zip((0, 2, 4), self.pivots, strict=True):
-            theta[..., index] = np.arctan2(numerator.at(psi), denominator.at(psi))
+            theta[..., index] = np.arctan2(numerator.on(*angle), denominator.on(*angle))
         for index, (cosine, branch) in zip((1, 5), self.hinges, strict=True):
             sign = np.reshape(branch, (-1, 1))  # one for all poses, or one per pose
-            theta[..., index] = sign * np.arccos(np.clip(cosine.at(psi), -1.0, 1.0))
+            theta[..., index] = sign * np.arccos(np.clip(cosine.on(*angle), -1.0, 1.0))
         theta[..., 3] = self.elbow[:, None]
         theta[..., 6] = self.joint7[:, None]
         return theta - self.offsets

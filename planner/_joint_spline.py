@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._layout import JOINT_COUNT
+from .kernels import compiled, writable
 
 KNOTS_PER_SEGMENT = 24
 """Knots of the path spline on each segment."""
@@ -45,14 +46,13 @@ class JointSpline:
 
     def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, dq/dt and d2q/dt2 (each (N, 14)) at t (N,)."""
-        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
-        h = (self.knots[k + 1] - self.knots[k])[:, None]
-        u = ((t - self.knots[k]) / h[:, 0])[:, None]
-        c = self.coefficients[k]
-        q = c[:, 0] + u * (c[:, 1] + u * (c[:, 2] + u * (c[:, 3] + u * (c[:, 4] + u * c[:, 5]))))
-        dq = c[:, 1] + u * (2 * c[:, 2] + u * (3 * c[:, 3] + u * (4 * c[:, 4] + u * 5 * c[:, 5])))
-        ddq = 2 * c[:, 2] + u * (6 * c[:, 3] + u * (12 * c[:, 4] + u * 20 * c[:, 5]))
-        return q, dq / h, ddq / h**2
+        t = np.asarray(t, dtype=float)
+        shape = (t.shape[0], self.coefficients.shape[2])
+        q, dq, ddq = np.empty(shape), np.empty(shape), np.empty(shape)
+        compiled("splines").quintic(
+            writable(self.knots), writable(self.coefficients), writable(t), q, dq, ddq
+        )
+        return q, dq, ddq
 
 
 def path_splines(path: PathFunction, breakpoints: np.ndarray, resolution: int) -> list[JointSpline]:

@@ -47,7 +47,6 @@ from functools import cached_property
 
 import numpy as np
 
-from ._elbows import Circle, elbow_circles, strategy_directions
 from ._geometry import (
     perpendicular_part,
     perpendiculars,
@@ -75,7 +74,7 @@ from ._offsets import (
     Turns,
     bump,
 )
-from ._path_basis import Basis, basis, end_points
+from ._path_basis import Basis, Frame, basis, end_points
 from ._verification import arm_points, link_distances
 from ._wrists import WristPath
 
@@ -125,7 +124,7 @@ class ArmPath(ABC):
         self.basis = basis
         self.offsets = offsets
         t = basis.reference_t
-        geometry = self._geometry(t, Turns.of(offsets, t))
+        geometry = self._geometry(t, Turns.of(offsets, t), basis.reference_frame)
         raw = self._ik(t, *geometry)
         self._unwrapped = unwrap_towards(raw, basis.start)
         self.correction = _goal_correction(basis.goal, self._unwrapped[-1])
@@ -216,9 +215,12 @@ class ArmPath(ABC):
         """:meth:`geometry` at the reference samples (read-only arrays, each (N, 2, 3))."""
         return self._reference_geometry
 
-    def _geometry(self, t: np.ndarray, turns: Turns) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`geometry` with the offsets' ``turns`` at t."""
-        wrists, elbows, hands = self.planned_geometry(t, turns)
+    def _geometry(
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`geometry` with the offsets' ``turns`` at t (and the basis's ``frame`` there,
+        when known)."""
+        wrists, elbows, hands = self.planned_geometry(t, turns, frame)
         for i, correction in enumerate(self.offsets.limits):
             if correction is not None:
                 elbows[:, i], hands[:, i] = _limit_turn(
@@ -228,10 +230,11 @@ class ArmPath(ABC):
 
     @abstractmethod
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t,
-        with the offsets' ``turns`` there but before the joint-limit corrections."""
+        with the offsets' ``turns`` there but before the joint-limit corrections; ``frame``:
+        the basis's :meth:`~._path_basis.Basis.frame` at t, if known (else found)."""
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint values (N, 14) rad and the geometry (wrists, elbows, hands) at times t (N,).
@@ -267,17 +270,14 @@ class ArmPath(ABC):
         tiled = np.tile(t, k)
         turns = Turns.of(self.offsets.offset(kind, i, 0.0, span), tiled)
         turns = turns.with_turn(kind, i, bump(tiled, span) * np.repeat(steps, n))
-        raw = self._raw_joints(tiled, turns).reshape(k, n, JOINT_COUNT)
+        frame = self.basis.reference_frame.tiled(k)
+        raw = self._ik(tiled, *self._geometry(tiled, turns, frame)).reshape(k, n, JOINT_COUNT)
         start = np.broadcast_to(self.start, (k, 1, JOINT_COUNT))
         reference = np.unwrap(np.concatenate([start, raw], axis=1), axis=1)[:, 1:]
         corrections = _goal_correction(self.goal, reference[:, -1])
         q = reference + np.angle(np.exp(1j * (raw - reference)))
         q += self.basis.fades(t)[1][None, :, None] * corrections[:, None, :]
         return q, corrections
-
-    def _raw_joints(self, t: np.ndarray, turns: Turns) -> np.ndarray:
-        """Joint values (N, 14) by IK, first joints of each pair in (-pi, pi]."""
-        return self._ik(t, *self._geometry(t, turns))
 
     def _ik(
         self, t: np.ndarray, wrists: np.ndarray, elbows: np.ndarray, hands: np.ndarray
@@ -349,13 +349,12 @@ class StrategyPath(ArmPath):
     out and in over the first and the last segment."""
 
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         basis = self.basis
-        wrists = basis.wrists.at(t)
-        fade_start, fade_goal = basis.fades(t)
-        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles, basis.over)
+        frame = basis.frame(t) if frame is None else frame
+        wrists, circles, directions = frame.wrists, frame.circles, frame.directions
+        fade_start, fade_goal = frame.fades
         elbows = np.empty_like(wrists)
         for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
             offset = (
@@ -434,22 +433,20 @@ class OwnRedundancyPath(ArmPath):
         return bump(t, self.offsets.strategy)
 
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        wrists = self.wrists.at(t)
+        frame = self.basis.frame(t) if frame is None else frame
+        wrists = frame.wrists
         weight = self.proximity(t)
-        elbows = self._elbows(t, wrists, weight, turns)
+        elbows = self._elbows(t, frame, weight, turns)
         return wrists, elbows, self._hands(t, wrists, elbows, weight, turns)
 
-    def _elbows(
-        self, t: np.ndarray, wrists: np.ndarray, weight: np.ndarray, turns: Turns
-    ) -> np.ndarray:
+    def _elbows(self, t: np.ndarray, frame: Frame, weight: np.ndarray, turns: Turns) -> np.ndarray:
         """Elbows (N, 2, 3): the own arm angle turned by ``weight`` (N,) towards the
-        strategy's, plus the offsets' turn."""
-        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles, self.over)
-        elbows = np.empty_like(wrists)
-        for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
+        strategy's, plus the offsets' turn (``frame``: the basis's at t)."""
+        elbows = np.empty_like(frame.wrists)
+        zipped = zip(frame.circles, frame.directions, strict=True)
+        for i, ((centre, radius, axis), u) in enumerate(zipped):
             reference = reference_direction(self.arms[i], axis)
             start, goal = self.own.arm_angles[:, i]
             own = start + t * wrap(goal - start)

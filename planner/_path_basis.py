@@ -5,10 +5,11 @@ samples' times); see :mod:`~._path`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from ._elbows import elbow_circles, over_side, strategy_directions, strategy_elbows
+from ._elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
 from ._geometry import dot, perpendicular_part, signed_angle, smoothstep, unit
 from ._hands import side_of, strategy_hand
 from ._inverse_kinematics import Branches, branches_of
@@ -61,12 +62,66 @@ class Basis:
         """Arm i's strategy hand direction (N, 3) for elbows and wrists (N, 2, 3)."""
         return _strategy_hand(self.model, self.sides, i, elbows, wrists)
 
+    def frame(self, t: np.ndarray) -> Frame:
+        """The :class:`Frame` at conditional times t (N,)."""
+        wrists = self.wrists.at(t)
+        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
+        directions = strategy_directions(self.arms, circles, self.over)
+        return Frame(wrists, self.fades(t), circles, directions)
+
+    @cached_property
+    def reference_frame(self) -> Frame:
+        """The :class:`Frame` at the reference samples, found once for every path of the
+        basis (read-only arrays)."""
+        found = self.frame(self.reference_t)
+        for array in found.arrays():
+            array.flags.writeable = False
+        return found
+
     def fades(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weights (N,) of the start's and the goal's offsets at conditional times t (N,)."""
         first, last = self.window
         start = 1.0 - smoothstep(t / first)
         goal = smoothstep((t - last) / (1.0 - last))
         return start, goal
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What a path's geometry at N conditional times takes from the basis alone, whatever the
+    offsets: the wrists (N, 2, 3), the start's and the goal's fade weights (each (N,)), each
+    arm's elbow circle and the unit directions (N, 3) from its centre to the strategy's
+    elbow."""
+
+    wrists: np.ndarray
+    fades: tuple[np.ndarray, np.ndarray]
+    circles: tuple[Circle, Circle]
+    directions: tuple[np.ndarray, np.ndarray]
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """Every array of the frame."""
+        return (
+            self.wrists,
+            *self.fades,
+            *(a for circle in self.circles for a in circle),
+            *self.directions,
+        )
+
+    def tiled(self, k: int) -> Frame:
+        """The frame at the same times repeated ``k`` times (``np.tile`` of the times)."""
+
+        def tile(a: np.ndarray) -> np.ndarray:
+            return np.tile(a, (k,) + (1,) * (a.ndim - 1))
+
+        first, second = (
+            (tile(c), tile(r), tile(a)) for c, r, a in self.circles
+        )
+        return Frame(
+            tile(self.wrists),
+            (tile(self.fades[0]), tile(self.fades[1])),
+            (first, second),
+            (tile(self.directions[0]), tile(self.directions[1])),
+        )
 
 
 def basis(model: RobotModel, start: np.ndarray, goal: np.ndarray, wrists: WristPath) -> Basis:
@@ -184,6 +239,7 @@ def _end_offsets(
 __all__ = [
     "REFERENCE_SAMPLES",
     "Basis",
+    "Frame",
     "basis",
     "end_points",
 ]

@@ -113,9 +113,7 @@ class Frame:
         def tile(a: np.ndarray) -> np.ndarray:
             return np.tile(a, (k,) + (1,) * (a.ndim - 1))
 
-        first, second = (
-            (tile(c), tile(r), tile(a)) for c, r, a in self.circles
-        )
+        first, second = ((tile(c), tile(r), tile(a)) for c, r, a in self.circles)
         return Frame(
             tile(self.wrists),
             (tile(self.fades[0]), tile(self.fades[1])),

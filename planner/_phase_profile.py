@@ -9,7 +9,8 @@ acceleration limit, capped where the spline's knots would make the acceleration 
 sharply, :func:`_kink_caps`) bounds a backward pass from rest at ``t_b`` (the largest ``x`` from
 which rest can still be reached) and a forward pass from rest at ``t_a`` (the largest reachable
 ``x``), each interval checked at the points :data:`CHECK_SHARES` along it. Each step is a small
-linear program in closed form, vectorised over joints, check points and segments.
+linear program in closed form; the step bounds and the passes are compiled
+(:mod:`.kernels._phase_passes`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ DENSITY_SAMPLES = 97
 CHECK_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 """Points of each grid interval (shares of the way along it) at which the passes check the
 limits (x is linear in t on an interval, so each check is linear in its two ends' x)."""
+CHECK_SHARE_ARRAY = np.array(CHECK_SHARES)
+""":data:`CHECK_SHARES` as an array (L,)."""
 BACKWARD_CANDIDATES = 9
 """Values of the next grid point's x tried in each backward step (shares of its bound)."""
 BACKWARD_TRIES = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
@@ -227,27 +230,11 @@ def _step_bounds(
     On interval i, x is linear in t and u = (x_{i+1} - x_i) h; at the point a share lam of the
     way along it, |q' u + q'' ((1 - lam) x_i + lam x_{i+1})| <= a and
     ((1 - lam) x_i + lam x_{i+1}) q'^2 <= v^2."""
-    shares = np.asarray(CHECK_SHARES)
-    h = (0.5 / np.diff(grids, axis=1))[:, :, None, None]  # 1 / (2 dt), (S, n, 1, 1)
-    lam = shares[None, None, :, None]
-    with np.errstate(divide="ignore"):
-        speed = (vmax / np.abs(e1)) ** 2
-    ones = np.ones_like(e1)
-    lower, upper = (1.0 - lam) * e2 - h * e1, h * e1 + lam * e2
-    limit = np.concatenate([np.broadcast_to(amax, e1.shape), speed], axis=-1).reshape(
-        *e1.shape[:2], -1
-    )
-
-    def flat(x: np.ndarray) -> np.ndarray:
-        return x.reshape(*e1.shape[:2], -1)
-
-    early = flat(np.concatenate([lower, (1.0 - lam) * ones], axis=-1))
-    late = flat(np.concatenate([upper, lam * ones], axis=-1))
-    back = _upper_bounds(early, late, limit)
-    ahead = _upper_bounds(late, early, limit)
-    # Step-major copies, so that each step reads contiguous (S, M) rows.
-    back_p, back_q, ahead_p, ahead_q = (
-        np.ascontiguousarray(np.swapaxes(a, 0, 1)) for a in (*back, *ahead)
+    segments, steps = e1.shape[:2]
+    shape = (steps, segments, 2 * e1.shape[2] * e1.shape[3])  # step-major: contiguous rows
+    back_p, back_q, ahead_p, ahead_q = (np.empty(shape) for _ in range(4))
+    compiled("phase_passes").step_bounds(
+        grids, e1, e2, vmax, amax, CHECK_SHARE_ARRAY, back_p, back_q, ahead_p, ahead_q
     )
     return (back_p, back_q), (ahead_p, ahead_q)
 
@@ -270,16 +257,6 @@ def _forward_pass(ahead: Bounds, reach: np.ndarray, floor: np.ndarray) -> np.nda
     x = reach.copy()
     compiled("phase_passes").forward_pass(*ahead, floor, x)
     return x
-
-
-def _upper_bounds(c: np.ndarray, e: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Constraints ``|c y + e z| <= limit`` (arrays (..., M)) as upper bounds ``y <= P + Q z``.
-
-    Returns P and Q (..., M); a constraint without y (c = 0) gives P = inf, Q = 0.
-    """
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inverse = np.where(c != 0.0, 1.0 / np.abs(c), 0.0)
-        return np.where(c != 0.0, limit * inverse, np.inf), -np.sign(c) * e * inverse
 
 
 def _max_velocity_curve(
@@ -368,6 +345,7 @@ def _kink_caps(
 __all__ = [
     "BACKWARD_CANDIDATES",
     "CHECK_SHARES",
+    "CHECK_SHARE_ARRAY",
     "DENSITY_SAMPLES",
     "FASTEST_SEGMENT_S",
     "GRID_INTERVALS",

@@ -45,6 +45,7 @@ import numpy as np
 from ._geometry import dot
 from ._inverse_kinematics import Branches, elbow_circle, reference_direction
 from ._model import ArmModel
+from .kernels import compiled
 
 TWO_PI = 2.0 * np.pi
 STRETCHED_SINE = 1e-9
@@ -248,8 +249,9 @@ class FeasibleArmAngles:
         """Whether arm angles psi (N, M) rad (any real) are feasible at their samples:
         (N, M)."""
         wrapped = np.angle(np.exp(1j * psi))
-        cells = (self.edges[:, None, 1:-1] <= wrapped[:, :, None]).sum(axis=2)
-        return np.take_along_axis(self.feasible, cells, axis=1)
+        inside = np.empty(wrapped.shape, dtype=bool)
+        compiled("arm_angles").feasible_cells(self.edges, wrapped, self.feasible, inside)
+        return inside
 
     def interval_of(self, sample: int, psi: float) -> tuple[float, float] | None:
         """The feasible interval (lo, hi), unwrapped to contain ``psi`` (rad, any real), that

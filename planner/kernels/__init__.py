@@ -9,6 +9,7 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`._jit`: the decorators (no fastmath, no parallel reductions, IEEE division: the same
   bits in every process and run; a cache folder that cannot be written costs a compile at every
   start, never a failure).
+* :mod:`._arm_angles`: which feasible cell holds each arm angle (the joint-limit repair).
 * :mod:`._chains`: both arms' DH chains, frame by frame.
 * :mod:`._gaps`: the distances between two primitives (segments, boxes, half-spaces).
 * :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
@@ -38,7 +39,7 @@ def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
     # Each module compiles (or loads) its kernels as it is imported.
-    from . import _chains, _gaps, _offset_paths, _pairs, _phase_passes, _splines  # noqa: F401
+    from . import _arm_angles, _chains, _gaps, _offset_paths, _pairs, _phase_passes, _splines  # noqa: F401
 
     return time.perf_counter() - began
 

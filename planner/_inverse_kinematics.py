@@ -25,6 +25,7 @@ from ._errors import UNREACHABLE, PlanningError
 from ._geometry import ZERO_LENGTH, norm, perpendicular_part, rotate, signed_angle, unit
 from ._kinematics import frames
 from ._model import ArmModel
+from .kernels import compiled, writable
 
 SINGULAR_SINE = 1e-9
 """|sin(theta_b)| below which a joint pair is singular and theta_a takes its fallback value."""
@@ -34,21 +35,26 @@ REACH_TOLERANCE = 1e-9
 Branches = tuple[int, int, int]
 
 
-def _pair_rotation(
-    theta_a: np.ndarray, alpha_a: float, theta_b: np.ndarray, alpha_b: float
+def _turned(
+    R: np.ndarray, theta_a: np.ndarray, alpha_a: float, theta_b: np.ndarray, alpha_b: float
 ) -> np.ndarray:
-    """Shape (N, 3, 3): ``Rz(theta_a) Rx(alpha_a) Rz(theta_b) Rx(alpha_b)``."""
-
-    def rz_rx(theta: np.ndarray, alpha: float) -> np.ndarray:
-        c, s = np.cos(theta), np.sin(theta)
-        ca, sa = np.cos(alpha), np.sin(alpha)
-        R = np.zeros((theta.shape[0], 3, 3))
-        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = c, -s * ca, s * sa
-        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = s, c * ca, -c * sa
-        R[:, 2, 1], R[:, 2, 2] = sa, ca
-        return R
-
-    return rz_rx(theta_a, alpha_a) @ rz_rx(theta_b, alpha_b)
+    """Shape (N, 3, 3): ``R Rz(theta_a) Rx(alpha_a) Rz(theta_b) Rx(alpha_b)`` for R (N, 3, 3)
+    and theta_a, theta_b (N,) rad (:func:`~.kernels._rotations.pair_turns`; the sines and
+    cosines by numpy)."""
+    out = np.empty((theta_a.shape[0], 3, 3))
+    compiled("rotations").pair_turns(
+        writable(R),
+        np.cos(theta_a),
+        np.sin(theta_a),
+        float(np.cos(alpha_a)),
+        float(np.sin(alpha_a)),
+        np.cos(theta_b),
+        np.sin(theta_b),
+        float(np.cos(alpha_b)),
+        float(np.sin(alpha_b)),
+        out,
+    )
+    return out
 
 
 def _point_pair(
@@ -115,7 +121,7 @@ def solve(
         theta[:, a], theta[:, b] = _point_pair(
             local, alpha[a], alpha[b], branches[pair], theta_fallback[a]
         )
-        R = R @ _pair_rotation(theta[:, a], alpha[a], theta[:, b], alpha[b])
+        R = _turned(R, theta[:, a], alpha[a], theta[:, b], alpha[b])
     theta[:, 6] = joint7 + offset[6]
     return theta - offset
 

@@ -15,6 +15,7 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
 * :mod:`._offset_paths`: the joint-limit repair's shortest path over arm-angle offsets.
 * :mod:`._phase_passes`: the time law's backward and forward phase-plane passes.
+* :mod:`._rotations`: the IK's joint-pair rotations (numpy's fused multiply-adds).
 * :mod:`._splines`: the time law's joint splines and their derivatives at many times.
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
@@ -38,8 +39,16 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    # Each module compiles (or loads) its kernels as it is imported.
-    from . import _arm_angles, _chains, _gaps, _offset_paths, _pairs, _phase_passes, _splines  # noqa: F401
+    from . import (  # noqa: F401  (compiled as they are imported)
+        _arm_angles,
+        _chains,
+        _gaps,
+        _offset_paths,
+        _pairs,
+        _phase_passes,
+        _rotations,
+        _splines,
+    )
 
     return time.perf_counter() - began
 

@@ -199,3 +199,77 @@ def test_stretched_arm_is_reachable_with_zero_radius() -> None:
     centre, radius, _ = elbow_circle(arm, np.array([[0.0, 155.0, 0.0]]))
     assert radius[0] == pytest.approx(0.0, abs=1e-6)
     np.testing.assert_allclose(centre[0], [0.0, 80.0, 0.0], atol=1e-6)
+
+
+# --- the compiled joint-pair rotations ----------------------------------------------------------
+
+ROTATION_ROWS = 500
+"""Rotations compared with numpy's products."""
+PYTHON_RUN_TIMEOUT_S = 120
+"""s: the plain-Python run of the kernels (``NUMBA_DISABLE_JIT=1``) in a subprocess."""
+PYTHON_SOLVE = """
+import sys
+import numpy as np
+from twinarm.planner import preset
+from twinarm.planner._inverse_kinematics import solve
+from twinarm.planner._kinematics import points
+arm = preset("dual-iiwa14").arms[0]
+q = np.random.default_rng(4).uniform(-1.5, 1.5, (6, 7))
+p = points(arm, q)
+hand = (p[:, 4] - p[:, 3]) / np.linalg.norm(p[:, 4] - p[:, 3], axis=1)[:, None]
+sys.stdout.buffer.write(solve(arm, p[:, 2], p[:, 3], hand, q[:, 6], (1, 1, 1), q[0]).tobytes())
+"""
+
+
+def _rz_rx(theta: np.ndarray, alpha: float) -> np.ndarray:
+    """Rz(theta) Rx(alpha), (N, 3, 3), built with numpy as the IK built it before the kernel."""
+    c, s = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    rotation = np.zeros((theta.shape[0], 3, 3))
+    rotation[:, 0] = np.stack([c, -s * ca, s * sa], axis=1)
+    rotation[:, 1] = np.stack([s, c * ca, -c * sa], axis=1)
+    rotation[:, 2, 1], rotation[:, 2, 2] = sa, ca
+    return rotation
+
+
+def test_the_pair_rotations_give_numpys_products_bit_for_bit() -> None:
+    from twinarm.planner._inverse_kinematics import _turned
+
+    rng = np.random.default_rng(11)
+    r = rng.normal(size=(ROTATION_ROWS, 3, 3))
+    theta_a, theta_b = rng.uniform(-4.0, 4.0, (2, ROTATION_ROWS))
+    expected = r @ (_rz_rx(theta_a, math.pi / 2) @ _rz_rx(theta_b, -math.pi / 2))
+    assert _turned(r, theta_a, math.pi / 2, theta_b, -math.pi / 2).tobytes() == expected.tobytes()
+
+
+def test_fused_rounds_once() -> None:
+    from fractions import Fraction
+
+    from twinarm.planner.kernels._rotations import fused
+
+    a, b, c = 1.0 + 2.0**-30, 1.0 - 2.0**-30, -1.0
+    assert a * b + c == 0.0  # the product rounds to 1
+    assert fused(a, b, c) == float(Fraction(a) * Fraction(b) + Fraction(c)) == -(2.0**-60)
+    assert math.copysign(1.0, fused(-0.0, 1.0, -0.0)) == -1.0
+
+
+def test_solve_run_as_python_gives_the_same_bits() -> None:
+    import os
+    import subprocess
+    import sys
+
+    from twinarm.planner._kinematics import points
+
+    done = subprocess.run(
+        [sys.executable, "-c", PYTHON_SOLVE],
+        capture_output=True,
+        timeout=PYTHON_RUN_TIMEOUT_S,
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr.decode()
+    arm = preset("dual-iiwa14").arms[0]
+    q = np.random.default_rng(4).uniform(-1.5, 1.5, (6, 7))
+    p = points(arm, q)
+    hand = (p[:, 4] - p[:, 3]) / np.linalg.norm(p[:, 4] - p[:, 3], axis=1)[:, None]
+    assert done.stdout == solve(arm, p[:, 2], p[:, 3], hand, q[:, 6], (1, 1, 1), q[0]).tobytes()

@@ -201,3 +201,43 @@ def test_a_local_violation_slows_the_motion_there_not_everywhere(monkeypatch) ->
     for result in (local, uniform):
         document = version_1_document("dual-iiwa14")
         assert checker.plan_violations(document, scenario.start, scenario.goal, result) == []
+
+
+# --- the compiled loops run as Python -----------------------------------------------------------
+
+PYTHON_RUN_TIMEOUT_S = 120
+"""s: the plain-Python run of the kernels (``NUMBA_DISABLE_JIT=1``) in a subprocess."""
+PYTHON_LAW = """
+import sys
+import numpy as np
+from twinarm.planner import preset
+from twinarm.planner._time_law import parameterise
+sys.path.insert(0, {tests!r})
+from test_time_law import wavy
+model = preset("dual-iiwa14")
+samples = parameterise(
+    wavy, np.array([0.0, 1.0]), model.velocity_limits, model.acceleration_limits, {period!r}
+)
+sys.stdout.buffer.write(samples.time.tobytes() + samples.positions.tobytes())
+"""
+
+
+def test_the_time_law_run_as_python_gives_the_same_bits() -> None:
+    """The spline, step-bound and pass kernels (:mod:`twinarm.planner.kernels`) as plain
+    Python give the compiled bits."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = PYTHON_LAW.format(tests=str(Path(__file__).parent), period=PERIOD)
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        timeout=PYTHON_RUN_TIMEOUT_S,
+        env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr.decode()
+    samples = parameterise(wavy, np.array([0.0, 1.0]), VMAX, AMAX, PERIOD)
+    assert done.stdout == samples.time.tobytes() + samples.positions.tobytes()

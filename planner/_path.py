@@ -57,7 +57,6 @@ from ._geometry import (
 )
 from ._inverse_kinematics import (
     arm_angle,
-    reference_direction,
     solve,
     unwrap_towards,
 )
@@ -445,12 +444,12 @@ class OwnRedundancyPath(ArmPath):
         """Elbows (N, 2, 3): the own arm angle turned by ``weight`` (N,) towards the
         strategy's, plus the offsets' turn (``frame``: the basis's at t)."""
         elbows = np.empty_like(frame.wrists)
-        zipped = zip(frame.circles, frame.directions, strict=True)
-        for i, ((centre, radius, axis), u) in enumerate(zipped):
-            reference = reference_direction(self.arms[i], axis)
+        references = frame.references(self.arms)
+        for i, ((centre, radius, axis), (reference, strategy)) in enumerate(
+            zip(frame.circles, references, strict=True)
+        ):
             start, goal = self.own.arm_angles[:, i]
             own = start + t * wrap(goal - start)
-            strategy = signed_angle(reference, u, axis)
             psi = own + weight * wrap(strategy - own) + turns.arm_angle[i]
             elbows[:, i] = centre + radius[:, None] * rotate(reference, axis, psi)
         return elbows

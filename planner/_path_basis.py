@@ -4,7 +4,7 @@ samples' times); see :mod:`~._path`."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -12,7 +12,7 @@ import numpy as np
 from ._elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
 from ._geometry import dot, perpendicular_part, signed_angle, smoothstep, unit
 from ._hands import side_of, strategy_hand
-from ._inverse_kinematics import Branches, branches_of
+from ._inverse_kinematics import Branches, branches_of, reference_direction
 from ._kinematics import ELBOW, HAND, WRIST, points
 from ._layout import ARMS, arm_columns
 from ._model import ArmModel, RobotModel
@@ -73,7 +73,7 @@ class Basis:
     def reference_frame(self) -> Frame:
         """The :class:`Frame` at the reference samples, found once for every path of the
         basis (read-only arrays)."""
-        found = self.frame(self.reference_t)
+        found = self.frame(self.reference_t).with_arm_angles(self.arms)
         for array in found.arrays():
             array.flags.writeable = False
         return found
@@ -91,12 +91,30 @@ class Frame:
     """What a path's geometry at N conditional times takes from the basis alone, whatever the
     offsets: the wrists (N, 2, 3), the start's and the goal's fade weights (each (N,)), each
     arm's elbow circle and the unit directions (N, 3) from its centre to the strategy's
-    elbow."""
+    elbow; and, where kept (:meth:`with_arm_angles`), its :meth:`references`."""
 
     wrists: np.ndarray
     fades: tuple[np.ndarray, np.ndarray]
     circles: tuple[Circle, Circle]
     directions: tuple[np.ndarray, np.ndarray]
+    arm_angles: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+
+    def with_arm_angles(self, arms: tuple[ArmModel, ArmModel]) -> Frame:
+        """The frame with its :meth:`references` kept."""
+        return replace(self, arm_angles=self.references(arms))
+
+    def references(
+        self, arms: tuple[ArmModel, ArmModel]
+    ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """Per arm, the IK's reference direction (N, 3) of the arm angle and the strategy
+        elbow's arm angle (N,) rad from it (those kept, where they are)."""
+        if self.arm_angles is not None:
+            return self.arm_angles
+        found = []
+        for arm, (_, _, axis), u in zip(arms, self.circles, self.directions, strict=True):
+            reference = reference_direction(arm, axis)
+            found.append((reference, signed_angle(reference, u, axis)))
+        return found[0], found[1]
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """Every array of the frame."""
@@ -105,6 +123,7 @@ class Frame:
             *self.fades,
             *(a for circle in self.circles for a in circle),
             *self.directions,
+            *(a for pair in self.arm_angles or () for a in pair),
         )
 
     def tiled(self, k: int) -> Frame:
@@ -114,11 +133,16 @@ class Frame:
             return np.tile(a, (k,) + (1,) * (a.ndim - 1))
 
         first, second = ((tile(c), tile(r), tile(a)) for c, r, a in self.circles)
+        angles = None
+        if self.arm_angles is not None:
+            (r0, s0), (r1, s1) = self.arm_angles
+            angles = (tile(r0), tile(s0)), (tile(r1), tile(s1))
         return Frame(
             tile(self.wrists),
             (tile(self.fades[0]), tile(self.fades[1])),
             (first, second),
             (tile(self.directions[0]), tile(self.directions[1])),
+            angles,
         )
 
 

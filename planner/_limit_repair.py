@@ -53,6 +53,10 @@ change is the joint passing through +-pi, the far side of its limits (all inside
 GOAL_MISMATCH = 1e-9
 """Arm angle (rad): a limit-respecting arm angle this far from the path's at the goal does not
 reach the goal, and the correction is not made."""
+WRAP_SLACK = 1e-9
+"""rad: bound on the difference between :func:`~._geometry.wrap`'s size of an angle and the
+plain estimate ``|a - 2 pi round(a / 2 pi)|`` (both are within 1e-14 of the exact value)."""
+TWO_PI = 2.0 * np.pi
 SMOOTHING_ROUNDING = 1e-9
 """Share of a grid step below which a smoothing half-width counts as a whole step."""
 
@@ -301,11 +305,23 @@ def uniform_corrections(
     if not fits.any():
         return none
     azimuth = bounds.azimuths()
-    others_moved = np.abs(wrap(q[..., others] - q0[..., others])).max(axis=0).sum(axis=1)
+    others_moved = _largest_turns(q[..., others] - q0[..., others]).sum(axis=1)
     roll_moved = np.abs(change + weight[:, None] * azimuth[None, :]).max(axis=0)
     excursion = others_moved + roll_moved
     order = np.flatnonzero(fits)[np.argsort(excursion[fits], kind="stable")]
     return np.stack([offsets[good][order], azimuth[order]], axis=1), excursion[order]
+
+
+def _largest_turns(change: np.ndarray) -> np.ndarray:
+    """``np.abs(wrap(change)).max(axis=0)`` for ``change`` (N, ...) rad, with :func:`wrap` (a
+    complex exponential) taken only where the size of the wrapped change can be the largest:
+    within :data:`WRAP_SLACK` of the largest of a plain estimate of it."""
+    estimate = np.abs(change - TWO_PI * np.round(change / TWO_PI))
+    top = estimate.max(axis=0)
+    near = estimate >= top - WRAP_SLACK
+    size = np.full(change.shape, -np.inf)
+    size[near] = np.abs(wrap(change[near]))
+    return np.where(np.isnan(top), np.nan, size.max(axis=0))
 
 
 @dataclass(frozen=True)
@@ -494,6 +510,7 @@ __all__ = [
     "ROLL_MARGIN",
     "ROUNDING",
     "SMOOTHING_ROUNDING",
+    "WRAP_SLACK",
     "LimitProblem",
     "limit_arm_angles",
     "limit_problem",

@@ -315,11 +315,12 @@ def uniform_corrections(
 def _largest_turns(change: np.ndarray) -> np.ndarray:
     """``np.abs(wrap(change)).max(axis=0)`` for ``change`` (N, ...) rad, with :func:`wrap` (a
     complex exponential) taken only where the size of the wrapped change can be the largest:
-    within :data:`WRAP_SLACK` of the largest of a plain estimate of it."""
+    within :data:`WRAP_SLACK` of the largest of a plain estimate of it (a zero change wraps to
+    zero exactly)."""
     estimate = np.abs(change - TWO_PI * np.round(change / TWO_PI))
     top = estimate.max(axis=0)
-    near = estimate >= top - WRAP_SLACK
-    size = np.full(change.shape, -np.inf)
+    near = (estimate >= top - WRAP_SLACK) & (change != 0.0)
+    size = np.where(change == 0.0, 0.0, -np.inf)
     size[near] = np.abs(wrap(change[near]))
     return np.where(np.isnan(top), np.nan, size.max(axis=0))
 

@@ -17,5 +17,7 @@ def test_the_largest_turns_are_the_largest_wrapped_sizes_bit_for_bit() -> None:
         change[rng.random(change.shape) < 0.01] = np.nan  # a stretched elbow's joints
         change[:, :, 0] = np.pi  # sizes exactly at the wrap
         change[::2, :, 1] = -np.pi
+        change[:, ::3, 2] = 0.0  # joints a carried hand keeps
+        change[1::2, ::3, 3] = -0.0
         expected = np.abs(wrap(change)).max(axis=0)
         assert _largest_turns(change).tobytes() == expected.tobytes(), trial

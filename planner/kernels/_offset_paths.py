@@ -50,6 +50,8 @@ def cheapest_offsets(q, allowed, offsets, zero, lo, hi, step, swing, came_from):
                 source = j - shift
                 if source < 0 or source >= m or not allowed[k, j]:
                     continue
+                if not cost[source] + price < best[j]:
+                    continue  # not better, whatever the joints (the test below, first)
                 steady = True
                 for joint in range(joints):
                     if not abs(q[k, j, joint] - q[k - 1, source, joint]) <= swing:

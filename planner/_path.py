@@ -48,6 +48,8 @@ from functools import cached_property
 import numpy as np
 
 from ._geometry import (
+    ZERO_LENGTH,
+    norm,
     perpendicular_part,
     perpendiculars,
     rotate,
@@ -411,6 +413,8 @@ def _plane_normal(
     forearm), or any perpendicular of the forearm where the arm is stretched."""
     shoulder = arm.shoulder
     normal = np.cross(elbow - shoulder, wrist - shoulder)
+    if np.all(norm(normal) > ZERO_LENGTH):  # no fallback taken: found only where needed
+        return unit(normal)
     return unit(normal, fallback=perpendiculars(forearm))
 
 

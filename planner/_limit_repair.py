@@ -21,6 +21,7 @@ from ._inverse_kinematics import elbow_circle, reference_direction
 from ._layout import ARMS, arm_columns
 from ._offsets import CORRECTION_GRID, NO_SPAN, LimitCorrection, Span, bump
 from ._path import LIMIT_CLEARANCE, ArmPath
+from .kernels import compiled, writable
 
 ROLL_JOINT = 4
 """Index within an arm of joint 5, the forearm's roll: the one joint a hand azimuth turns."""
@@ -52,6 +53,10 @@ change is the joint passing through +-pi, the far side of its limits (all inside
 GOAL_MISMATCH = 1e-9
 """Arm angle (rad): a limit-respecting arm angle this far from the path's at the goal does not
 reach the goal, and the correction is not made."""
+WRAP_SLACK = 1e-9
+"""rad: bound on the difference between :func:`~._geometry.wrap`'s size of an angle and the
+plain estimate ``|a - 2 pi round(a / 2 pi)|`` (both are within 1e-14 of the exact value)."""
+TWO_PI = 2.0 * np.pi
 SMOOTHING_ROUNDING = 1e-9
 """Share of a grid step below which a smoothing half-width counts as a whole step."""
 
@@ -217,7 +222,7 @@ def limit_problem(path: ArmPath, i: int, limits: np.ndarray) -> LimitProblem:
     arm = path.arms[i]
     own = arm_columns(i)
     t = path.reference.t
-    wrists, elbows, hands = path.geometry(t)
+    wrists, elbows, hands = path.reference_geometry
     joint7 = path.start[own][-1] + (path.goal[own][-1] - path.start[own][-1]) * t
     joints = arm_angle_joints(arm, wrists[:, i], hands[:, i], joint7, path.basis.branches[i])
     kept = _kept_limits(limits, np.stack([path.start[own], path.goal[own]]))
@@ -300,11 +305,24 @@ def uniform_corrections(
     if not fits.any():
         return none
     azimuth = bounds.azimuths()
-    others_moved = np.abs(wrap(q[..., others] - q0[..., others])).max(axis=0).sum(axis=1)
+    others_moved = _largest_turns(q[..., others] - q0[..., others]).sum(axis=1)
     roll_moved = np.abs(change + weight[:, None] * azimuth[None, :]).max(axis=0)
     excursion = others_moved + roll_moved
     order = np.flatnonzero(fits)[np.argsort(excursion[fits], kind="stable")]
     return np.stack([offsets[good][order], azimuth[order]], axis=1), excursion[order]
+
+
+def _largest_turns(change: np.ndarray) -> np.ndarray:
+    """``np.abs(wrap(change)).max(axis=0)`` for ``change`` (N, ...) rad, with :func:`wrap` (a
+    complex exponential) taken only where the size of the wrapped change can be the largest:
+    within :data:`WRAP_SLACK` of the largest of a plain estimate of it (a zero change wraps to
+    zero exactly)."""
+    estimate = np.abs(change - TWO_PI * np.round(change / TWO_PI))
+    top = estimate.max(axis=0)
+    near = (estimate >= top - WRAP_SLACK) & (change != 0.0)
+    size = np.where(change == 0.0, 0.0, -np.inf)
+    size[near] = np.abs(wrap(change[near]))
+    return np.where(np.isnan(top), np.nan, size.max(axis=0))
 
 
 @dataclass(frozen=True)
@@ -387,8 +405,9 @@ def _cheapest_offsets(
     q: np.ndarray, allowed: np.ndarray, planned: np.ndarray, offsets: np.ndarray, zero: int
 ) -> np.ndarray | None:
     """The shortest path of :func:`limit_arm_angles` from offset ``zero`` at the first sample
-    to it at the last: for each sample and offset (N, M), the offset it is reached from
-    (row 0 unused); None where the last sample cannot be reached at offset ``zero``.
+    to it at the last (:func:`~.kernels._offset_paths.cheapest_offsets`): for each sample and
+    offset (N, M), the offset it is reached from (row 0 unused); None where the last sample
+    cannot be reached at offset ``zero``.
 
     Args:
         q: joints at each sample and offset, shape (N, M, 7) rad.
@@ -397,36 +416,31 @@ def _cheapest_offsets(
         offsets: the offsets (M,) rad.
         zero: the index of offset 0.
     """
-    n, m = allowed.shape
-    cost = np.full(m, np.inf)
-    cost[zero] = 0.0
-    came_from = np.zeros((n, m), dtype=int)
-    for k in range(1, n):
-        best = np.full(m, np.inf)
-        for shift in _offset_shifts(float(planned[k] - planned[k - 1])):
-            source = np.arange(m) - shift
-            valid = (source >= 0) & (source < m)
-            src = np.clip(source, 0, m - 1)
-            steady = np.all(np.abs(q[k] - q[k - 1, src]) <= JOINT_SWING, axis=1)
-            total = cost[src] + abs(shift) * OFFSET_STEP
-            total = np.where(valid & steady & allowed[k], total, np.inf)
-            better = total < best
-            best = np.where(better, total, best)
-            came_from[k] = np.where(better, src, came_from[k])
-        cost = best + np.abs(offsets)
-        if not np.isfinite(cost).any():
-            return None
-    return came_from if np.isfinite(cost[zero]) else None
+    came_from = np.zeros(allowed.shape, dtype=np.int64)
+    lo, hi = _offset_shifts(planned)
+    reached = compiled("offset_paths").cheapest_offsets(
+        writable(q),
+        np.asarray(allowed, dtype=bool),
+        writable(offsets),
+        zero,
+        lo,
+        hi,
+        OFFSET_STEP,
+        JOINT_SWING,
+        came_from,
+    )
+    return came_from if reached else None
 
 
-def _offset_shifts(planned_step: float) -> range:
-    """Grid steps by which the offset may change between two samples whose planned arm
-    angles differ by ``planned_step`` rad: from keeping the offset (the arm angle follows the
-    planned one) to keeping the arm angle (the offset takes up the planned step), widened by
-    :data:`OFFSET_REACH` on each side."""
-    lo = int(np.floor(min(0.0, -planned_step) / OFFSET_STEP)) - OFFSET_REACH
-    hi = int(np.ceil(max(0.0, -planned_step) / OFFSET_STEP)) + OFFSET_REACH
-    return range(lo, hi + 1)
+def _offset_shifts(planned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The least and the most grid steps (N,) by which the offset may change into each sample
+    (entry 0 unused), from the planned arm angles ``planned`` (N,) rad: from keeping the
+    offset (the arm angle follows the planned one) to keeping the arm angle (the offset takes
+    up the planned step), widened by :data:`OFFSET_REACH` on each side."""
+    back = -np.diff(planned)
+    lo = np.floor(np.where(back < 0.0, back, 0.0) / OFFSET_STEP).astype(np.int64) - OFFSET_REACH
+    hi = np.ceil(np.where(back > 0.0, back, 0.0) / OFFSET_STEP).astype(np.int64) + OFFSET_REACH
+    return np.concatenate([[0], lo]), np.concatenate([[0], hi])
 
 
 def _clipped_to_intervals(
@@ -497,6 +511,7 @@ __all__ = [
     "ROLL_MARGIN",
     "ROUNDING",
     "SMOOTHING_ROUNDING",
+    "WRAP_SLACK",
     "LimitProblem",
     "limit_arm_angles",
     "limit_problem",

@@ -47,8 +47,9 @@ from functools import cached_property
 
 import numpy as np
 
-from ._elbows import Circle, elbow_circles, strategy_directions
 from ._geometry import (
+    ZERO_LENGTH,
+    norm,
     perpendicular_part,
     perpendiculars,
     rotate,
@@ -58,7 +59,6 @@ from ._geometry import (
 )
 from ._inverse_kinematics import (
     arm_angle,
-    reference_direction,
     solve,
     unwrap_towards,
 )
@@ -75,7 +75,7 @@ from ._offsets import (
     Turns,
     bump,
 )
-from ._path_basis import Basis, basis, end_points
+from ._path_basis import Basis, Frame, basis, end_points
 from ._verification import arm_points, link_distances
 from ._wrists import WristPath
 
@@ -125,12 +125,15 @@ class ArmPath(ABC):
         self.basis = basis
         self.offsets = offsets
         t = basis.reference_t
-        self._unwrapped = unwrap_towards(self._raw_joints(t, Turns.of(offsets, t)), basis.start)
+        geometry = self._geometry(t, Turns.of(offsets, t), basis.reference_frame)
+        raw = self._ik(t, *geometry)
+        self._unwrapped = unwrap_towards(raw, basis.start)
         self.correction = _goal_correction(basis.goal, self._unwrapped[-1])
-        q = self.evaluate(t)[0]
-        for array in (self._unwrapped, self.correction, q):
+        q = self._continuous(t, raw)
+        for array in (self._unwrapped, self.correction, q, *geometry):
             array.flags.writeable = False
         self.reference = Reference(t, q)
+        self._reference_geometry = geometry
 
     def with_offsets(self, offsets: Offsets) -> ArmPath:
         """The same kind of path on the same basis with other offsets (a new path)."""
@@ -208,9 +211,17 @@ class ArmPath(ABC):
         joint-limit azimuth correction."""
         return self._geometry(t, Turns.of(self.offsets, t))
 
-    def _geometry(self, t: np.ndarray, turns: Turns) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`geometry` with the offsets' ``turns`` at t."""
-        wrists, elbows, hands = self.planned_geometry(t, turns)
+    @property
+    def reference_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`geometry` at the reference samples (read-only arrays, each (N, 2, 3))."""
+        return self._reference_geometry
+
+    def _geometry(
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`geometry` with the offsets' ``turns`` at t (and the basis's ``frame`` there,
+        when known)."""
+        wrists, elbows, hands = self.planned_geometry(t, turns, frame)
         for i, correction in enumerate(self.offsets.limits):
             if correction is not None:
                 elbows[:, i], hands[:, i] = _limit_turn(
@@ -220,10 +231,11 @@ class ArmPath(ABC):
 
     @abstractmethod
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Wrists, elbows and unit hand directions, each (N, 2, 3), at conditional times t,
-        with the offsets' ``turns`` there but before the joint-limit corrections."""
+        with the offsets' ``turns`` there but before the joint-limit corrections; ``frame``:
+        the basis's :meth:`~._path_basis.Basis.frame` at t, if known (else found)."""
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint values (N, 14) rad and the geometry (wrists, elbows, hands) at times t (N,).
@@ -233,13 +245,16 @@ class ArmPath(ABC):
         ``t`` is sampled.
         """
         wrists, elbows, hands = self.geometry(t)
-        raw = self._ik(t, wrists, elbows, hands)
+        return self._continuous(t, self._ik(t, wrists, elbows, hands)), wrists, elbows, hands
+
+    def _continuous(self, t: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        """The joint values (N, 14) rad of :meth:`evaluate` from the IK's ``raw`` ones at t."""
         nearest = np.abs(t[:, None] - self.basis.reference_t[None, :]).argmin(axis=1)
         reference = self._unwrapped[nearest]
         q = reference + np.angle(np.exp(1j * (raw - reference)))
         if np.any(self.correction):
             q += self.basis.fades(t)[1][:, None] * self.correction
-        return q, wrists, elbows, hands
+        return q
 
     def trials(
         self, kind: OffsetKind, i: int, steps: np.ndarray, span: Span
@@ -256,17 +271,14 @@ class ArmPath(ABC):
         tiled = np.tile(t, k)
         turns = Turns.of(self.offsets.offset(kind, i, 0.0, span), tiled)
         turns = turns.with_turn(kind, i, bump(tiled, span) * np.repeat(steps, n))
-        raw = self._raw_joints(tiled, turns).reshape(k, n, JOINT_COUNT)
+        frame = self.basis.reference_frame.tiled(k)
+        raw = self._ik(tiled, *self._geometry(tiled, turns, frame)).reshape(k, n, JOINT_COUNT)
         start = np.broadcast_to(self.start, (k, 1, JOINT_COUNT))
         reference = np.unwrap(np.concatenate([start, raw], axis=1), axis=1)[:, 1:]
         corrections = _goal_correction(self.goal, reference[:, -1])
         q = reference + np.angle(np.exp(1j * (raw - reference)))
         q += self.basis.fades(t)[1][None, :, None] * corrections[:, None, :]
         return q, corrections
-
-    def _raw_joints(self, t: np.ndarray, turns: Turns) -> np.ndarray:
-        """Joint values (N, 14) by IK, first joints of each pair in (-pi, pi]."""
-        return self._ik(t, *self._geometry(t, turns))
 
     def _ik(
         self, t: np.ndarray, wrists: np.ndarray, elbows: np.ndarray, hands: np.ndarray
@@ -338,13 +350,12 @@ class StrategyPath(ArmPath):
     out and in over the first and the last segment."""
 
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         basis = self.basis
-        wrists = basis.wrists.at(t)
-        fade_start, fade_goal = basis.fades(t)
-        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles, basis.over)
+        frame = basis.frame(t) if frame is None else frame
+        wrists, circles, directions = frame.wrists, frame.circles, frame.directions
+        fade_start, fade_goal = frame.fades
         elbows = np.empty_like(wrists)
         for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
             offset = (
@@ -402,6 +413,8 @@ def _plane_normal(
     forearm), or any perpendicular of the forearm where the arm is stretched."""
     shoulder = arm.shoulder
     normal = np.cross(elbow - shoulder, wrist - shoulder)
+    if np.all(norm(normal) > ZERO_LENGTH):  # no fallback taken: found only where needed
+        return unit(normal)
     return unit(normal, fallback=perpendiculars(forearm))
 
 
@@ -423,26 +436,24 @@ class OwnRedundancyPath(ArmPath):
         return bump(t, self.offsets.strategy)
 
     def planned_geometry(
-        self, t: np.ndarray, turns: Turns
+        self, t: np.ndarray, turns: Turns, frame: Frame | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        wrists = self.wrists.at(t)
+        frame = self.basis.frame(t) if frame is None else frame
+        wrists = frame.wrists
         weight = self.proximity(t)
-        elbows = self._elbows(t, wrists, weight, turns)
+        elbows = self._elbows(t, frame, weight, turns)
         return wrists, elbows, self._hands(t, wrists, elbows, weight, turns)
 
-    def _elbows(
-        self, t: np.ndarray, wrists: np.ndarray, weight: np.ndarray, turns: Turns
-    ) -> np.ndarray:
+    def _elbows(self, t: np.ndarray, frame: Frame, weight: np.ndarray, turns: Turns) -> np.ndarray:
         """Elbows (N, 2, 3): the own arm angle turned by ``weight`` (N,) towards the
-        strategy's, plus the offsets' turn."""
-        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
-        directions = strategy_directions(self.arms, circles, self.over)
-        elbows = np.empty_like(wrists)
-        for i, ((centre, radius, axis), u) in enumerate(zip(circles, directions, strict=True)):
-            reference = reference_direction(self.arms[i], axis)
+        strategy's, plus the offsets' turn (``frame``: the basis's at t)."""
+        elbows = np.empty_like(frame.wrists)
+        references = frame.references(self.arms)
+        for i, ((centre, radius, axis), (reference, strategy)) in enumerate(
+            zip(frame.circles, references, strict=True)
+        ):
             start, goal = self.own.arm_angles[:, i]
             own = start + t * wrap(goal - start)
-            strategy = signed_angle(reference, u, axis)
             psi = own + weight * wrap(strategy - own) + turns.arm_angle[i]
             elbows[:, i] = centre + radius[:, None] * rotate(reference, axis, psi)
         return elbows

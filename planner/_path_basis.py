@@ -4,14 +4,15 @@ samples' times); see :mod:`~._path`."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 
-from ._elbows import elbow_circles, over_side, strategy_directions, strategy_elbows
+from ._elbows import Circle, elbow_circles, over_side, strategy_directions, strategy_elbows
 from ._geometry import dot, perpendicular_part, signed_angle, smoothstep, unit
 from ._hands import side_of, strategy_hand
-from ._inverse_kinematics import Branches, branches_of
+from ._inverse_kinematics import Branches, branches_of, reference_direction
 from ._kinematics import ELBOW, HAND, WRIST, points
 from ._layout import ARMS, arm_columns
 from ._model import ArmModel, RobotModel
@@ -61,12 +62,88 @@ class Basis:
         """Arm i's strategy hand direction (N, 3) for elbows and wrists (N, 2, 3)."""
         return _strategy_hand(self.model, self.sides, i, elbows, wrists)
 
+    def frame(self, t: np.ndarray) -> Frame:
+        """The :class:`Frame` at conditional times t (N,)."""
+        wrists = self.wrists.at(t)
+        circles: tuple[Circle, Circle] = elbow_circles(self.arms, wrists)
+        directions = strategy_directions(self.arms, circles, self.over)
+        return Frame(wrists, self.fades(t), circles, directions)
+
+    @cached_property
+    def reference_frame(self) -> Frame:
+        """The :class:`Frame` at the reference samples, found once for every path of the
+        basis (read-only arrays)."""
+        found = self.frame(self.reference_t).with_arm_angles(self.arms)
+        for array in found.arrays():
+            array.flags.writeable = False
+        return found
+
     def fades(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Weights (N,) of the start's and the goal's offsets at conditional times t (N,)."""
         first, last = self.window
         start = 1.0 - smoothstep(t / first)
         goal = smoothstep((t - last) / (1.0 - last))
         return start, goal
+
+
+@dataclass(frozen=True)
+class Frame:
+    """What a path's geometry at N conditional times takes from the basis alone, whatever the
+    offsets: the wrists (N, 2, 3), the start's and the goal's fade weights (each (N,)), each
+    arm's elbow circle and the unit directions (N, 3) from its centre to the strategy's
+    elbow; and, where kept (:meth:`with_arm_angles`), its :meth:`references`."""
+
+    wrists: np.ndarray
+    fades: tuple[np.ndarray, np.ndarray]
+    circles: tuple[Circle, Circle]
+    directions: tuple[np.ndarray, np.ndarray]
+    arm_angles: tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+
+    def with_arm_angles(self, arms: tuple[ArmModel, ArmModel]) -> Frame:
+        """The frame with its :meth:`references` kept."""
+        return replace(self, arm_angles=self.references(arms))
+
+    def references(
+        self, arms: tuple[ArmModel, ArmModel]
+    ) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """Per arm, the IK's reference direction (N, 3) of the arm angle and the strategy
+        elbow's arm angle (N,) rad from it (those kept, where they are)."""
+        if self.arm_angles is not None:
+            return self.arm_angles
+        found = []
+        for arm, (_, _, axis), u in zip(arms, self.circles, self.directions, strict=True):
+            reference = reference_direction(arm, axis)
+            found.append((reference, signed_angle(reference, u, axis)))
+        return found[0], found[1]
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """Every array of the frame."""
+        return (
+            self.wrists,
+            *self.fades,
+            *(a for circle in self.circles for a in circle),
+            *self.directions,
+            *(a for pair in self.arm_angles or () for a in pair),
+        )
+
+    def tiled(self, k: int) -> Frame:
+        """The frame at the same times repeated ``k`` times (``np.tile`` of the times)."""
+
+        def tile(a: np.ndarray) -> np.ndarray:
+            return np.tile(a, (k,) + (1,) * (a.ndim - 1))
+
+        first, second = ((tile(c), tile(r), tile(a)) for c, r, a in self.circles)
+        angles = None
+        if self.arm_angles is not None:
+            (r0, s0), (r1, s1) = self.arm_angles
+            angles = (tile(r0), tile(s0)), (tile(r1), tile(s1))
+        return Frame(
+            tile(self.wrists),
+            (tile(self.fades[0]), tile(self.fades[1])),
+            (first, second),
+            (tile(self.directions[0]), tile(self.directions[1])),
+            angles,
+        )
 
 
 def basis(model: RobotModel, start: np.ndarray, goal: np.ndarray, wrists: WristPath) -> Basis:
@@ -184,6 +261,7 @@ def _end_offsets(
 __all__ = [
     "REFERENCE_SAMPLES",
     "Basis",
+    "Frame",
     "basis",
     "end_points",
 ]

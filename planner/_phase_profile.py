@@ -9,7 +9,8 @@ acceleration limit, capped where the spline's knots would make the acceleration 
 sharply, :func:`_kink_caps`) bounds a backward pass from rest at ``t_b`` (the largest ``x`` from
 which rest can still be reached) and a forward pass from rest at ``t_a`` (the largest reachable
 ``x``), each interval checked at the points :data:`CHECK_SHARES` along it. Each step is a small
-linear program in closed form, vectorised over joints, check points and segments.
+linear program in closed form; the step bounds and the passes are compiled
+(:mod:`.kernels._phase_passes`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 
 from ._joint_spline import JointSpline
 from ._layout import JOINT_COUNT
+from .kernels import compiled
 
 GRID_INTERVALS = 96
 """Intervals of the phase-plane grid on each segment (see :func:`_grids`)."""
@@ -28,8 +30,12 @@ DENSITY_SAMPLES = 97
 CHECK_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 """Points of each grid interval (shares of the way along it) at which the passes check the
 limits (x is linear in t on an interval, so each check is linear in its two ends' x)."""
+CHECK_SHARE_ARRAY = np.array(CHECK_SHARES)
+""":data:`CHECK_SHARES` as an array (L,)."""
 BACKWARD_CANDIDATES = 9
 """Values of the next grid point's x tried in each backward step (shares of its bound)."""
+BACKWARD_TRIES = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
+"""Those shares, (BACKWARD_CANDIDATES,), from 1 down to 0."""
 FASTEST_SEGMENT_S = 1e-3
 """Least time, s, the unsmoothed profile may take to cross a segment (bounds the speed where
 the path does not move at all)."""
@@ -42,6 +48,10 @@ may take it outside the range of the neighbouring samples (see :func:`_kink_caps
 KINK_PERIOD_S = 0.02
 """Longest sample period, s, for which :func:`_kink_caps` keeps the samples consistent (at a
 coarser period the samples cannot show the acceleration's shape anyway)."""
+
+
+Bounds = tuple[np.ndarray, np.ndarray]
+"""Upper bounds ``y <= P + Q z`` of one pass, step-major: P and Q, each (n, S, M)."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +121,48 @@ class PhaseProfile:
         )
 
 
+@dataclass(frozen=True)
+class PhasePlane:
+    """What every round of profiles on the same segments shares (:func:`phase_plane`): the grid
+    offsets ``grids`` (S, n + 1), the maximum velocity curve before any caps ``mvc``
+    (S, n + 1; already capped by :data:`FASTEST_SEGMENT_S`), the knots' kink caps ``kinks``
+    (S, n + 1), the passes' step bounds ``back`` and ``ahead`` and which segments move
+    ``moving`` (S,)."""
+
+    grids: np.ndarray
+    mvc: np.ndarray
+    kinks: np.ndarray
+    back: Bounds
+    ahead: Bounds
+    moving: np.ndarray
+
+    def profiles(self, caps: np.ndarray) -> list[PhaseProfile | None]:
+        """The bang-bang profile of every segment (None for one that stands still) with
+        x = t_dot^2 at most ``caps`` (S, grid points) as well."""
+        mvc = np.minimum(np.minimum(self.mvc, caps), self.kinks)
+        floor = SPEED_FLOOR_SHARE * mvc
+        x = _forward_pass(self.ahead, _backward_pass(self.back, mvc, floor), floor)
+        return [
+            PhaseProfile.from_grid(x[i], self.grids[i]) if self.moving[i] else None
+            for i in range(len(self.moving))
+        ]
+
+
+def phase_plane(
+    splines: list[JointSpline], vmax: np.ndarray, amax: np.ndarray, period: float, resolution: int
+) -> PhasePlane:
+    """The :class:`PhasePlane` of the segments' ``splines`` on :data:`GRID_INTERVALS` times
+    ``resolution`` intervals, under the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,), for
+    samples ``period`` s apart."""
+    n = GRID_INTERVALS * resolution
+    grids = _grids(splines, vmax, amax, n)
+    d1, d2, e1, e2 = _derivatives(splines, grids)
+    mvc, kinks = _speed_bounds(splines, grids, d1, d2, vmax, amax, period)
+    back, ahead = _step_bounds(grids, e1, e2, vmax, amax)
+    moving = np.abs(d1).max(axis=(1, 2)) > 0.0
+    return PhasePlane(grids, mvc, kinks, back, ahead, moving)
+
+
 def profiles(
     splines: list[JointSpline],
     vmax: np.ndarray,
@@ -122,18 +174,9 @@ def profiles(
     """The bang-bang phase-plane profile of every segment (None for a segment that stands
     still), by a backward and a forward pass over all segments at once, on
     :data:`GRID_INTERVALS` times ``resolution`` intervals, with x = t_dot^2 at most ``caps``
-    (S, grid points) as well as the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,)."""
-    n = GRID_INTERVALS * resolution
-    grids = _grids(splines, vmax, amax, n)
-    d1, d2, e1, e2 = _derivatives(splines, grids)
-    mvc = _speed_bounds(splines, grids, d1, d2, vmax, amax, period, caps)
-    floor = SPEED_FLOOR_SHARE * mvc
-    back, ahead = _step_bounds(grids, e1, e2, vmax, amax)
-    x = _forward_pass(ahead, _backward_pass(back, mvc, floor), floor)
-    moving = np.abs(d1).max(axis=(1, 2)) > 0.0
-    return [
-        PhaseProfile.from_grid(x[i], grids[i]) if moving[i] else None for i in range(len(splines))
-    ]
+    (S, grid points) as well as the limits ``vmax`` rad/s and ``amax`` rad/s^2 (14,): one
+    round of :meth:`PhasePlane.profiles`."""
+    return phase_plane(splines, vmax, amax, period, resolution).profiles(caps)
 
 
 def _derivatives(
@@ -166,20 +209,16 @@ def _speed_bounds(
     vmax: np.ndarray,
     amax: np.ndarray,
     period: float,
-    caps: np.ndarray,
-) -> np.ndarray:
-    """The largest x = t_dot^2 (S, n + 1) at the grid points: the maximum velocity curve,
-    capped by :data:`FASTEST_SEGMENT_S`, by ``caps`` and by the knots' kinks."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of x = t_dot^2 (each (S, n + 1)) at the grid points: the maximum velocity curve
+    capped by :data:`FASTEST_SEGMENT_S`, and the knots' kinks' caps."""
     spans = np.array([s.knots[-1] - s.knots[0] for s in splines])
     cap = (spans / FASTEST_SEGMENT_S) ** 2
-    mvc = np.minimum(np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None]), caps)
-    for i, spline in enumerate(splines):
-        mvc[i] = np.minimum(mvc[i], _kink_caps(spline, grids[i], amax, period))
-    return mvc
-
-
-Bounds = tuple[np.ndarray, np.ndarray]
-"""Upper bounds ``y <= P + Q z`` of one pass, step-major: P and Q, each (n, S, M)."""
+    mvc = np.minimum(_max_velocity_curve(d1, d2, vmax, amax), cap[:, None])
+    kinks = np.stack(
+        [_kink_caps(spline, grids[i], amax, period) for i, spline in enumerate(splines)]
+    )
+    return mvc, kinks
 
 
 def _step_bounds(
@@ -191,27 +230,11 @@ def _step_bounds(
     On interval i, x is linear in t and u = (x_{i+1} - x_i) h; at the point a share lam of the
     way along it, |q' u + q'' ((1 - lam) x_i + lam x_{i+1})| <= a and
     ((1 - lam) x_i + lam x_{i+1}) q'^2 <= v^2."""
-    shares = np.asarray(CHECK_SHARES)
-    h = (0.5 / np.diff(grids, axis=1))[:, :, None, None]  # 1 / (2 dt), (S, n, 1, 1)
-    lam = shares[None, None, :, None]
-    with np.errstate(divide="ignore"):
-        speed = (vmax / np.abs(e1)) ** 2
-    ones = np.ones_like(e1)
-    lower, upper = (1.0 - lam) * e2 - h * e1, h * e1 + lam * e2
-    limit = np.concatenate([np.broadcast_to(amax, e1.shape), speed], axis=-1).reshape(
-        *e1.shape[:2], -1
-    )
-
-    def flat(x: np.ndarray) -> np.ndarray:
-        return x.reshape(*e1.shape[:2], -1)
-
-    early = flat(np.concatenate([lower, (1.0 - lam) * ones], axis=-1))
-    late = flat(np.concatenate([upper, lam * ones], axis=-1))
-    back = _upper_bounds(early, late, limit)
-    ahead = _upper_bounds(late, early, limit)
-    # Step-major copies, so that each step reads contiguous (S, M) rows.
-    back_p, back_q, ahead_p, ahead_q = (
-        np.ascontiguousarray(np.swapaxes(a, 0, 1)) for a in (*back, *ahead)
+    segments, steps = e1.shape[:2]
+    shape = (steps, segments, 2 * e1.shape[2] * e1.shape[3])  # step-major: contiguous rows
+    back_p, back_q, ahead_p, ahead_q = (np.empty(shape) for _ in range(4))
+    compiled("phase_passes").step_bounds(
+        grids, e1, e2, vmax, amax, CHECK_SHARE_ARRAY, back_p, back_q, ahead_p, ahead_q
     )
     return (back_p, back_q), (ahead_p, ahead_q)
 
@@ -223,45 +246,17 @@ def _backward_pass(back: Bounds, mvc: np.ndarray, floor: np.ndarray) -> np.ndarr
     The bound of each step is concave in z: if its active piece rises at z = reach_{i+1}, that
     is the maximum; otherwise the maximum is sought on :data:`BACKWARD_CANDIDATES` values of z.
     """
-    back_p, back_q = back
-    n = mvc.shape[1] - 1
-    tries = np.linspace(1.0, 0.0, BACKWARD_CANDIDATES)
-    rows = np.arange(mvc.shape[0])
     reach = mvc.copy()
-    reach[:, -1] = 0.0
-    for i in range(n - 1, 0, -1):
-        z = reach[:, i + 1]
-        bounds = back_p[i] + back_q[i] * z[:, None]
-        active = bounds.argmin(axis=1)
-        y = bounds[rows, active]
-        if np.any(back_q[i][rows, active] < 0.0):
-            candidates = z[:, None, None] * tries  # (S, 1, C)
-            y = np.min(back_p[i][:, :, None] + back_q[i][:, :, None] * candidates, axis=1)
-            y = y.max(axis=1)
-        reach[:, i] = np.minimum(reach[:, i], np.maximum(y, floor[:, i]))
-    reach[:, 0] = 0.0
+    compiled("phase_passes").backward_pass(*back, floor, BACKWARD_TRIES, reach)
     return reach
 
 
 def _forward_pass(ahead: Bounds, reach: np.ndarray, floor: np.ndarray) -> np.ndarray:
     """The largest x (S, n + 1) reachable from rest at the start under the backward pass's
     ``reach`` and above ``floor`` (both (S, n + 1)): the bang-bang profile."""
-    ahead_p, ahead_q = ahead
     x = reach.copy()
-    for i in range(x.shape[1] - 2):
-        y = np.min(ahead_p[i] + ahead_q[i] * x[:, i, None], axis=1)
-        x[:, i + 1] = np.minimum(x[:, i + 1], np.maximum(y, floor[:, i + 1]))
+    compiled("phase_passes").forward_pass(*ahead, floor, x)
     return x
-
-
-def _upper_bounds(c: np.ndarray, e: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Constraints ``|c y + e z| <= limit`` (arrays (..., M)) as upper bounds ``y <= P + Q z``.
-
-    Returns P and Q (..., M); a constraint without y (c = 0) gives P = inf, Q = 0.
-    """
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inverse = np.where(c != 0.0, 1.0 / np.abs(c), 0.0)
-        return np.where(c != 0.0, limit * inverse, np.inf), -np.sign(c) * e * inverse
 
 
 def _max_velocity_curve(
@@ -350,6 +345,7 @@ def _kink_caps(
 __all__ = [
     "BACKWARD_CANDIDATES",
     "CHECK_SHARES",
+    "CHECK_SHARE_ARRAY",
     "DENSITY_SAMPLES",
     "FASTEST_SEGMENT_S",
     "GRID_INTERVALS",
@@ -357,6 +353,8 @@ __all__ = [
     "KINK_SHARE",
     "SPEED_FLOOR_SHARE",
     "Bounds",
+    "PhasePlane",
     "PhaseProfile",
+    "phase_plane",
     "profiles",
 ]

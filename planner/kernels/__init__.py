@@ -9,6 +9,7 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
 * :mod:`._jit`: the decorators (no fastmath, no parallel reductions, IEEE division: the same
   bits in every process and run; a cache folder that cannot be written costs a compile at every
   start, never a failure).
+* :mod:`._arm_angles`: which feasible cell holds each arm angle (the joint-limit repair).
 * :mod:`._chains`: both arms' DH chains, frame by frame.
 * :mod:`._gaps`: the distances between two primitives (segments, boxes, half-spaces).
 * :mod:`._pairs`: a scene's primitives and every checked pair's gap, at many configurations.
@@ -16,6 +17,10 @@ signatures: nothing compiles later, on a first plan), or loads them from numba's
   subdivision (built on :mod:`._pairs`).
 * :mod:`._limits`: the verification's limit check of a motion's samples.
 * :mod:`._edges`: straight joint-space edges certified clear (the searches' edge checks).
+* :mod:`._offset_paths`: the joint-limit repair's shortest path over arm-angle offsets.
+* :mod:`._phase_passes`: the time law's backward and forward phase-plane passes.
+* :mod:`._rotations`: the IK's joint-pair rotations (numpy's fused multiply-adds).
+* :mod:`._splines`: the time law's joint splines and their derivatives at many times.
 
 The cache folder is numba's: ``NUMBA_CACHE_DIR`` when set, else ``__pycache__`` beside these
 sources when it can be written, else the user's cache folder (``~/.cache/numba``).
@@ -39,7 +44,19 @@ import numpy as np
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import _approach, _chains, _edges, _gaps, _limits, _pairs  # noqa: F401  (on import)
+    from . import (  # noqa: F401  (compiled as they are imported)
+        _approach,
+        _arm_angles,
+        _chains,
+        _edges,
+        _gaps,
+        _limits,
+        _offset_paths,
+        _pairs,
+        _phase_passes,
+        _rotations,
+        _splines,
+    )
 
     return time.perf_counter() - began
 

@@ -63,6 +63,16 @@ Both presets plan every scenario (240/240 each; the run before the compiled kern
 clutter scenario of the default preset, `dual-iiwa14-clutter-s0-0029`, whose fallback then
 needed a 20 s budget on the loaded machine: it now plans within the default 2 s).
 
+**Again with every kernel, without OMPL** (`twinarm evaluate --preset default|paper --count 240
+--seed 0 --jobs 1 --ompl 0`, commit `ae75c78`, 2026-12-24 04:56-04:58 UTC, load average about
+1, nothing else running): default **240/240**, paper **240/240**, **0 rejected by the checker**
+on both; planning time median / p99: default **20.6 ms / 597 ms** (direct 0.481 / 1.56 ms,
+paper 39.5 / 317 ms, fallback 59.4 / 678 ms, coordinated 32.4 / 38.4 ms), paper preset 1.01 ms
+/ 408 ms (direct 0.822 / 1.52 ms); on the default preset the methods returned were direct 99,
+fallback 79, paper 58, coordinated 4, and where the straight line is clear the duration over
+its bang-bang duration is a median of 1.011 (max 1.016), as before. The OMPL columns below are
+the run before.
+
 """
 
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 from twinarm.planner._kinematics import dh_matrices
-from twinarm.planner._model import rpy_to_matrix
+from twinarm.planner._world import rpy_matrix
 
 FLANGE = 7
 """The flange frame's index: tools and held objects are fixed to it."""
@@ -91,7 +91,7 @@ def arm_frames(arm: Mapping[str, Any], q: np.ndarray) -> np.ndarray:
     rows = dh_matrices(q + offset, a, alpha, d)
     out = np.empty((q.shape[0], FRAME_COUNT, 4, 4))
     out[:, 0] = np.eye(4)
-    out[:, 0, :3, :3] = rpy_to_matrix(np.asarray(arm["base"]["rpy"], dtype=float))
+    out[:, 0, :3, :3] = rpy_matrix(np.asarray(arm["base"]["rpy"], dtype=float))
     out[:, 0, :3, 3] = arm["base"]["xyz"]
     for k in range(FRAME_COUNT - 1):
         out[:, k + 1] = out[:, k] @ rows[:, k]
@@ -119,7 +119,7 @@ def place_shape(shape: Mapping[str, Any], body: str, T: np.ndarray | None = None
     if kind == "capsule":
         return PlacedCapsule(body, at("a"), at("b"), float(shape["radius"]))
     if kind == "box":
-        own = rpy_to_matrix(np.asarray(shape.get("rpy", (0.0, 0.0, 0.0)), dtype=float))
+        own = rpy_matrix(np.asarray(shape.get("rpy", (0.0, 0.0, 0.0)), dtype=float))
         half = np.asarray(shape["half_sizes"], dtype=float)
         return PlacedBox(body, at("center"), R @ own, half)
     if kind == "plane":

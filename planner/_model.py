@@ -59,7 +59,7 @@ import numpy as np
 
 from ._errors import INVALID_MODEL, invalid_model
 from ._layout import ARM_COUNT, JOINT_COUNT, JOINTS_PER_ARM
-from ._world import Shape, shape_document, shapes_from_documents
+from ._world import Shape, rpy_matrix, shape_document, shapes_from_documents
 
 DH_FIELDS = ("a", "alpha", "d", "theta_offset")
 
@@ -141,7 +141,7 @@ class ArmModel:
         """Shape (4, 4): the tool frame in the flange frame (identity without ``tool_frame``)."""
         T = np.eye(4)
         if self.tool_frame is not None:
-            T[:3, :3] = rpy_to_matrix(self.tool_frame[1])
+            T[:3, :3] = rpy_matrix(self.tool_frame[1])
             T[:3, 3] = self.tool_frame[0]
         return T
 
@@ -153,7 +153,7 @@ class ArmModel:
     @cached_property
     def base_rotation(self) -> np.ndarray:
         """Shape (3, 3): rotation of the base frame in the world frame."""
-        return rpy_to_matrix(self.base_rpy)
+        return rpy_matrix(self.base_rpy)
 
     @property
     def shoulder_offset(self) -> float:
@@ -299,21 +299,6 @@ def load_model(path: str | Path) -> RobotModel:
             f"{path.name}: not valid {path.suffix[1:] or 'JSON'}: {error}"
         ) from error
     return RobotModel.from_document(document)
-
-
-def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
-    """Shape (3,) fixed-axis roll, pitch, yaw (rad) to a (3, 3) rotation ``Rz Ry Rx``."""
-    roll, pitch, yaw = (float(v) for v in rpy)
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
 
 
 # --- validation -------------------------------------------------------------------------------
@@ -724,5 +709,4 @@ __all__ = [
     "RobotModel",
     "body_ids",
     "load_model",
-    "rpy_to_matrix",
 ]

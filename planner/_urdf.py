@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._errors import invalid_model
-from ._model import rpy_to_matrix
+from ._world import rpy_matrix
 
 MOVABLE_TYPES = ("revolute", "continuous", "prismatic", "planar", "floating")
 JOINT_TYPES = ("fixed", *MOVABLE_TYPES)
@@ -164,7 +164,7 @@ def parse_urdf(text: str) -> Urdf:
 def pose(xyz: np.ndarray, rpy: np.ndarray) -> np.ndarray:
     """Shape (4, 4): translation ``xyz`` (3,) then fixed-axis roll-pitch-yaw ``rpy`` (3,) rad."""
     transform = np.eye(4)
-    transform[:3, :3] = rpy_to_matrix(rpy)
+    transform[:3, :3] = rpy_matrix(rpy)
     transform[:3, 3] = xyz
     return transform
 

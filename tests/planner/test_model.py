@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from twinarm.planner import PlanningError, RobotModel, load_model, preset
 from twinarm.planner._errors import INVALID_MODEL
-from twinarm.planner._model import rpy_to_matrix
+from twinarm.planner._world import rpy_matrix
 
 HALF_PI = math.pi / 2
 EXACT = 1e-12
@@ -525,24 +525,24 @@ def elementary_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return rot(2, yaw) @ rot(1, pitch) @ rot(0, roll)
 
 
-def test_rpy_to_matrix_is_fixed_axis_rz_ry_rx() -> None:
+def test_rpy_matrix_is_fixed_axis_rz_ry_rx() -> None:
     # Hand values: Rx(pi/2) e_z = (0, -1, 0); Ry(pi/2) e_z = (1, 0, 0); Rz(pi/2) e_x = (0, 1, 0).
     np.testing.assert_allclose(
-        rpy_to_matrix(np.array([HALF_PI, 0, 0])) @ [0, 0, 1], [0, -1, 0], atol=EXACT
+        rpy_matrix(np.array([HALF_PI, 0, 0])) @ [0, 0, 1], [0, -1, 0], atol=EXACT
     )
     np.testing.assert_allclose(
-        rpy_to_matrix(np.array([0, HALF_PI, 0])) @ [0, 0, 1], [1, 0, 0], atol=EXACT
+        rpy_matrix(np.array([0, HALF_PI, 0])) @ [0, 0, 1], [1, 0, 0], atol=EXACT
     )
     np.testing.assert_allclose(
-        rpy_to_matrix(np.array([0, 0, HALF_PI])) @ [1, 0, 0], [0, 1, 0], atol=EXACT
+        rpy_matrix(np.array([0, 0, HALF_PI])) @ [1, 0, 0], [0, 1, 0], atol=EXACT
     )
     # Roll first, about the fixed x axis, then yaw: e_z -> (0, -1, 0) -> (1, 0, 0).
     np.testing.assert_allclose(
-        rpy_to_matrix(np.array([HALF_PI, 0, HALF_PI])) @ [0, 0, 1], [1, 0, 0], atol=EXACT
+        rpy_matrix(np.array([HALF_PI, 0, HALF_PI])) @ [0, 0, 1], [1, 0, 0], atol=EXACT
     )
     rng = np.random.default_rng(2)
     for rpy in rng.uniform(-math.pi, math.pi, size=(20, 3)):
-        np.testing.assert_allclose(rpy_to_matrix(rpy), elementary_rpy(*rpy), atol=EXACT)
+        np.testing.assert_allclose(rpy_matrix(rpy), elementary_rpy(*rpy), atol=EXACT)
 
 
 def test_arm_properties_come_from_the_dh_rows() -> None:

@@ -1,11 +1,11 @@
 """Benchmark (not a test): how long a cheap plan waits while slow plans keep the service busy.
 
-    python bench/fairness.py [--reference CHECKOUT] [--seconds 40] [--slow-clients 8]
+    python bench/fairness.py [--fifo] [--reference CHECKOUT] [--seconds 40] [--slow-clients 8]
         [--workers N]
 
 Starts ``twinarm serve`` on a free loopback port (log on, default planner processes unless
 ``--workers``), then ``--slow-clients`` clients in a process of their own, each asking, one at a
-time, for a crossing that takes about 3 s to plan (:data:`CROSSING_START`, ``auto``: every
+time, for a crossing that takes about 0.8 s to plan (:data:`CROSSING_START`, ``auto``: every
 candidate up to the fallback), saying with ``options.timeout`` that they wait 300 s (not to the
 reference service, which does not know the option). After :data:`LOAD_WARMUP_S` the bench
 itself sends the README's sample plan (``auto``, which returns ``direct``) every
@@ -13,10 +13,12 @@ itself sends the README's sample plan (``auto``, which returns ``direct``) every
 for the one before), and prints the cheap plans' round trip (median, p99, max) and the slow
 plans served.
 
-``--reference CHECKOUT`` first runs the same load against the service of another checkout of
-the project (e.g. the code before a change; its folders are put on the service's
-``PYTHONPATH`` in place of this checkout's), then against this one: before and after in one
-run. MessagePack throughout. One run; figures vary on a shared machine: print, never assert.
+``--fifo`` first runs the same load against this service with no express lane
+(``--express-ms 0``: first in, first out), then with it. ``--reference CHECKOUT`` first runs the
+same load against the service of another checkout of the project (e.g. the code before a change;
+its folders are put on the service's ``PYTHONPATH`` in place of this checkout's), then against
+this one: before and after in one run. MessagePack throughout. One run; figures vary on a shared
+machine: print, never assert.
 """
 
 from __future__ import annotations
@@ -41,20 +43,22 @@ SAMPLE_START = [0.0, 0.4, 0.0, -1.6, 0.0, 1.0, 0.0, 0.0, 0.4, 0.0, -1.6, 0.0, 1.
 SAMPLE_GOAL = [0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0, -0.2, 0.7, 0.0, -1.3, 0.0, 0.9, 0.0]
 """The README's first plan (dual-iiwa14), rad: ``direct`` verifies, ~1 ms of planning."""
 CROSSING_START = [
-    -0.6079985367193359, 0.3829099022350474, 0.03844449388269694, -1.581669125834627,
-    0.3470271604771611, -0.17501237828710703, -0.27736696863979377, 0.26516317326826316,
-    0.8046253936567401, -0.02591782613153021, -2.0221931187068747, -0.07226274689961987,
-    -0.6815732879641959, -0.09620189324225259,
+    -0.6405215895184273, 0.4632012754047895, 0.3245407963835527, -1.6804241788701284,
+    0.23862371409115257, -0.7142910641139091, 0.04904559345029175, 0.36954637343164226,
+    0.8339631744991864, 0.06194534674262503, -1.7811311015506708, -0.18261383350021207,
+    -0.6419557475552005, -0.19717298719415,
 ]  # fmt: skip
 CROSSING_GOAL = [
-    -1.1315318026516648, 1.3305235690265078, -0.0646611797953575, -1.058316767070983,
-    -0.8363299262355821, -1.0835459803917844, -0.31680449836137803, 1.6894014022132722,
-    0.2730254026275635, -0.4912807109744913, -1.4540578592066105, 2.013429340998793,
-    -1.1094513090380602, 0.17009217222354023,
+    -1.304177388452396, 1.4481589189467685, 0.7030683051450285, -0.8433374298816364,
+    -1.0350311091948674, -0.33845831684186234, -0.017709874597089392, 1.197946379113512,
+    0.296199523706956, 0.027064768366646803, -1.412476195349634, 1.9313626865039037,
+    -0.8806159644103471, -0.1521482214618073,
 ]  # fmt: skip
-"""Scenario ``dual-iiwa14-crossing-s2-0020`` of ``twinarm.evaluation.scenarios`` (seed 2): the
-wrists' straight lines cross; ``direct``, ``coordinated`` and ``paper`` are refused and the
-fallback plans it, ~3 s on one free core."""
+"""Scenario ``dual-iiwa14-crossing-s0-0013`` of ``twinarm.evaluation.scenarios`` (seed 0), the
+slowest of the default suite's 40 crossings in the collision world: the wrists' straight lines
+cross, ``direct``, ``coordinated`` and ``paper`` are refused and the fallback plans it, about
+0.8 s on one free core. (The crossing of contract version 1 this bench used before is in
+collision in the collision world.)"""
 CHEAP_PERIOD_S = 0.1
 """Interval (s) between two cheap plan queries."""
 LOAD_WARMUP_S = 4.0
@@ -192,9 +196,15 @@ def cheap_queries(endpoint: str, seconds: float) -> tuple[list[float], dict[str,
     return times, dict(Counter(errors))
 
 
-def run(label: str, args: argparse.Namespace, path: str | None, folder: Path) -> dict[str, Any]:
+def run(
+    label: str,
+    args: argparse.Namespace,
+    path: str | None,
+    folder: Path,
+    extra: tuple[str, ...] = (),
+) -> dict[str, Any]:
     endpoint = free_endpoint()
-    service = start_service(endpoint, folder / label, args.workers, path)
+    service = start_service(endpoint, folder / label, args.workers, path, extra)
     context = multiprocessing.get_context("spawn")  # never fork a process holding Zenoh
     results = context.Queue()
     load = context.Process(
@@ -249,6 +259,9 @@ def main() -> int:
     parser.add_argument("--seconds", type=float, default=40.0, help="cheap queries for, s")
     parser.add_argument("--slow-clients", type=int, default=8, help="clients of slow plans")
     parser.add_argument("--workers", type=int, help="planner processes (default: the service's)")
+    parser.add_argument(
+        "--fifo", action="store_true", help="first with no express lane (first in, first out)"
+    )
     args = parser.parse_args()
     print(
         f"{args.slow_clients} clients planning the crossing, the sample plan every "
@@ -259,6 +272,8 @@ def main() -> int:
         folder = Path(name)
         if args.reference is not None:
             show(run("before", args, reference_path(args.reference, folder), folder))
+        if args.fifo:
+            show(run("fifo", args, None, folder, ("--express-ms", "0")))
         show(run("after" if args.reference is not None else "now", args, None, folder))
     return 0
 

@@ -420,8 +420,10 @@ def test_the_service_identity_may_serve_beside_it(runtime: ServiceRuntime) -> No
         queryable = instance.declare_queryable(
             f"twinarm/plan/{FORGED_ZID}", lambda query: query.reply(query.key_expr, b"{}")
         )
-        deadline = time.monotonic() + SEEN_TIMEOUT_S
-        while not runtime.remote_queryables() and time.monotonic() < deadline:
+        deadline = time.monotonic() + SEEN_TIMEOUT_S  # the queryable and the token, each
+        while not (runtime.remote_queryables() and runtime.foreign_tokens()):
+            if time.monotonic() > deadline:
+                break
             time.sleep(0.02)
         assert runtime.remote_queryables() == [f"twinarm/plan/{FORGED_ZID}"]
         assert runtime.foreign_tokens() == [f"twinarm/instances/{FORGED_ZID}"]

@@ -65,7 +65,14 @@ from ._errors import WORK_LIMIT, PlanningError
 from ._layout import JOINT_COUNT
 from ._samples import MAX_SAMPLES
 from ._scene import Geometry, Scene
-from ._verification import MAX_REFINED_ROWS, MAX_SUBDIVISION_DEPTH, SUBDIVISIONS, body_label
+from ._verification import (
+    MAX_REFINED_ROWS,
+    MAX_SUBDIVISION_DEPTH,
+    SUBDIVISIONS,
+    body_label,
+    pair_ids,
+    unit_suffix,
+)
 
 CERTIFIED_PIECES = (MAX_SAMPLES + 1) + (SUBDIVISIONS - 1) * (MAX_REFINED_ROWS // (SUBDIVISIONS + 1))
 """Most pieces a motion's check between samples can end with (141 942): at most
@@ -135,10 +142,9 @@ def fixed_gap_refusal(
     allowed = gap - (moved * RESOLUTION - GAP_ROUNDING * (np.abs(gap) + moved))
     if not safety > allowed.min():
         return None
-    least = np.flatnonzero(allowed == allowed.min())
-    at = int(least[np.argmin(scene.pair_rank[pairs[least]])])
-    u, v = (scene.ids[i] for i in scene.pair_bodies[pairs[at]])
-    units = f" {scene.model.units}" if scene.model.units else ""
+    at = _first_named(scene, pairs, np.flatnonzero(allowed == allowed.min()))
+    u, v = pair_ids(scene, int(pairs[at]))
+    units = unit_suffix(scene)
     return PlanningError(
         WORK_LIMIT,
         f"options.safety_distance = {safety:.9g}{units} is too close to the fixed gap "
@@ -190,11 +196,10 @@ def fixed_gap_limit(scene: Scene, q: np.ndarray, safety: float) -> FixedGapLimit
     if out.size == 0:
         return None
     below = np.array([gaps[pairs[k]] - _least_resolved(bounds[:, k]) + rounding[k] for k in out])
-    least = out[below == below.min()]
-    at = int(least[np.argmin(scene.pair_rank[pairs[least]])])
+    at = _first_named(scene, pairs, out[below == below.min()])
     gap, allowed = float(gaps[pairs[at]]), float(below.min())
-    u, v = (scene.ids[i] for i in scene.pair_bodies[pairs[at]])
-    units = f" {scene.model.units}" if scene.model.units else ""
+    u, v = pair_ids(scene, int(pairs[at]))
+    units = unit_suffix(scene)
     return FixedGapLimitError(
         WORK_LIMIT,
         f"options.safety_distance = {safety:.9g}{units} is too close to the fixed gap "
@@ -250,6 +255,12 @@ def _least_resolved(bounds: np.ndarray) -> float:
         else:
             low = middle + 1
     return float(margins[low])
+
+
+def _first_named(scene: Scene, pairs: np.ndarray, tied: np.ndarray) -> int:
+    """Of the positions ``tied`` in ``pairs`` (pair rows of ``scene``), equal in what a refusal
+    says, the one whose pair's ids come first (the refusal names it)."""
+    return int(tied[np.argmin(scene.pair_rank[pairs[tied]])])
 
 
 __all__ = [

@@ -183,12 +183,11 @@ class _Check:
         for kind in scene.kinds_present:
             row = int(self.row[kind])
             a, b = self.witness[kind]
-            u, v = scene.pair_bodies[row]
             each.append(
                 ClosestApproach(
                     gap=float(self.value[kind]),
                     index=float(self.where[kind]),
-                    bodies=(scene.ids[u], scene.ids[v]),
+                    bodies=pair_ids(scene, row),
                     points=(b, a) if scene.pair_swapped[row] else (a, b),
                     kind=KINDS[kind],
                 )
@@ -321,17 +320,25 @@ def in_collision(
     """The ``IN_COLLISION`` error of a start or goal (``which``) whose pairs' gaps (P,) at
     sample ``sample`` of g drop below ``safety``: the closest pair, named."""
     row = int(gaps.argmin())
-    u, v = (scene.ids[i] for i in scene.pair_bodies[row])
+    u, v = pair_ids(scene, row)
     gap = float(gaps[row])
+    units = unit_suffix(scene)
     return PlanningError(
         IN_COLLISION,
-        f"{which}: {body_label(u)} against {body_label(v)}: gap {gap:.3f}{_units(scene)} "
-        f"(least allowed {safety:.3f}{_units(scene)})",
+        f"{which}: {body_label(u)} against {body_label(v)}: gap {gap:.3f}{units} "
+        f"(least allowed {safety:.3f}{units})",
         {"which": which, "bodies": [u, v], "gap": gap, "safety_distance": safety},
     )
 
 
-def _units(scene: Scene) -> str:
+def pair_ids(scene: Scene, row: int) -> tuple[str, str]:
+    """The body ids of pair ``row`` of ``scene``, as messages and details name them."""
+    u, v = scene.pair_bodies[row]
+    return scene.ids[u], scene.ids[v]
+
+
+def unit_suffix(scene: Scene) -> str:
+    """The model's length unit as a message appends it to a number (`` m``), or nothing."""
     units = scene.model.units
     return f" {units}" if units else ""
 
@@ -560,4 +567,6 @@ __all__ = [
     "least_hand_cosines",
     "link_distances",
     "pair_distances",
+    "pair_ids",
+    "unit_suffix",
 ]

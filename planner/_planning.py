@@ -18,10 +18,8 @@ from __future__ import annotations
 import math
 import pickle
 import time
-from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
-from weakref import WeakKeyDictionary
 
 import numpy as np
 
@@ -49,7 +47,7 @@ from ._result import (
     Trajectory,
 )
 from ._samples import MAX_SAMPLES, too_many_samples
-from ._scene import CACHED_PAIRS, SCENE_CACHE_SIZE, Scene, build_scene
+from ._scene import Scene, SceneCache, build_scene
 from ._verification import (
     ClosestApproach,
     arm_points,
@@ -311,11 +309,10 @@ def _clearance(approach: ClosestApproach, time: np.ndarray) -> Clearance:
     )
 
 
-_DOCUMENT_SCENES: WeakKeyDictionary[RobotModel, OrderedDict[bytes, Scene]] = WeakKeyDictionary()
-"""Per model, the scenes of the latest :data:`~._scene.SCENE_CACHE_SIZE` distinct obstacle and
-held documents that were valid, by their pickled bytes: a request that brings the same documents
-again skips their validation (about 15 us a shape) and the scene's look-up by shape. Scenes of
-more than :data:`~._scene.CACHED_PAIRS` pairs are not kept."""
+_DOCUMENT_SCENES: SceneCache[bytes] = SceneCache()
+"""The scenes of obstacle and held documents that were valid, by their pickled bytes: a request
+that brings the same documents again skips their validation (about 15 us a shape) and the
+scene's look-up by shape."""
 
 
 def request_scene(
@@ -328,16 +325,12 @@ def request_scene(
         PlanningError: ``INVALID_INPUT`` naming the field path of a malformed shape.
     """
     key = _documents_key(obstacles, held)
-    known = _DOCUMENT_SCENES.setdefault(model, OrderedDict())
-    found = known.get(key) if key is not None else None
-    if key is not None and found is not None:
-        known.move_to_end(key)
+    found = None if key is None else _DOCUMENT_SCENES.get(model, key)
+    if found is not None:
         return found
     scene = _parsed_scene(model, obstacles, held)
-    if key is not None and scene.pair_count <= CACHED_PAIRS:
-        known[key] = scene
-        if len(known) > SCENE_CACHE_SIZE:
-            known.popitem(last=False)
+    if key is not None:
+        _DOCUMENT_SCENES.keep(model, key, scene)
     return scene
 
 

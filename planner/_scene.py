@@ -29,7 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from functools import cached_property
 from types import ModuleType
-from typing import Any
+from typing import Any, Generic, TypeVar
 from weakref import WeakKeyDictionary
 
 import numpy as np
@@ -388,17 +388,11 @@ def build_scene(
         _MODEL_SCENES[model] = scene
     if not obstacles:
         return scene
-    known = _OBSTACLE_SCENES.setdefault(model, OrderedDict())
     key = tuple(_shape_key(shape) for shape in obstacles)
-    found = known.get(key)
+    found = _OBSTACLE_SCENES.get(model, key)
     if found is None:
         found = _with_obstacles(scene, obstacles)
-        if found.pair_count <= CACHED_PAIRS:
-            known[key] = found
-            if len(known) > SCENE_CACHE_SIZE:
-                known.popitem(last=False)
-    else:
-        known.move_to_end(key)
+        _OBSTACLE_SCENES.keep(model, key, found)
     return found
 
 
@@ -408,9 +402,38 @@ same obstacles again gets the scene built for them (about 0.15 ms for 8 shapes) 
 CACHED_PAIRS = 2048
 """Checked pairs above which a scene with obstacles is not kept (its arrays take about 200 B a
 pair: the kept scenes stay below 7 MB however many obstacles the requests bring)."""
-_OBSTACLE_SCENES: WeakKeyDictionary[RobotModel, OrderedDict[tuple[Any, ...], Scene]] = (
-    WeakKeyDictionary()
-)
+
+K = TypeVar("K")
+"""The key type of a :class:`SceneCache`."""
+
+
+class SceneCache(Generic[K]):
+    """Per model, the latest :data:`SCENE_CACHE_SIZE` scenes by key (the most recently used
+    kept), scenes of more than :data:`CACHED_PAIRS` pairs not kept."""
+
+    def __init__(self) -> None:
+        self._known: WeakKeyDictionary[RobotModel, OrderedDict[K, Scene]] = WeakKeyDictionary()
+
+    def get(self, model: RobotModel, key: K) -> Scene | None:
+        """The scene kept for ``key``, made the most recently used, or ``None``."""
+        known = self._known.get(model)
+        found = None if known is None else known.get(key)
+        if known is not None and found is not None:
+            known.move_to_end(key)
+        return found
+
+    def keep(self, model: RobotModel, key: K, scene: Scene) -> None:
+        """Keep ``scene`` for ``key`` (unless it is too large), the oldest let go."""
+        if scene.pair_count > CACHED_PAIRS:
+            return
+        known = self._known.setdefault(model, OrderedDict())
+        known[key] = scene
+        if len(known) > SCENE_CACHE_SIZE:
+            known.popitem(last=False)
+
+
+_OBSTACLE_SCENES: SceneCache[tuple[Any, ...]] = SceneCache()
+"""The scenes of obstacle shapes, by the shapes' values (:func:`_shape_key`)."""
 
 
 def _shape_key(shape: Shape) -> tuple[Any, ...]:
@@ -801,5 +824,6 @@ __all__ = [
     "Geometry",
     "Pairs",
     "Scene",
+    "SceneCache",
     "build_scene",
 ]

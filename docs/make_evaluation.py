@@ -70,8 +70,12 @@ on both; planning time median / p99: default **20.6 ms / 597 ms** (direct 0.481 
 paper 39.5 / 317 ms, fallback 59.4 / 678 ms, coordinated 32.4 / 38.4 ms), paper preset 1.01 ms
 / 408 ms (direct 0.822 / 1.52 ms); on the default preset the methods returned were direct 99,
 fallback 79, paper 58, coordinated 4, and where the straight line is clear the duration over
-its bang-bang duration is a median of 1.011 (max 1.016), as before. The OMPL columns below are
-the run before.
+its bang-bang duration is a median of 1.011 (max 1.016), as before. With the peers in the same
+run (`twinarm evaluate --preset default --count 240 --seed 0 --jobs 1 --ompl 240 --ompl-budget 1
+--ompl-seed 1 --witness-budget 10`, commit `6950085`, 05:30-05:34 UTC, quiet machine): twinarm
+240/240, 0 checker rejections, planning 21.3 ms / 589 ms; OMPL RRT-Connect + TOPP-RA 195/240
+(shelf 0/40, clutter 35/40), planning 109 ms / 1.53 s; on the 195 both solved, durations 1.77 s
+against 2.26 s (ratio 0.782) and planning time ratio 0.143. The tables below are the run before.
 
 """
 

@@ -48,7 +48,7 @@ from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
 from typing import Final, Protocol
 
-from twinarm.planner import RobotModel
+from twinarm.planner import RobotModel, kernels
 
 from ._memory import bound_retained_memory
 from .config import (
@@ -67,7 +67,7 @@ START_TIMEOUT_S = 120.0
 START_METHOD: Final = "forkserver"
 """How worker processes start: forked from a fresh interpreter (never ``fork`` a process holding
 Zenoh) that has imported :data:`PRELOAD`, so that the workers share its pages."""
-PRELOAD = ["twinarm.service._workers", "twinarm.planner.kernels._pairs"]
+PRELOAD = ["twinarm.service._workers", *(f"twinarm.planner.kernels.{m}" for m in kernels.MODULES)]
 """Modules the fork server imports before it forks workers: the planner, numpy, the handler,
 and the planner's compiled kernels (numba; compiled, or loaded from their cache, as they are
 imported), so that every worker starts with them loaded and shares their pages."""

@@ -40,24 +40,29 @@ from types import ModuleType
 
 import numpy as np
 
+MODULES = (
+    "_approach",
+    "_arm_angles",
+    "_chains",
+    "_edges",
+    "_gaps",
+    "_limits",
+    "_offset_paths",
+    "_pairs",
+    "_phase_passes",
+    "_rotations",
+    "_splines",
+)
+"""Every kernel module of this package (each compiles or loads its kernels as it is imported):
+what :func:`load` imports, and what a fork server imports before it forks planner processes
+(``twinarm.service``), so that they share the kernels' pages."""
+
 
 def load() -> float:
     """Compile or load every kernel now (idempotent); returns the seconds it took."""
     began = time.perf_counter()
-    from . import (  # noqa: F401  (compiled as they are imported)
-        _approach,
-        _arm_angles,
-        _chains,
-        _edges,
-        _gaps,
-        _limits,
-        _offset_paths,
-        _pairs,
-        _phase_passes,
-        _rotations,
-        _splines,
-    )
-
+    for name in MODULES:
+        importlib.import_module(f"{__name__}.{name}")
     return time.perf_counter() - began
 
 
@@ -82,4 +87,4 @@ def writable(array: np.ndarray) -> np.ndarray:
     return array if array.flags.writeable else array.copy()
 
 
-__all__ = ["compiled", "load", "writable"]
+__all__ = ["MODULES", "compiled", "load", "writable"]
